@@ -1,0 +1,59 @@
+cmake_minimum_required(VERSION 3.25)
+project(ftd VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Facial texture driving: a capture-to-avatar device")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(FTD_WERROR "Treat warnings in the project's own code as errors" ON)
+option(FTD_BUILD_TESTS "Build the unit and integration tests" ON)
+option(FTD_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(FTD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+include(GNUInstallDirs)
+
+# Warnings apply to the project's own targets only (third-party headers are SYSTEM).
+add_library(ftd_warnings INTERFACE)
+target_compile_options(ftd_warnings INTERFACE -Wall -Wextra -Wpedantic
+                       $<$<BOOL:${FTD_WERROR}>:-Werror>)
+if(FTD_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+
+# Where the data step (scripts/fetch-data.sh) unpacks the real clips; tests that need them are
+# configured only when the files are there, and the README's commands always fetch them first.
+set(FTD_DATA_DIR "${CMAKE_SOURCE_DIR}/.cache/data" CACHE PATH "Folder holding franck.mp4 etc.")
+set(FTD_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Optional evaluation clips (d3, d18, ...)")
+set(FTD_DLIB_LANDMARKS "/usr/share/dlib/shape_predictor_68_face_landmarks.dat" CACHE FILEPATH
+    "dlib's 68-point shape predictor")
+
+add_subdirectory(core)
+add_subdirectory(drivers)
+add_subdirectory(firmware)
+add_subdirectory(tools)
+
+if(FTD_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(FTD_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

@@ -1,0 +1,5 @@
+find_package(benchmark REQUIRED)
+
+add_executable(ftd_bench_mpeg4 bench_mpeg4.cpp)
+target_link_libraries(ftd_bench_mpeg4 PRIVATE ftd_core benchmark::benchmark_main ftd_warnings)
+target_include_directories(ftd_bench_mpeg4 PRIVATE ${PROJECT_SOURCE_DIR})

@@ -1,0 +1,13 @@
+# ftd_core: the algorithms, a pure library (no device I/O, no threads, no global state).
+add_library(ftd_core
+  common/result.cpp
+  mpeg4/feature_points.cpp
+  mpeg4/fap_table.cpp
+  mpeg4/fapu.cpp
+  mpeg4/head_pose.cpp
+  mpeg4/faps.cpp
+  mpeg4/ibug68.cpp
+  mpeg4/fap_file.cpp
+)
+target_include_directories(ftd_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ftd_core PRIVATE ftd_warnings)

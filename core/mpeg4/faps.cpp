@@ -1,0 +1,34 @@
+#include "core/mpeg4/faps.hpp"
+
+#include "core/mpeg4/head_pose.hpp"
+
+namespace ftd::mpeg4 {
+
+FapVector extractFaps(const FeaturePoints &posed, const FeaturePoints &neutral,
+                      const Fapus &fapus) {
+    FapVector f{};
+    for (std::size_t i = 0; i < kProductFapCount; ++i) {
+        const ProductFapGeometry &g = kProductFapGeometry[i];
+        const Point d = posed[g.fpIndex] - neutral[g.fpIndex];
+        f[i] = (d.x * g.axis.x + d.y * g.axis.y) / fapus.of(g.unit);
+    }
+    return f;
+}
+
+Result<FapVector> extractFapsFromFrame(const FeaturePoints &frame, const FeaturePoints &neutral,
+                                       const Fapus &fapus) {
+    auto posed = removePose(frame, neutral);
+    if (!posed) return posed.error();
+    return extractFaps(posed->points, neutral, fapus);
+}
+
+FeaturePoints applyFaps(const FeaturePoints &neutral, const Fapus &fapus, const FapVector &faps) {
+    FeaturePoints out = neutral;
+    for (std::size_t i = 0; i < kProductFapCount; ++i) {
+        const ProductFapGeometry &g = kProductFapGeometry[i];
+        out[g.fpIndex] += (faps[i] * fapus.of(g.unit)) * g.axis;
+    }
+    return out;
+}
+
+}  // namespace ftd::mpeg4

@@ -1,0 +1,29 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Unit tests: fast, no real data; these also run under the ASan+UBSan preset in CI.
+add_executable(ftd_unit_tests
+  mpeg4/test_fapu_faps.cpp
+  mpeg4/test_tables.cpp
+  mpeg4/test_fap_file.cpp
+)
+target_link_libraries(ftd_unit_tests PRIVATE ftd_core ftd_drivers GTest::gtest_main ftd_warnings)
+if(EXISTS "${PROJECT_SOURCE_DIR}/../shared/mpeg4/faps.tsv")
+  target_compile_definitions(ftd_unit_tests PRIVATE
+    FTD_FAPS_TSV="${PROJECT_SOURCE_DIR}/../shared/mpeg4/faps.tsv")
+endif()
+gtest_discover_tests(ftd_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# The command-line tools on small files of our own.
+add_test(NAME ftd_fap.check_valid COMMAND ftd-fap --check ${CMAKE_CURRENT_SOURCE_DIR}/data/smile.fap)
+add_test(NAME ftd_fap.summary COMMAND ftd-fap ${CMAKE_CURRENT_SOURCE_DIR}/data/smile.fap)
+set_tests_properties(ftd_fap.summary PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "53 +stretch_l_cornerlip_o +MW +3 +0 +160")
+add_test(NAME ftd_fap.check_invalid COMMAND ftd-fap --check ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_count.fap)
+set_tests_properties(ftd_fap.check_invalid PROPERTIES LABELS unit WILL_FAIL TRUE)
+add_test(NAME ftd_fap.invalid_message COMMAND ftd-fap --check ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_count.fap)
+set_tests_properties(ftd_fap.invalid_message PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "bad_count.fap:6: data line has 2 values")
+add_test(NAME ftd_fap.missing_file COMMAND ftd-fap /nonexistent.fap)
+set_tests_properties(ftd_fap.missing_file PROPERTIES LABELS unit WILL_FAIL TRUE)
+set_tests_properties(ftd_fap.check_valid PROPERTIES LABELS unit)
