@@ -35,6 +35,7 @@ endif()
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
+find_package(dlib 19 REQUIRED)
 find_package(PkgConfig REQUIRED)
 
 # Where the data step (scripts/fetch-data.sh) unpacks the real clips; tests that need them are

@@ -8,6 +8,8 @@ add_library(ftd_core
   mpeg4/faps.cpp
   mpeg4/ibug68.cpp
   mpeg4/fap_file.cpp
+  face/face_landmarker.cpp
 )
 target_include_directories(ftd_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ftd_core PRIVATE ftd_warnings)
+target_link_libraries(ftd_core PUBLIC opencv_core opencv_imgproc Eigen3::Eigen
+                               PRIVATE dlib::dlib ftd_warnings)

@@ -27,3 +27,15 @@ set_tests_properties(ftd_fap.invalid_message PROPERTIES LABELS unit
 add_test(NAME ftd_fap.missing_file COMMAND ftd-fap /nonexistent.fap)
 set_tests_properties(ftd_fap.missing_file PROPERTIES LABELS unit WILL_FAIL TRUE)
 set_tests_properties(ftd_fap.check_valid PROPERTIES LABELS unit)
+
+# Tests on the real clips and the real dlib model: they need the data step (scripts/fetch-data.sh),
+# which both README commands run first.
+add_executable(ftd_data_tests
+  face/test_face_landmarker.cpp
+)
+target_link_libraries(ftd_data_tests PRIVATE ftd_core ftd_drivers opencv_videoio opencv_imgcodecs
+                      GTest::gtest_main ftd_warnings)
+target_compile_definitions(ftd_data_tests PRIVATE
+  FTD_DATA_DIR="${FTD_DATA_DIR}" FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}"
+  FTD_SHARED_DATA_DIR="${FTD_SHARED_DATA_DIR}")
+gtest_discover_tests(ftd_data_tests PROPERTIES LABELS data DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,61 @@
+#pragma once
+// FaceLandmarker: dlib's HOG frontal face detector and its 68-point (iBUG) shape predictor, the
+// landmark source of the offline learning, the target enrolment and the live tracker.
+// dlib stays behind this header (pimpl): dlib headers cost a lot to compile and many files
+// include this one.
+//
+// Thread-safety: not thread-safe (the HOG detector keeps scratch state); use one instance per
+// thread. Instances are cheap to move; create() is expensive (it reads a 100 MB model).
+
+#include <istream>
+#include <memory>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "core/common/result.hpp"
+#include "core/mpeg4/ibug68.hpp"
+
+namespace ftd::face {
+
+struct FaceBox {
+    cv::Rect2d rect;     // in the coordinates of the image given to detect()
+    double score = 0.0;  // HOG detection confidence (higher is surer)
+};
+
+struct DetectOptions {
+    // The detector runs on the image resized by this factor (0.05..4), which costs about its
+    // square and finds faces down to 80 px / scale wide (above 1 for small faces). Boxes come
+    // back in full-image coordinates.
+    double scale = 1.0;
+};
+
+class FaceLandmarker {
+public:
+    // Reads dlib's serialised shape_predictor (shape_predictor_68_face_landmarks.dat) from
+    // `predictorModel`. Fails (ParseError) when the stream is not such a model; `what` names the
+    // file in the message.
+    static Result<FaceLandmarker> create(std::istream &predictorModel, const std::string &what);
+
+    FaceLandmarker(FaceLandmarker &&) noexcept;
+    FaceLandmarker &operator=(FaceLandmarker &&) noexcept;
+    ~FaceLandmarker();
+
+    // Faces in an 8-bit grey or BGR image, largest first.
+    std::vector<FaceBox> detect(const cv::Mat &image, const DetectOptions &options = {});
+
+    // The 68 landmarks of the face in `box` (image coordinates). The predictor depends on the box:
+    // give it a stable one (see FINDINGS.md, pitfall 9).
+    mpeg4::IbugLandmarks fit(const cv::Mat &image, const cv::Rect2d &box) const;
+
+    // A box for fit() derived from landmarks of a previous frame, in the shape the HOG detector
+    // would give for that face (used to track without detecting again).
+    static cv::Rect2d boxFromLandmarks(const mpeg4::IbugLandmarks &landmarks);
+
+private:
+    struct Impl;
+    explicit FaceLandmarker(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ftd::face
