@@ -36,6 +36,11 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 find_package(dlib 19 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+# libsvm 3.24 from Debian: header in /usr/include/libsvm.
+find_path(LIBSVM_INCLUDE_DIR svm.h PATH_SUFFIXES libsvm REQUIRED)
+find_library(LIBSVM_LIBRARY svm REQUIRED)
 find_package(PkgConfig REQUIRED)
 
 # Where the data step (scripts/fetch-data.sh) unpacks the real clips; tests that need them are

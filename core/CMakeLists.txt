@@ -9,7 +9,16 @@ add_library(ftd_core
   mpeg4/ibug68.cpp
   mpeg4/fap_file.cpp
   face/face_landmarker.cpp
+  geometry/piecewise_affine.cpp
+  ftd/face_geometry.cpp
+  ftd/eri.cpp
+  ftd/pca.cpp
+  ftd/binary_io.cpp
+  ftd/regressor.cpp
+  ftd/model.cpp
+  ftd/trainer.cpp
 )
 target_include_directories(ftd_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ftd_core PUBLIC opencv_core opencv_imgproc Eigen3::Eigen
-                               PRIVATE dlib::dlib ftd_warnings)
+                               PRIVATE dlib::dlib ${LIBSVM_LIBRARY} ZLIB::ZLIB ftd_warnings)
+target_include_directories(ftd_core SYSTEM PRIVATE ${LIBSVM_INCLUDE_DIR})

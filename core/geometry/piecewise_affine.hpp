@@ -1,0 +1,76 @@
+#pragma once
+// Triangulation-based piecewise-affine warping: the one warp the method uses, both to bring
+// training frames into the neutral geometry and to move a target face to its new FPs.
+//
+// A warp is defined by its destination: control points, a fixed triangulation over them, and
+// the output size. Each output pixel inside a triangle is mapped to the source image by the same
+// barycentric weights on the source control points, so that a triangle's vertices land exactly
+// on theirs. The barycentric table depends only on the destination, so a warp into a fixed
+// geometry (the model crop) is built once and then costs one remap per frame.
+//
+// Thread-safety: a built PiecewiseAffineWarp is immutable; apply() may run concurrently.
+
+#include <array>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "core/common/point.hpp"
+#include "core/common/result.hpp"
+
+namespace ftd::geometry {
+
+using Triangle = std::array<int, 3>;
+
+// Delaunay triangles over `points` (indices into it), counter-clockwise in image coordinates.
+// Requires at least three points not all on a line; Degenerate otherwise.
+Result<std::vector<Triangle>> delaunay(const std::vector<Point> &points);
+
+// Twice the signed area (positive when counter-clockwise in the y-down image frame, i.e.
+// clockwise on screen; only the sign's agreement between two shapes matters).
+double signedArea2(const Point &a, const Point &b, const Point &c);
+
+// The triangles whose orientation in `moved` differs from `reference`, or whose area collapses
+// below `minAreaFraction` of the reference area: folds that a warp would smear.
+std::vector<int> flippedTriangles(const std::vector<Triangle> &triangles,
+                                  const std::vector<Point> &reference,
+                                  const std::vector<Point> &moved, double minAreaFraction = 0.02);
+
+class PiecewiseAffineWarp {
+public:
+    // Requires valid triangle indices into dstPoints; pixels of `size` outside every triangle
+    // are left out (mask 0). Triangles are rasterised in order: a pixel covered twice (folded
+    // triangles) takes the later one.
+    PiecewiseAffineWarp(std::vector<Point> dstPoints, std::vector<Triangle> triangles,
+                        cv::Size size);
+
+    // The source image resampled into the destination geometry: `srcPoints` are the control
+    // points' positions in `src` (same count and order as dstPoints). Bilinear; source pixels
+    // beyond the image repeat its edge, so anchors may lie outside it. Pixels outside every
+    // triangle get `outside`.
+    cv::Mat apply(const cv::Mat &src, const std::vector<Point> &srcPoints,
+                  const cv::Scalar &outside = cv::Scalar::all(0)) const;
+
+    // The sampling maps of apply() (CV_32FC1 x and y), for callers that remap several images.
+    void maps(const std::vector<Point> &srcPoints, cv::Mat &mapX, cv::Mat &mapY) const;
+
+    const cv::Mat &coverage() const { return coverage_; }  // CV_8UC1, 255 inside a triangle
+    cv::Size size() const { return size_; }
+    const std::vector<Point> &dstPoints() const { return dst_; }
+    const std::vector<Triangle> &triangles() const { return tris_; }
+
+private:
+    std::vector<Point> dst_;
+    std::vector<Triangle> tris_;
+    cv::Size size_;
+    // Per covered pixel: its offset, its triangle and its barycentric weights.
+    struct Sample {
+        int offset;
+        int triangle;
+        float w0, w1, w2;
+    };
+    std::vector<Sample> samples_;
+    cv::Mat coverage_;
+};
+
+}  // namespace ftd::geometry

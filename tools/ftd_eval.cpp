@@ -1,0 +1,308 @@
+// ftd-eval: trains on part of a performer clip, predicts the held-out frames, and reports how
+// good the FTD model is (the paper's Fig. 5, self-reenactment quality, a contact sheet).
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <map>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/ftd/trainer.hpp"
+#include "drivers/files/file_io.hpp"
+#include "tools/common/cli.hpp"
+#include "tools/common/performer_clip.hpp"
+#include "tools/common/plot.hpp"
+#include "tools/common/train_options.hpp"
+
+using namespace ftd;
+using nlohmann::json;
+using texture::RegressorKind;
+
+namespace {
+
+const std::vector<RegressorKind> kVariants = {RegressorKind::EpsLinear, RegressorKind::EpsRbf,
+                                              RegressorKind::NuLinear, RegressorKind::NuRbf,
+                                              RegressorKind::Ridge};
+
+struct Split {
+    std::vector<int> train, test;
+};
+
+std::vector<Split> makeSplits(const std::string &protocol, int n, int neutralRow) {
+    std::vector<Split> out;
+    if (protocol == "block") {
+        for (int f = 0; f < 5; ++f) {
+            Split s;
+            const int b = f * n / 5, e = (f + 1) * n / 5;
+            for (int i = 0; i < n; ++i) ((i >= b && i < e && i != neutralRow) ? s.test : s.train).push_back(i);
+            out.push_back(s);
+        }
+    } else {
+        const int every = std::stoi(protocol.substr(6));
+        Split s;
+        for (int i = 0; i < n; ++i) ((i % every == every / 2 && i != neutralRow) ? s.test : s.train).push_back(i);
+        out.push_back(s);
+    }
+    return out;
+}
+
+struct Quality {
+    double psnr = 0, ssim = 0, psnrBrow = 0, ssimBrow = 0, psnrCheek = 0, ssimCheek = 0;
+    int n = 0;
+    void add(const cv::Mat &truth, const cv::Mat &img, const cv::Mat &mask, const cv::Mat &brow,
+             const cv::Mat &cheek) {
+        psnr += texture::maskedPsnr(truth, img, mask);
+        ssim += texture::maskedSsim(truth, img, mask);
+        psnrBrow += texture::maskedPsnr(truth, img, brow);
+        ssimBrow += texture::maskedSsim(truth, img, brow);
+        psnrCheek += texture::maskedPsnr(truth, img, cheek);
+        ssimCheek += texture::maskedSsim(truth, img, cheek);
+        ++n;
+    }
+    json toJson() const {
+        const double k = n ? 1.0 / n : 0;
+        return {{"psnr", psnr * k}, {"ssim", ssim * k},
+                {"brow_forehead", {{"psnr", psnrBrow * k}, {"ssim", ssimBrow * k}}},
+                {"cheek_nasolabial", {{"psnr", psnrCheek * k}, {"ssim", ssimCheek * k}}}};
+    }
+};
+
+int fail(const std::string &msg, int code = 1) {
+    std::cerr << "ftd-eval: " << msg << "\n";
+    return code;
+}
+
+}  // namespace
+
+int main(int argc, char **argv) {
+    cli::Parser args("ftd-eval", "--clip PATH --report DIR [--holdout block|every:N] [options]",
+                     "Evaluates the FTD method on one performer clip: trains on a training split, "
+                     "predicts the\nheld-out frames and writes DIR/report.json, DIR/fig5.png "
+                     "(MSE and SCC per eigenERI\ncomponent for eps/nu-SVR, linear/RBF, and ridge) "
+                     "and DIR/contact.png (held-out frames:\nreal | geometry-only | FTD | oracle). "
+                     "'block' holds out five contiguous fifths of the clip\nin turn (neighbouring "
+                     "frames are near copies, so judge by it); 'every:N' holds out every\nN-th "
+                     "frame.\n\nexit status: 0 report written, 1 evaluation failed, 2 bad command line.");
+    args.option("clip", "PATH", "the performer clip");
+    args.option("report", "DIR", "folder for report.json, fig5.png and contact.png");
+    args.option("holdout", "PROTOCOL", "block or every:N", "block");
+    args.option("sheet-rows", "N", "held-out frames on the contact sheet", "8");
+    tools::declareLearningOptions(args);
+    int code = 0;
+    if (!args.parse(argc, argv, code)) return code;
+    if (!args.has("clip") || !args.has("report")) return fail("--clip and --report are required (see --help)", 2);
+    const std::string protocol = args.get("holdout");
+    if (protocol != "block" && !(protocol.rfind("every:", 0) == 0 && protocol.size() > 6 &&
+                                 protocol.find_first_not_of("0123456789", 6) == std::string::npos &&
+                                 std::stoi(protocol.substr(6)) >= 2 && std::stoi(protocol.substr(6)) <= 100)) {
+        return fail("--holdout: expected 'block' or 'every:N' with N in 2..100, got '" + protocol + "'", 2);
+    }
+    tools::ClipOptions clipOpts;
+    texture::TrainerOptions opts;
+    int sheetRows = 8;
+    try {
+        clipOpts = tools::clipOptions(args);
+        opts = tools::trainerOptions(args);
+        sheetRows = static_cast<int>(args.getInt("sheet-rows", 1, 40));
+    } catch (const std::exception &e) {
+        return fail(e.what(), 2);
+    }
+    const std::string dir = args.get("report");
+    if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST) return fail(dir + ": cannot create the report folder");
+    const auto start = std::chrono::steady_clock::now();
+
+    std::optional<face::FaceLandmarker> lm;
+    if (clipOpts.annotations.empty()) {
+        auto l = tools::openLandmarker(args.get("landmarks"));
+        if (!l) return fail(l.error().message);
+        lm.emplace(std::move(*l));
+    }
+    auto clip = tools::loadPerformerClip(args.get("clip"), clipOpts, lm ? &*lm : nullptr);
+    if (!clip) return fail(clip.error().message);
+    for (const auto &w : clip->warnings) std::cerr << "ftd-eval: warning: " << w << "\n";
+    auto set = texture::alignFrames(clip->neutral, clip->frames, opts);
+    if (!set) return fail(set.error().message);
+    const int n = static_cast<int>(set->crops.size());
+    int neutralRow = 0;
+    for (int i = 0; i < n; ++i) {
+        if (set->frameIndex[static_cast<std::size_t>(i)] == clip->neutral.index) neutralRow = i;
+    }
+
+    // The component count: the variance target on the whole clip, then fixed for every fold so
+    // that per-component scores line up.
+    texture::FtdModel geo = set->geometry;
+    geo.finalise();
+    const texture::EriLayout &layout = geo.eriLayout();
+    const Eigen::MatrixXf all = texture::eriMatrix(*set, layout, {});
+    auto pcaAll = texture::fitPca(all, opts.pca);
+    if (!pcaAll) return fail(pcaAll.error().message);
+    const int k = pcaAll->components();
+    std::cerr << "ftd-eval: " << n << " frames, " << k << " components keep "
+              << 100 * pcaAll->keptShare() << "% of the ratio-image variance\n";
+    texture::TrainerOptions foldOpts = opts;
+    foldOpts.pca.fixedComponents = k;
+
+    const cv::Mat maskBin = geo.mask > 0.5;
+    cv::Mat maskF = geo.mask;
+    cv::Mat brow = texture::browRegion(geo.neutralControl, opts.layout.size) & maskBin;
+    cv::Mat cheek = texture::cheekRegion(geo.neutralControl, opts.layout.size) & maskBin;
+    cv::Mat browF, cheekF;
+    brow.convertTo(browF, CV_32F, 1 / 255.0);
+    cheek.convertTo(cheekF, CV_32F, 1 / 255.0);
+
+    const auto splits = makeSplits(protocol, n, neutralRow);
+    std::map<RegressorKind, std::vector<std::vector<double>>> mse, scc;  // per fold, per component
+    Quality qGeo, qFtd, qOracle;
+    std::vector<int> testRows;
+    std::map<int, cv::Mat> ftdImage, oracleImage;
+    cli::Progress bar("folds x variants", static_cast<long>(splits.size() * kVariants.size()));
+    long step = 0;
+    for (const Split &s : splits) {
+        const Eigen::MatrixXf xt = texture::eriMatrix(*set, layout, s.train);
+        auto pca = texture::fitPca(xt, foldOpts.pca);
+        if (!pca) return fail(pca.error().message);
+        const int kk = pca->components();
+        const Eigen::MatrixXf xtc = xt.rowwise() - pca->mean.transpose();
+        const Eigen::MatrixXd yt = (xtc * pca->basis).cast<double>();
+        const Eigen::MatrixXf xs = texture::eriMatrix(*set, layout, s.test);
+        const Eigen::MatrixXd ys = ((xs.rowwise() - pca->mean.transpose()) * pca->basis).cast<double>();
+        Eigen::MatrixXd ft(static_cast<Eigen::Index>(s.train.size()), set->faps.cols()),
+            fs(static_cast<Eigen::Index>(s.test.size()), set->faps.cols());
+        for (std::size_t i = 0; i < s.train.size(); ++i) ft.row(static_cast<Eigen::Index>(i)) = set->faps.row(s.train[i]);
+        for (std::size_t i = 0; i < s.test.size(); ++i) fs.row(static_cast<Eigen::Index>(i)) = set->faps.row(s.test[i]);
+        // Scores in units of each component's training spread.
+        Eigen::VectorXd sd(kk);
+        for (int j = 0; j < kk; ++j) sd[j] = std::sqrt(std::max(1e-20, pca->eigenvalues[j]));
+        for (RegressorKind kind : kVariants) {
+            texture::RegressorOptions ro = opts.regressor;
+            ro.kind = kind;
+            auto reg = texture::FapRegressor::train(ft, yt, ro);
+            if (!reg) return fail(std::string(texture::toString(kind)) + ": " + reg.error().message);
+            const Eigen::MatrixXd pred = reg->predict(fs);
+            const auto sc = texture::scoreColumns(ys.array().rowwise() / sd.transpose().array(),
+                                                  pred.array().rowwise() / sd.transpose().array());
+            mse[kind].push_back(sc.mse);
+            scc[kind].push_back(sc.scc);
+            if (kind == opts.regressor.kind) {
+                std::vector<float> v(static_cast<std::size_t>(layout.dims()));
+                for (std::size_t i = 0; i < s.test.size(); ++i) {
+                    const int row = s.test[i];
+                    const cv::Mat &truth = set->crops[static_cast<std::size_t>(row)];
+                    const cv::Mat &f0 = set->neutralCrops[static_cast<std::size_t>(set->clipOf[static_cast<std::size_t>(row)])];
+                    std::vector<float> c(static_cast<std::size_t>(kk));
+                    for (int j = 0; j < kk; ++j) c[static_cast<std::size_t>(j)] = static_cast<float>(pred(static_cast<Eigen::Index>(i), j));
+                    pca->reconstruct(c.data(), v.data());
+                    const cv::Mat ftd = texture::applyRatio(f0, layout.toCropImage(v.data(), maskF));
+                    for (int j = 0; j < kk; ++j) c[static_cast<std::size_t>(j)] = static_cast<float>(ys(static_cast<Eigen::Index>(i), j));
+                    pca->reconstruct(c.data(), v.data());
+                    const cv::Mat oracle = texture::applyRatio(f0, layout.toCropImage(v.data(), maskF));
+                    qGeo.add(truth, f0, maskF, browF, cheekF);
+                    qFtd.add(truth, ftd, maskF, browF, cheekF);
+                    qOracle.add(truth, oracle, maskF, browF, cheekF);
+                    testRows.push_back(row);
+                    ftdImage[row] = ftd;
+                    oracleImage[row] = oracle;
+                }
+            }
+            bar.update(++step);
+        }
+    }
+    bar.finish();
+
+    // Averages over folds, per component.
+    json variants;
+    std::vector<tools::Series> mseSeries, sccSeries;
+    const auto colours = tools::palette();
+    std::size_t ci = 0;
+    std::printf("%-11s %8s %8s %10s\n", "variant", "MSE", "SCC", "SCC 1-5");
+    for (RegressorKind kind : kVariants) {
+        std::vector<double> m(static_cast<std::size_t>(k), 0), c(static_cast<std::size_t>(k), 0);
+        for (std::size_t f = 0; f < mse[kind].size(); ++f) {
+            for (int j = 0; j < k; ++j) {
+                m[static_cast<std::size_t>(j)] += mse[kind][f][static_cast<std::size_t>(j)] / double(mse[kind].size());
+                c[static_cast<std::size_t>(j)] += scc[kind][f][static_cast<std::size_t>(j)] / double(scc[kind].size());
+            }
+        }
+        double am = 0, ac = 0, ac5 = 0;
+        for (int j = 0; j < k; ++j) am += m[static_cast<std::size_t>(j)] / k, ac += c[static_cast<std::size_t>(j)] / k;
+        const int k5 = std::min(5, k);
+        for (int j = 0; j < k5; ++j) ac5 += c[static_cast<std::size_t>(j)] / k5;
+        variants[texture::toString(kind)] = {{"mse", am}, {"scc", ac}, {"scc_first5", ac5},
+                                             {"mse_per_component", m}, {"scc_per_component", c}};
+        std::printf("%-11s %8.3f %8.3f %10.3f\n", texture::toString(kind), am, ac, ac5);
+        mseSeries.push_back({std::string(texture::toString(kind)) + " (" + std::to_string(am).substr(0, 5) + ")", m, colours[ci]});
+        sccSeries.push_back({std::string(texture::toString(kind)) + " (" + std::to_string(ac).substr(0, 5) + ")", c, colours[ci]});
+        ++ci;
+    }
+    const std::string title = " - " + clip->path.substr(clip->path.find_last_of('/') + 1) + ", " + protocol + " hold-out";
+    const cv::Mat fig = tools::stackVertical(
+        {tools::lineChart("MSE per eigenERI component" + title, "component", "MSE / variance", mseSeries, {900, 360}),
+         tools::lineChart("Squared correlation (SCC) per component" + title, "component", "SCC", sccSeries, {900, 360})});
+    cv::imwrite(dir + "/fig5.png", fig);
+
+    // Contact sheet: the most expressive held-out frames, spread over the clip.
+    std::vector<std::pair<double, int>> expressive;
+    for (int row : testRows) {
+        expressive.push_back({cv::norm(set->crops[static_cast<std::size_t>(row)], geo.neutralCrop, cv::NORM_L2, maskBin), row});
+    }
+    std::sort(expressive.rbegin(), expressive.rend());
+    std::vector<int> chosen;
+    const int gap = std::max(3, n / (3 * sheetRows));
+    for (const auto &[score, row] : expressive) {
+        if (static_cast<int>(chosen.size()) >= sheetRows) break;
+        if (std::all_of(chosen.begin(), chosen.end(), [&](int c) { return std::abs(c - row) >= gap; })) chosen.push_back(row);
+    }
+    std::sort(chosen.begin(), chosen.end());
+    std::vector<std::vector<cv::Mat>> sheet;
+    std::vector<std::string> labels;
+    for (int row : chosen) {
+        const auto r = static_cast<std::size_t>(row);
+        const geometry::PiecewiseAffineWarp toShape(set->cropShapes[r], geo.triangles, opts.layout.size);
+        auto show = [&](const cv::Mat &img) { return toShape.apply(img, geo.neutralControl, cv::Scalar::all(255)); };
+        const cv::Mat &f0 = set->neutralCrops[static_cast<std::size_t>(set->clipOf[r])];
+        sheet.push_back({show(set->crops[r]), show(f0), show(ftdImage[row]), show(oracleImage[row])});
+        labels.push_back("frame " + std::to_string(set->frameIndex[r]));
+    }
+    cv::imwrite(dir + "/contact.png", tools::contactSheet(sheet, {"real", "geometry-only", "FTD", "oracle"}, labels,
+                                                          cv::Size(opts.layout.size.width, opts.layout.size.height)));
+
+    json report;
+    report["clip"] = clip->path;
+    report["protocol"] = protocol;
+    report["frames"] = n;
+    report["neutral_frame"] = clip->neutral.index;
+    report["components"] = k;
+    report["variance"] = pcaAll->keptShare();
+    report["ratio"] = opts.eri.colour ? "colour" : "luma";
+    report["eri_scale"] = opts.eri.scale;
+    report["variants"] = variants;
+    for (const auto &[name, v] : variants.items()) report[name] = v;  // top-level too, by name
+    report["reenactment"] = {{"regressor", texture::toString(opts.regressor.kind)},
+                             {"test_frames", qFtd.n},
+                             {"geometry_only", qGeo.toJson()},
+                             {"ftd", qFtd.toJson()},
+                             {"oracle", qOracle.toJson()}};
+    report["frames_with_folded_triangles"] = set->framesWithFlips;
+    report["warnings"] = clip->warnings;
+    report["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (auto w = drivers::writeFileAtomic(dir + "/report.json", report.dump(2) + "\n"); !w) return fail(w.error().describe());
+    const auto &re = report["reenactment"];
+    std::printf("\n%d frames, %d components (%.1f%% variance), %s hold-out, %d test frames\n", n, k,
+                100 * pcaAll->keptShare(), protocol.c_str(), qFtd.n);
+    std::printf("face PSNR  geometry %.2f  FTD %.2f  oracle %.2f dB\n", re["geometry_only"]["psnr"].get<double>(),
+                re["ftd"]["psnr"].get<double>(), re["oracle"]["psnr"].get<double>());
+    std::printf("face SSIM  geometry %.4f FTD %.4f oracle %.4f\n", re["geometry_only"]["ssim"].get<double>(),
+                re["ftd"]["ssim"].get<double>(), re["oracle"]["ssim"].get<double>());
+    std::printf("brow PSNR  geometry %.2f  FTD %.2f  oracle %.2f dB\n", re["geometry_only"]["brow_forehead"]["psnr"].get<double>(),
+                re["ftd"]["brow_forehead"]["psnr"].get<double>(), re["oracle"]["brow_forehead"]["psnr"].get<double>());
+    std::printf("cheek PSNR geometry %.2f  FTD %.2f  oracle %.2f dB\n", re["geometry_only"]["cheek_nasolabial"]["psnr"].get<double>(),
+                re["ftd"]["cheek_nasolabial"]["psnr"].get<double>(), re["oracle"]["cheek_nasolabial"]["psnr"].get<double>());
+    std::printf("report in %s (%.0f s)\n", dir.c_str(), report["seconds"].get<double>());
+    return 0;
+}
