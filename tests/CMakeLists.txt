@@ -39,3 +39,13 @@ target_compile_definitions(ftd_data_tests PRIVATE
   FTD_DATA_DIR="${FTD_DATA_DIR}" FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}"
   FTD_SHARED_DATA_DIR="${FTD_SHARED_DATA_DIR}")
 gtest_discover_tests(ftd_data_tests PROPERTIES LABELS data DISCOVERY_TIMEOUT 60)
+
+# A real model trained from franck.mp4 by the real ftd-train, shared by the tests that need one
+# (CTest fixture: runs first, once).
+set(FTD_TEST_MODEL "${CMAKE_BINARY_DIR}/test-models/franck.ftd")
+add_test(NAME model.train_franck
+         COMMAND ftd-train --clip ${FTD_DATA_DIR}/franck.mp4 --out ${FTD_TEST_MODEL}
+                 --max-frames 300 --search-seconds 5)
+set_tests_properties(model.train_franck PROPERTIES FIXTURES_SETUP franck_model LABELS data
+                     ENVIRONMENT "FTD_UNUSED=0")
+file(MAKE_DIRECTORY "${CMAKE_BINARY_DIR}/test-models")
