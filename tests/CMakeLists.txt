@@ -46,6 +46,5 @@ set(FTD_TEST_MODEL "${CMAKE_BINARY_DIR}/test-models/franck.ftd")
 add_test(NAME model.train_franck
          COMMAND ftd-train --clip ${FTD_DATA_DIR}/franck.mp4 --out ${FTD_TEST_MODEL}
                  --max-frames 300 --search-seconds 5)
-set_tests_properties(model.train_franck PROPERTIES FIXTURES_SETUP franck_model LABELS data
-                     ENVIRONMENT "FTD_UNUSED=0")
+set_tests_properties(model.train_franck PROPERTIES FIXTURES_SETUP franck_model LABELS data)
 file(MAKE_DIRECTORY "${CMAKE_BINARY_DIR}/test-models")
