@@ -6,8 +6,13 @@ add_executable(ftd_unit_tests
   mpeg4/test_fapu_faps.cpp
   mpeg4/test_tables.cpp
   mpeg4/test_fap_file.cpp
+  geometry/test_piecewise_affine.cpp
+  texture/test_learning.cpp
+  texture/test_model_file.cpp
 )
-target_link_libraries(ftd_unit_tests PRIVATE ftd_core ftd_drivers GTest::gtest_main ftd_warnings)
+target_link_libraries(ftd_unit_tests PRIVATE ftd_core ftd_drivers ${LIBSVM_LIBRARY} ZLIB::ZLIB
+                      GTest::gtest_main ftd_warnings)
+target_include_directories(ftd_unit_tests SYSTEM PRIVATE ${LIBSVM_INCLUDE_DIR})
 if(EXISTS "${PROJECT_SOURCE_DIR}/../shared/mpeg4/faps.tsv")
   target_compile_definitions(ftd_unit_tests PRIVATE
     FTD_FAPS_TSV="${PROJECT_SOURCE_DIR}/../shared/mpeg4/faps.tsv")
@@ -48,3 +53,12 @@ add_test(NAME model.train_franck
                  --max-frames 300 --search-seconds 5)
 set_tests_properties(model.train_franck PROPERTIES FIXTURES_SETUP franck_model LABELS data)
 file(MAKE_DIRECTORY "${CMAKE_BINARY_DIR}/test-models")
+
+# Tests that need the trained franck model (the fixture above) and the real clips.
+add_executable(ftd_model_tests texture/test_learning_franck.cpp)
+target_link_libraries(ftd_model_tests PRIVATE ftd_learning_tools GTest::gtest_main ftd_warnings)
+target_compile_definitions(ftd_model_tests PRIVATE
+  FTD_DATA_DIR="${FTD_DATA_DIR}" FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}"
+  FTD_TEST_MODEL="${FTD_TEST_MODEL}")
+gtest_discover_tests(ftd_model_tests PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
+                     DISCOVERY_TIMEOUT 60)

@@ -93,6 +93,7 @@ int main(int argc, char **argv) {
     args.option("report", "DIR", "folder for report.json, fig5.png and contact.png");
     args.option("holdout", "PROTOCOL", "block or every:N", "block");
     args.option("sheet-rows", "N", "held-out frames on the contact sheet", "8");
+    args.option("compare-components", "K", "the variants are compared on the first K components (the default --svr is always trained on all, for the reenactment)", "30");
     tools::declareLearningOptions(args);
     int code = 0;
     if (!args.parse(argc, argv, code)) return code;
@@ -105,11 +106,12 @@ int main(int argc, char **argv) {
     }
     tools::ClipOptions clipOpts;
     texture::TrainerOptions opts;
-    int sheetRows = 8;
+    int sheetRows = 8, compareK = 30;
     try {
         clipOpts = tools::clipOptions(args);
         opts = tools::trainerOptions(args);
         sheetRows = static_cast<int>(args.getInt("sheet-rows", 1, 40));
+        compareK = static_cast<int>(args.getInt("compare-components", 1, 10000));
     } catch (const std::exception &e) {
         return fail(e.what(), 2);
     }
@@ -179,14 +181,18 @@ int main(int argc, char **argv) {
         // Scores in units of each component's training spread.
         Eigen::VectorXd sd(kk);
         for (int j = 0; j < kk; ++j) sd[j] = std::sqrt(std::max(1e-20, pca->eigenvalues[j]));
+        const int kc = std::min(kk, compareK);
         for (RegressorKind kind : kVariants) {
             texture::RegressorOptions ro = opts.regressor;
             ro.kind = kind;
-            auto reg = texture::FapRegressor::train(ft, yt, ro);
+            // Only the default variant needs every component (for the images); the others are
+            // scored on the leading ones, which is where the variants differ and the time goes.
+            const int kt = kind == opts.regressor.kind ? kk : kc;
+            auto reg = texture::FapRegressor::train(ft, yt.leftCols(kt), ro);
             if (!reg) return fail(std::string(texture::toString(kind)) + ": " + reg.error().message);
             const Eigen::MatrixXd pred = reg->predict(fs);
-            const auto sc = texture::scoreColumns(ys.array().rowwise() / sd.transpose().array(),
-                                                  pred.array().rowwise() / sd.transpose().array());
+            const auto sc = texture::scoreColumns(ys.leftCols(kc).array().rowwise() / sd.head(kc).transpose().array(),
+                                                  pred.leftCols(kc).array().rowwise() / sd.head(kc).transpose().array());
             mse[kind].push_back(sc.mse);
             scc[kind].push_back(sc.scc);
             if (kind == opts.regressor.kind) {
@@ -222,16 +228,17 @@ int main(int argc, char **argv) {
     std::size_t ci = 0;
     std::printf("%-11s %8s %8s %10s\n", "variant", "MSE", "SCC", "SCC 1-5");
     for (RegressorKind kind : kVariants) {
-        std::vector<double> m(static_cast<std::size_t>(k), 0), c(static_cast<std::size_t>(k), 0);
+        const int kc = std::min(k, compareK);
+        std::vector<double> m(static_cast<std::size_t>(kc), 0), c(static_cast<std::size_t>(kc), 0);
         for (std::size_t f = 0; f < mse[kind].size(); ++f) {
-            for (int j = 0; j < k; ++j) {
+            for (int j = 0; j < kc; ++j) {
                 m[static_cast<std::size_t>(j)] += mse[kind][f][static_cast<std::size_t>(j)] / double(mse[kind].size());
                 c[static_cast<std::size_t>(j)] += scc[kind][f][static_cast<std::size_t>(j)] / double(scc[kind].size());
             }
         }
         double am = 0, ac = 0, ac5 = 0;
-        for (int j = 0; j < k; ++j) am += m[static_cast<std::size_t>(j)] / k, ac += c[static_cast<std::size_t>(j)] / k;
-        const int k5 = std::min(5, k);
+        for (int j = 0; j < kc; ++j) am += m[static_cast<std::size_t>(j)] / kc, ac += c[static_cast<std::size_t>(j)] / kc;
+        const int k5 = std::min(5, kc);
         for (int j = 0; j < k5; ++j) ac5 += c[static_cast<std::size_t>(j)] / k5;
         variants[texture::toString(kind)] = {{"mse", am}, {"scc", ac}, {"scc_first5", ac5},
                                              {"mse_per_component", m}, {"scc_per_component", c}};
@@ -278,6 +285,7 @@ int main(int argc, char **argv) {
     report["frames"] = n;
     report["neutral_frame"] = clip->neutral.index;
     report["components"] = k;
+    report["compared_components"] = std::min(k, compareK);
     report["variance"] = pcaAll->keptShare();
     report["ratio"] = opts.eri.colour ? "colour" : "luma";
     report["eri_scale"] = opts.eri.scale;

@@ -108,13 +108,14 @@ svm_parameter svmParameter(RegressorKind kind, double c, double gamma, double nu
 
 struct Standardiser {
     Eigen::VectorXd mean, scale;
-    static Standardiser fit(const Eigen::MatrixXd &m) {
+    static Standardiser fit(const Eigen::MatrixXd &m, bool common = false) {
         Standardiser s;
         s.mean = m.colwise().mean().transpose();
         s.scale = ((m.rowwise() - s.mean.transpose()).array().square().colwise().sum() /
                    std::max<double>(1.0, double(m.rows() - 1)))
                       .sqrt()
                       .transpose();
+        if (common) s.scale.setConstant(std::sqrt(s.scale.array().square().mean()));
         for (Eigen::Index i = 0; i < s.scale.size(); ++i) {
             if (!(s.scale[i] > 1e-9)) s.scale[i] = 1.0;  // a constant column stays as is
         }
@@ -129,7 +130,7 @@ struct Standardiser {
 
 Result<FapRegressor> FapRegressor::trainWith(const Eigen::MatrixXd &x, const Eigen::MatrixXd &y,
                                              RegressorKind kind, double c, double gamma,
-                                             double nuOrEps, double lambda) {
+                                             double nuOrEps, double lambda, bool commonInputScale) {
     if (x.rows() != y.rows() || x.rows() < 2 || x.cols() < 1 || y.cols() < 1) {
         return makeError(ErrorCode::InvalidArgument, "regressor: need N >= 2 matching rows");
     }
@@ -141,7 +142,7 @@ Result<FapRegressor> FapRegressor::trainWith(const Eigen::MatrixXd &x, const Eig
     r.kind_ = kind;
     r.rbf_ = isRbf(kind);
     r.gamma_ = gamma;
-    const Standardiser sx = Standardiser::fit(x), sy = Standardiser::fit(y);
+    const Standardiser sx = Standardiser::fit(x, commonInputScale), sy = Standardiser::fit(y);
     r.inMean_ = sx.mean;
     r.inScale_ = sx.scale;
     r.outMean_ = sy.mean;
@@ -279,7 +280,7 @@ Result<FapRegressor> FapRegressor::train(const Eigen::MatrixXd &x, const Eigen::
             Eigen::MatrixXd xt(ns - (e - b), x.cols()), yt(ns - (e - b), kc);
             xt << xs.topRows(b), xs.bottomRows(ns - e);
             yt << ysub.topRows(b), ysub.bottomRows(ns - e);
-            auto m = trainWith(xt, yt, o.kind, g.c, g.gamma, g.ne, g.lambda);
+            auto m = trainWith(xt, yt, o.kind, g.c, g.gamma, g.ne, g.lambda, o.commonInputScale);
             if (!m) return m.error();
             pred.middleRows(b, e - b) = m->predict(xs.middleRows(b, e - b));
         }
@@ -302,7 +303,7 @@ Result<FapRegressor> FapRegressor::train(const Eigen::MatrixXd &x, const Eigen::
     best.tried = tried;
     best.truncated = truncated;
     if (search) *search = best;
-    return trainWith(x, y, o.kind, best.c, best.gamma, best.nuOrEpsilon, best.lambda);
+    return trainWith(x, y, o.kind, best.c, best.gamma, best.nuOrEpsilon, best.lambda, o.commonInputScale);
 }
 
 void FapRegressor::write(BinaryWriter &w) const {

@@ -34,6 +34,10 @@ struct RegressorOptions {
     int searchComponents = 3;       // the grid is scored on this many leading components
     int searchMaxSamples = 600;     // and on at most this many evenly spaced samples
     double searchSeconds = 30.0;    // the grid stops when this is spent (the best so far wins)
+    // Inputs are centred per FAP and divided by one common spread (true), or each by its own
+    // (false). FAPU already make FAPs comparable; per-FAP scaling would blow a FAP that barely
+    // moves (tracking jitter only) up to the weight of the jaw.
+    bool commonInputScale = true;
 };
 
 struct RegressorSearch {  // what the grid search found
@@ -56,7 +60,8 @@ public:
     // Trains with fixed hyper-parameters (no search): used by the search itself and by tests.
     static Result<FapRegressor> trainWith(const Eigen::MatrixXd &x, const Eigen::MatrixXd &y,
                                           RegressorKind kind, double c, double gamma,
-                                          double nuOrEpsilon, double lambda);
+                                          double nuOrEpsilon, double lambda,
+                                          bool commonInputScale = true);
 
     int inputs() const { return static_cast<int>(inMean_.size()); }
     int outputs() const { return static_cast<int>(outScale_.size()); }

@@ -18,6 +18,7 @@ void declareLearningOptions(cli::Parser &a) {
     a.option("max-components", "K", "never keep more than K eigenERIs", "120");
     a.option("svr", "KIND", "nu-rbf, eps-rbf, nu-linear, eps-linear or ridge", "nu-rbf");
     a.option("search-seconds", "S", "time bound of the hyper-parameter grid search", "30");
+    a.option("input-scale", "common|per-fap", "divide FAPs by one common spread or each by its own", "common");
     a.option("crop", "WxH", "the model crop", "200x240");
     a.option("ratio", "colour|luma", "a ratio per colour channel, or of luminance", "colour");
     a.option("eri-scale", "S", "ratio-image resolution as a share of the crop", "0.5");
@@ -46,6 +47,11 @@ texture::TrainerOptions trainerOptions(const cli::Parser &a) {
     if (!kind) throw std::runtime_error("--svr: " + kind.error().message);
     o.regressor.kind = *kind;
     o.regressor.searchSeconds = a.getDouble("search-seconds", 0, 3600);
+    const std::string scale = a.get("input-scale");
+    if (scale != "common" && scale != "per-fap") {
+        throw std::runtime_error("--input-scale: expected 'common' or 'per-fap', got '" + scale + "'");
+    }
+    o.regressor.commonInputScale = scale == "common";
     const std::string crop = a.get("crop");
     int w = 0, h = 0;
     char x = 0, extra = 0;
