@@ -3,3 +3,8 @@ find_package(benchmark REQUIRED)
 add_executable(ftd_bench_mpeg4 bench_mpeg4.cpp)
 target_link_libraries(ftd_bench_mpeg4 PRIVATE ftd_core benchmark::benchmark_main ftd_warnings)
 target_include_directories(ftd_bench_mpeg4 PRIVATE ${PROJECT_SOURCE_DIR})
+
+add_executable(ftd_bench_learning bench_learning.cpp)
+target_link_libraries(ftd_bench_learning PRIVATE ftd_learning_tools benchmark::benchmark_main ftd_warnings)
+target_compile_definitions(ftd_bench_learning PRIVATE
+  FTD_DATA_DIR="${FTD_DATA_DIR}" FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}")

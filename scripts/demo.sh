@@ -8,6 +8,20 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/scripts/build.sh" dev
 bin="$root/build/dev"
 cd "$root"
+out="$root/out"
+mkdir -p "$out" "$root/.cache/models"
+model="$root/.cache/models/franck.ftd"
+
 echo
-echo "== ftd-fap: summary of a hand-written smile"
-"$bin/tools/ftd-fap" tests/data/smile.fap
+if [ -f "$model" ] && [ "$model" -nt "$bin/tools/ftd-train" ]; then
+    echo "== ftd-train: reusing $model"
+else
+    echo "== ftd-train: learning the FTD model from franck.mp4"
+    "$bin/tools/ftd-train" --clip .cache/data/franck.mp4 --out "$model"
+fi
+
+echo
+echo "== ftd-eval: held-out evaluation on franck.mp4 (block protocol)"
+"$bin/tools/ftd-eval" --clip .cache/data/franck.mp4 --max-frames 600 --report "$out/eval-franck"
+echo
+echo "Look at $out/eval-franck/contact.png (real | geometry-only | FTD | oracle) and fig5.png."

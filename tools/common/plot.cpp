@@ -78,7 +78,7 @@ cv::Mat lineChart(const std::string &title, const std::string &xLabel, const std
 cv::Mat contactSheet(const std::vector<std::vector<cv::Mat>> &rows,
                      const std::vector<std::string> &titles, const std::vector<std::string> &labels,
                      cv::Size cell) {
-    const int head = 24, side = 70;
+    const int head = 24, side = 96;
     std::size_t cols = titles.size();
     for (const auto &r : rows) cols = std::max(cols, r.size());
     cv::Mat m(head + static_cast<int>(rows.size()) * cell.height, side + static_cast<int>(cols) * cell.width, CV_8UC3,
