@@ -9,8 +9,9 @@ add_executable(ftd_unit_tests
   geometry/test_piecewise_affine.cpp
   texture/test_learning.cpp
   texture/test_model_file.cpp
+  tools/test_annotations.cpp
 )
-target_link_libraries(ftd_unit_tests PRIVATE ftd_core ftd_drivers ${LIBSVM_LIBRARY} ZLIB::ZLIB
+target_link_libraries(ftd_unit_tests PRIVATE ftd_core ftd_drivers ftd_learning_tools ${LIBSVM_LIBRARY} ZLIB::ZLIB
                       GTest::gtest_main ftd_warnings)
 target_include_directories(ftd_unit_tests SYSTEM PRIVATE ${LIBSVM_INCLUDE_DIR})
 if(EXISTS "${PROJECT_SOURCE_DIR}/../shared/mpeg4/faps.tsv")
@@ -62,3 +63,9 @@ target_compile_definitions(ftd_model_tests PRIVATE
   FTD_TEST_MODEL="${FTD_TEST_MODEL}")
 gtest_discover_tests(ftd_model_tests PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
                      DISCOVERY_TIMEOUT 60)
+
+# The learning tools end to end, as a user runs them.
+add_test(NAME cli.learning_tools
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_tools.sh $<TARGET_FILE_DIR:ftd-train>
+                 ${FTD_DATA_DIR} ${CMAKE_BINARY_DIR}/test-work/learning_tools)
+set_tests_properties(cli.learning_tools PROPERTIES LABELS data)

@@ -248,9 +248,13 @@ int main(int argc, char **argv) {
         ++ci;
     }
     const std::string title = " - " + clip->path.substr(clip->path.find_last_of('/') + 1) + ", " + protocol + " hold-out";
+    std::vector<double> share(pcaAll->cumulativeShare.begin(),
+                              pcaAll->cumulativeShare.begin() + std::min<std::size_t>(pcaAll->cumulativeShare.size(), 300));
     const cv::Mat fig = tools::stackVertical(
         {tools::lineChart("MSE per eigenERI component" + title, "component", "MSE / variance", mseSeries, {900, 360}),
-         tools::lineChart("Squared correlation (SCC) per component" + title, "component", "SCC", sccSeries, {900, 360})});
+         tools::lineChart("Squared correlation (SCC) per component" + title, "component", "SCC", sccSeries, {900, 360}),
+         tools::lineChart("Cumulative share of ratio-image variance (" + std::to_string(pcaAll->componentsFor(0.97)) +
+                              " components for 97%)", "components", "share", {{"eigenERIs", share, colours[3]}}, {900, 300})});
     cv::imwrite(dir + "/fig5.png", fig);
 
     // Contact sheet: the most expressive held-out frames, spread over the clip.
@@ -287,6 +291,10 @@ int main(int argc, char **argv) {
     report["components"] = k;
     report["compared_components"] = std::min(k, compareK);
     report["variance"] = pcaAll->keptShare();
+    report["components_for_variance"] = json::object();
+    for (double v : {0.8, 0.9, 0.95, 0.97, 0.99}) {
+        report["components_for_variance"][std::to_string(v).substr(0, 4)] = pcaAll->componentsFor(v);
+    }
     report["ratio"] = opts.eri.colour ? "colour" : "luma";
     report["eri_scale"] = opts.eri.scale;
     report["variants"] = variants;

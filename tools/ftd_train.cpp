@@ -104,6 +104,10 @@ int main(int argc, char **argv) {
     }
     meta["frames"] = report.frames;
     meta["components"] = report.components;
+    meta["components_for_variance"] = json::object();
+    for (double v : {0.8, 0.9, 0.95, 0.97, 0.99}) {
+        meta["components_for_variance"][std::to_string(v).substr(0, 4)] = model->pca.componentsFor(v);
+    }
     meta["variance"] = report.variance;
     meta["regressor"] = texture::toString(trainOpts.regressor.kind);
     meta["cv"] = {{"mse", report.search.cvMse}, {"scc", report.search.cvScc},
@@ -124,14 +128,19 @@ int main(int argc, char **argv) {
     meta["model"] = out;
     meta["model_bytes"] = bytes.size();
     meta["seconds"] = seconds;
+    std::string curve;
+    for (double v : {0.8, 0.9, 0.95, 0.97, 0.99}) {
+        curve += (curve.empty() ? "" : ", ") + std::to_string(static_cast<int>(v * 100)) + "% in " +
+                 std::to_string(model->pca.componentsFor(v));
+    }
     if (args.isSet("json")) {
         std::cout << meta.dump(2) << "\n";
     } else {
         std::printf("model       %s (%.1f MB)\nframes      %d from %zu clip(s)\ncomponents  %d "
-                    "(%.1f%% of the ratio-image variance)\nregressor   %s, %d support vectors, "
+                    "(%.1f%% of the ratio-image variance)\nvariance    %s\nregressor   %s, %d support vectors, "
                     "CV (blocks) MSE %.3f SCC %.3f on the first %d components\ntime        %.1f s\n",
                     out.c_str(), bytes.size() / 1e6, report.frames, clips.size(), report.components,
-                    100 * report.variance, texture::toString(trainOpts.regressor.kind),
+                    100 * report.variance, curve.c_str(), texture::toString(trainOpts.regressor.kind),
                     model->regressor.supportVectors(), report.search.cvMse, report.search.cvScc,
                     std::min(3, report.components), seconds);
     }

@@ -10,6 +10,13 @@ double Pca::keptShare() const {
     return k > 0 && k <= static_cast<int>(cumulativeShare.size()) ? cumulativeShare[k - 1] : 0.0;
 }
 
+int Pca::componentsFor(double share) const {
+    for (std::size_t i = 0; i < cumulativeShare.size(); ++i) {
+        if (cumulativeShare[i] >= share) return static_cast<int>(i) + 1;
+    }
+    return static_cast<int>(cumulativeShare.size());
+}
+
 Eigen::VectorXf Pca::project(const float *x) const {
     const Eigen::Map<const Eigen::VectorXf> v(x, mean.size());
     return basis.transpose() * (v - mean);

@@ -28,6 +28,8 @@ struct Pca {
 
     int components() const { return static_cast<int>(basis.cols()); }
     double keptShare() const;
+    // The fewest components that reach `share` of the variance (of all N, not only those kept).
+    int componentsFor(double share) const;
 
     Eigen::VectorXf project(const float *x) const;                  // K coefficients
     void reconstruct(const float *coefficients, float *out) const;  // D values

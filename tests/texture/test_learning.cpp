@@ -106,7 +106,7 @@ TEST(Regressor, PredictionMatchesLibsvm) {
     }
     for (RegressorKind kind : {RegressorKind::NuRbf, RegressorKind::EpsLinear}) {
         const double c = 2, gamma = 0.3, ne = kind == RegressorKind::NuRbf ? 0.5 : 0.1;
-        auto ours = FapRegressor::trainWith(x, y, kind, c, gamma, ne, 0);
+        auto ours = FapRegressor::trainWith(x, y, kind, c, gamma, ne, 0, /*commonInputScale=*/false);
         ASSERT_TRUE(ours.ok());
         // The same problem given to libsvm directly, standardised the same way.
         const Eigen::RowVectorXd mx = x.colwise().mean();

@@ -36,7 +36,8 @@ const Franck &franck() {
 
 }  // namespace
 
-TEST(LearningFranck, FaceEverywhereAndASmilingFirstFrameIsReplaced) {
+// One test for the clip (decoding and 300 dlib fits cost most of it), checked in steps.
+TEST(LearningFranck, HeldOutBlockIsPredictedAndBeatsGeometryOnly) {
     const auto &f = franck();
     EXPECT_EQ(f.clip.noFace, 0);
     EXPECT_EQ(f.set.crops.size(), 300u);
@@ -44,10 +45,7 @@ TEST(LearningFranck, FaceEverywhereAndASmilingFirstFrameIsReplaced) {
     ASSERT_FALSE(f.clip.warnings.empty());
     EXPECT_NE(f.clip.warnings[0].find("smiling"), std::string::npos) << f.clip.warnings[0];
     EXPECT_NE(f.clip.neutral.index, 0);
-}
 
-TEST(LearningFranck, HeldOutBlockIsPredictedAndBeatsGeometryOnly) {
-    const auto &f = franck();
     const int n = static_cast<int>(f.set.crops.size());
     std::vector<int> train, test;
     for (int i = 0; i < n; ++i) (i < n * 4 / 5 ? train : test).push_back(i);  // the last fifth held out

@@ -270,7 +270,10 @@ Result<PerformerClip> loadPerformerClip(const std::string &path, const ClipOptio
     auto problems = [&](const FeaturePoints &f) {
         const auto m = measure(f);
         std::string p;
-        if (m.mouthWidth > 1.06 * medWidth) {
+        // Wider than the clip usually is, and wider than a resting mouth usually is (about 0.8
+        // of the pupil distance): the relative test alone flags a wide-mouthed performer whose
+        // clip is mostly puckers and yawns (d18), the absolute one a wide face at rest.
+        if (m.mouthWidth > 1.06 * medWidth && m.mouthWidth > 0.92) {
             std::ostringstream os;
             os.precision(2);
             os << "mouth width " << m.mouthWidth << " of the eye distance against a clip median of " << medWidth << " (smiling?)";
