@@ -1,10 +1,9 @@
 // ftd-eval: trains on part of a performer clip, predicts the held-out frames, and reports how
 // good the FTD model is (the paper's Fig. 5, self-reenactment quality, a contact sheet).
-#include <sys/stat.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -116,7 +115,9 @@ int main(int argc, char **argv) {
         return fail(e.what(), 2);
     }
     const std::string dir = args.get("report");
-    if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST) return fail(dir + ": cannot create the report folder");
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec || !std::filesystem::is_directory(dir)) return fail(dir + ": cannot create the report folder (" + ec.message() + ")");
     const auto start = std::chrono::steady_clock::now();
 
     std::optional<face::FaceLandmarker> lm;
