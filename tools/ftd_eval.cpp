@@ -248,9 +248,11 @@ int main(int argc, char **argv) {
         sccSeries.push_back({std::string(texture::toString(kind)) + " (" + std::to_string(ac).substr(0, 5) + ")", c, colours[ci]});
         ++ci;
     }
-    const std::string title = " - " + clip->path.substr(clip->path.find_last_of('/') + 1) + ", " + protocol + " hold-out";
+    std::string name = clip->path.substr(clip->path.find_last_of('/') + 1);
+    if (name.size() > 24) name = name.substr(0, 21) + "...";
+    const std::string title = " - " + name + ", " + protocol + " hold-out";
     std::vector<double> share(pcaAll->cumulativeShare.begin(),
-                              pcaAll->cumulativeShare.begin() + std::min<std::size_t>(pcaAll->cumulativeShare.size(), 300));
+                              pcaAll->cumulativeShare.begin() + std::min<std::size_t>(pcaAll->cumulativeShare.size(), static_cast<std::size_t>(std::max(50, 3 * pcaAll->componentsFor(0.97)))));
     const cv::Mat fig = tools::stackVertical(
         {tools::lineChart("MSE per eigenERI component" + title, "component", "MSE / variance", mseSeries, {900, 360}),
          tools::lineChart("Squared correlation (SCC) per component" + title, "component", "SCC", sccSeries, {900, 360}),
