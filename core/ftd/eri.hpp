@@ -5,8 +5,10 @@
 // The ratio is computed at a reduced resolution (EriLayout::scale of the crop): ratio images
 // are smooth by nature (the literature blurs them against alignment noise anyway), and a
 // quarter of the pixels makes the PCA, the model and the per-frame reconstruction 4x cheaper.
-// Colour (a ratio per channel) is the default: FINDINGS.md measured it 1.8-3.3 dB better than a
-// luminance ratio in self-reenactment, and a luminance ratio can always be derived from it.
+// Colour (a ratio per channel) is the default: held-out self-reenactment (ftd-eval, block
+// protocol) measured it better than a luminance ratio by 1.0 dB FTD PSNR on d3 (30.6 vs 29.6)
+// and 0.7 dB on d18 (37.1 vs 36.5), oracle 0.9-1.2 dB; a luminance ratio can always be derived
+// from a colour one at synthesis time, where cross-identity transfer may prefer it.
 //
 // Thread-safety: EriLayout is immutable after construction; its calls may run concurrently.
 
