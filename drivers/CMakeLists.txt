@@ -1,6 +1,20 @@
 # ftd_drivers: everything that touches the outside world (files, cameras, sinks).
 add_library(ftd_drivers
   files/file_io.cpp
+  camera/pixel_format.cpp
+  camera/convert.cpp
+  camera/frame.cpp
+  camera/clock.cpp
+  v4l2/linux_v4l2.cpp
+  v4l2/v4l2_query.cpp
+  v4l2/v4l2_source.cpp
 )
 target_include_directories(ftd_drivers PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ftd_drivers PUBLIC ftd_core PRIVATE ftd_warnings)
+target_link_libraries(ftd_drivers PUBLIC ftd_core ${OpenCV_LIBS} Threads::Threads
+                      PRIVATE ftd_warnings)
+target_include_directories(ftd_drivers SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+
+# The simulated V4L2 camera: a test double that follows the kernel's streaming semantics, for the
+# tests, the benchmarks and demos on machines without a camera. Not part of the device build.
+add_library(ftd_v4l2_sim STATIC v4l2/simulated_v4l2.cpp)
+target_link_libraries(ftd_v4l2_sim PUBLIC ftd_drivers PRIVATE ftd_warnings)

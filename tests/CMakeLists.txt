@@ -27,3 +27,12 @@ set_tests_properties(ftd_fap.invalid_message PROPERTIES LABELS unit
 add_test(NAME ftd_fap.missing_file COMMAND ftd-fap /nonexistent.fap)
 set_tests_properties(ftd_fap.missing_file PROPERTIES LABELS unit WILL_FAIL TRUE)
 set_tests_properties(ftd_fap.check_valid PROPERTIES LABELS unit)
+
+# Camera drivers and sinks: fast tests over the simulated V4L2 device, small generated clips and
+# a fake clock (label unit, also run under ASan+UBSan).
+add_executable(ftd_driver_tests
+  drivers/test_v4l2_source.cpp
+)
+target_link_libraries(ftd_driver_tests PRIVATE ftd_drivers ftd_v4l2_sim GTest::gtest_main
+                      ftd_warnings)
+gtest_discover_tests(ftd_driver_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
