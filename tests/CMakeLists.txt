@@ -32,6 +32,7 @@ set_tests_properties(ftd_fap.check_valid PROPERTIES LABELS unit)
 # a fake clock (label unit, also run under ASan+UBSan).
 add_executable(ftd_driver_tests
   drivers/test_v4l2_source.cpp
+  drivers/test_replay_source.cpp
 )
 target_link_libraries(ftd_driver_tests PRIVATE ftd_drivers ftd_v4l2_sim GTest::gtest_main
                       ftd_warnings)
