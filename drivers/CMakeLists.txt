@@ -9,6 +9,8 @@ add_library(ftd_drivers
   v4l2/v4l2_query.cpp
   v4l2/v4l2_source.cpp
   replay/replay_source.cpp
+  faults/fault_spec.cpp
+  faults/faulty_source.cpp
 )
 target_include_directories(ftd_drivers PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ftd_drivers PUBLIC ftd_core ${OpenCV_LIBS} Threads::Threads

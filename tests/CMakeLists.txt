@@ -33,6 +33,7 @@ set_tests_properties(ftd_fap.check_valid PROPERTIES LABELS unit)
 add_executable(ftd_driver_tests
   drivers/test_v4l2_source.cpp
   drivers/test_replay_source.cpp
+  drivers/test_faults.cpp
 )
 target_link_libraries(ftd_driver_tests PRIVATE ftd_drivers ftd_v4l2_sim GTest::gtest_main
                       ftd_warnings)

@@ -90,8 +90,8 @@ public:
     // Gives the buffer back now; the Frame becomes empty. Mats from bgr()/grey() stay valid.
     void release() noexcept;
 
-    // For decorators that drop frames: adds to the count of frames lost before this one.
-    void addDropped(std::uint64_t n) noexcept { info_.dropped += n; }
+    // For sources and decorators that lose frames: the count of frames lost before this one.
+    void setDropped(std::uint64_t n) noexcept { info_.dropped = n; }
 
 private:
     FrameInfo info_;

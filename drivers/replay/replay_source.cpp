@@ -441,7 +441,7 @@ struct ReplaySource::Impl {
         lastDelivered = target;
         const auto ts = options.realtime ? due(target) : mediaTime(target);
         Frame f = Frame::fromMat(img, static_cast<std::uint64_t>(target), ts);
-        f.addDropped(dropped);
+        f.setDropped(dropped);
         return f;
     }
 };
