@@ -1,20 +1,28 @@
 # ftd_drivers: everything that touches the outside world (files, cameras, sinks).
+# libcamera's headers are used by drivers/libcamera/*.cpp only; nothing public includes them.
+pkg_check_modules(LIBCAMERA REQUIRED IMPORTED_TARGET libcamera)
+
 add_library(ftd_drivers
   files/file_io.cpp
   camera/pixel_format.cpp
   camera/convert.cpp
   camera/frame.cpp
   camera/clock.cpp
+  camera/source_uri.cpp
+  camera/open_source.cpp
   v4l2/linux_v4l2.cpp
   v4l2/v4l2_query.cpp
   v4l2/v4l2_source.cpp
   replay/replay_source.cpp
   faults/fault_spec.cpp
   faults/faulty_source.cpp
+  libcamera/libcamera_config.cpp
+  libcamera/libcamera_source.cpp
+  sinks/frame_sink.cpp
 )
 target_include_directories(ftd_drivers PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ftd_drivers PUBLIC ftd_core ${OpenCV_LIBS} Threads::Threads
-                      PRIVATE ftd_warnings)
+                      PRIVATE PkgConfig::LIBCAMERA ftd_warnings)
 target_include_directories(ftd_drivers SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 # The simulated V4L2 camera: a test double that follows the kernel's streaming semantics, for the

@@ -34,7 +34,13 @@ add_executable(ftd_driver_tests
   drivers/test_v4l2_source.cpp
   drivers/test_replay_source.cpp
   drivers/test_faults.cpp
+  drivers/test_source_uri.cpp
+  drivers/test_libcamera.cpp
+  drivers/test_sinks.cpp
+  drivers/test_frame.cpp
 )
 target_link_libraries(ftd_driver_tests PRIVATE ftd_drivers ftd_v4l2_sim GTest::gtest_main
                       ftd_warnings)
-gtest_discover_tests(ftd_driver_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+# libcamera logs every manager start at INFO level; only its errors are of interest in tests.
+gtest_discover_tests(ftd_driver_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS unit ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")

@@ -1,0 +1,254 @@
+#include "drivers/sinks/frame_sink.hpp"
+
+#include <unistd.h>
+
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+namespace ftd::drivers {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string lowerExtension(const std::string &path) {
+    std::string e = fs::path(path).extension().string();
+    for (auto &c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return e;
+}
+
+// The fourcc for a video extension, 0 when the extension is not one.
+int videoFourcc(const std::string &ext) {
+    if (ext == ".mp4" || ext == ".m4v" || ext == ".mov") return cv::VideoWriter::fourcc('m', 'p', '4', 'v');
+    if (ext == ".avi" || ext == ".mkv") return cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
+    return 0;
+}
+
+Result<void> checkFormat(const std::string &who, const SinkFormat &f) {
+    if (f.width <= 0 || f.height <= 0 || f.width > 16384 || f.height > 16384)
+        return makeError(ErrorCode::InvalidArgument, who + ": bad size " + std::to_string(f.width) +
+                                                         "x" + std::to_string(f.height));
+    if (!std::isfinite(f.fps) || f.fps <= 0 || f.fps > 1000)
+        return makeError(ErrorCode::InvalidArgument, who + ": fps must be in (0, 1000]");
+    return {};
+}
+
+Result<void> checkImage(const std::string &who, bool open, const SinkFormat &f, const cv::Mat &m) {
+    if (!open) return makeError(ErrorCode::InvalidArgument, who + ": write() before open()");
+    if (m.empty()) return makeError(ErrorCode::InvalidArgument, who + ": empty image");
+    if (m.type() != CV_8UC3 && m.type() != CV_8UC1)
+        return makeError(ErrorCode::InvalidArgument,
+                         who + ": images must be 8-bit BGR or grey, got type " + std::to_string(m.type()));
+    if (m.cols != f.width || m.rows != f.height)
+        return makeError(ErrorCode::InvalidArgument,
+                         who + ": image " + std::to_string(m.cols) + "x" + std::to_string(m.rows) +
+                             " does not match the sink's " + std::to_string(f.width) + "x" +
+                             std::to_string(f.height));
+    return {};
+}
+
+}  // namespace
+
+Result<void> FrameSink::write(const Frame &frame) {
+    auto bgr = frame.bgr();
+    if (!bgr) return bgr.error();
+    return write(*bgr, frame.timestamp());
+}
+
+// VideoFileSink
+
+struct VideoFileSink::Impl {
+    cv::VideoWriter writer;
+    std::string temp;
+    SinkFormat format;
+    bool open = false;
+};
+
+VideoFileSink::VideoFileSink(std::string path) : impl_(std::make_unique<Impl>()), path_(std::move(path)) {}
+
+VideoFileSink::~VideoFileSink() { (void)close(); }
+
+std::string VideoFileSink::name() const { return "video:" + path_; }
+
+Result<void> VideoFileSink::open(const SinkFormat &format) {
+    const std::string who = "video sink " + path_;
+    if (impl_->open) return makeError(ErrorCode::InvalidArgument, who + ": already open");
+    if (auto ok = checkFormat(who, format); !ok) return ok;
+    const std::string ext = lowerExtension(path_);
+    const int fourcc = videoFourcc(ext);
+    if (fourcc == 0)
+        return makeError(ErrorCode::InvalidArgument,
+                         who + ": unknown video extension '" + ext +
+                             "' (expected .mp4, .m4v, .mov, .avi or .mkv)");
+    const fs::path p(path_);
+    const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec))
+        return makeError(ErrorCode::IoError, who + ": folder " + dir.string() + " does not exist");
+    // The temporary keeps the extension: the writer picks the container by it.
+    impl_->temp = (dir / ("." + p.stem().string() + ".partial-" + std::to_string(::getpid()) + ext)).string();
+    bool ok = false;
+    try {
+        ok = impl_->writer.open(impl_->temp, cv::CAP_FFMPEG, fourcc, format.fps,
+                                cv::Size(format.width, format.height), true);
+    } catch (const cv::Exception &) {
+        ok = false;
+    }
+    if (!ok || !impl_->writer.isOpened()) {
+        fs::remove(impl_->temp, ec);
+        return makeError(ErrorCode::IoError, who + ": cannot create the video (FFmpeg refused it)");
+    }
+    impl_->format = format;
+    impl_->open = true;
+    written_ = 0;
+    return {};
+}
+
+Result<void> VideoFileSink::write(const cv::Mat &image, std::chrono::nanoseconds) {
+    const std::string who = "video sink " + path_;
+    if (auto ok = checkImage(who, impl_->open, impl_->format, image); !ok) return ok;
+    try {
+        if (image.type() == CV_8UC1) {
+            cv::Mat bgr;
+            cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
+            impl_->writer.write(bgr);
+        } else {
+            impl_->writer.write(image);
+        }
+    } catch (const cv::Exception &e) {
+        return makeError(ErrorCode::IoError, who + ": writing failed (" + e.err + ")");
+    }
+    ++written_;
+    return {};
+}
+
+Result<void> VideoFileSink::close() {
+    if (!impl_->open) return {};
+    impl_->open = false;
+    const std::string who = "video sink " + path_;
+    try {
+        impl_->writer.release();
+    } catch (const cv::Exception &e) {
+        std::error_code ec;
+        fs::remove(impl_->temp, ec);
+        return makeError(ErrorCode::IoError, who + ": finishing the video failed (" + e.err + ")");
+    }
+    std::error_code ec;
+    if (written_ == 0) {
+        // A video without frames does not play anywhere; leave nothing rather than that.
+        fs::remove(impl_->temp, ec);
+        return makeError(ErrorCode::InvalidArgument, who + ": no frames were written; no file made");
+    }
+    const auto size = fs::file_size(impl_->temp, ec);
+    if (ec || size == 0) {
+        fs::remove(impl_->temp, ec);
+        return makeError(ErrorCode::IoError, who + ": the video came out empty");
+    }
+    fs::rename(impl_->temp, path_, ec);
+    if (ec) {
+        fs::remove(impl_->temp, ec);
+        return makeError(ErrorCode::IoError, who + ": cannot move the video into place");
+    }
+    return {};
+}
+
+// ImageFolderSink
+
+ImageFolderSink::ImageFolderSink(std::string folder, std::string prefix)
+    : folder_(std::move(folder)), prefix_(std::move(prefix)) {}
+
+std::string ImageFolderSink::name() const { return "images:" + folder_; }
+
+std::string ImageFolderSink::pathOf(std::int64_t index) const {
+    char digits[32];
+    std::snprintf(digits, sizeof digits, "%06lld", static_cast<long long>(index));
+    return (fs::path(folder_) / (prefix_ + digits + ".png")).string();
+}
+
+Result<void> ImageFolderSink::open(const SinkFormat &format) {
+    const std::string who = "image sink " + folder_;
+    if (open_) return makeError(ErrorCode::InvalidArgument, who + ": already open");
+    if (auto ok = checkFormat(who, format); !ok) return ok;
+    std::error_code ec;
+    fs::create_directories(folder_, ec);
+    if (ec || !fs::is_directory(folder_, ec))
+        return makeError(ErrorCode::IoError, who + ": cannot create the folder");
+    format_ = format;
+    open_ = true;
+    written_ = 0;
+    return {};
+}
+
+Result<void> ImageFolderSink::write(const cv::Mat &image, std::chrono::nanoseconds) {
+    const std::string who = "image sink " + folder_;
+    if (auto ok = checkImage(who, open_, format_, image); !ok) return ok;
+    const std::string path = pathOf(written_);
+    bool ok = false;
+    try {
+        ok = cv::imwrite(path, image, {cv::IMWRITE_PNG_COMPRESSION, 1});
+    } catch (const cv::Exception &) {
+        ok = false;
+    }
+    if (!ok) return makeError(ErrorCode::IoError, who + ": cannot write " + path);
+    ++written_;
+    return {};
+}
+
+Result<void> ImageFolderSink::close() {
+    open_ = false;
+    return {};
+}
+
+// NullSink
+
+Result<void> NullSink::open(const SinkFormat &format) {
+    if (open_) return makeError(ErrorCode::InvalidArgument, "null sink: already open");
+    if (auto ok = checkFormat("null sink", format); !ok) return ok;
+    format_ = format;
+    open_ = true;
+    written_ = 0;
+    return {};
+}
+
+Result<void> NullSink::write(const cv::Mat &image, std::chrono::nanoseconds) {
+    if (auto ok = checkImage("null sink", open_, format_, image); !ok) return ok;
+    ++written_;
+    return {};
+}
+
+Result<void> NullSink::close() {
+    open_ = false;
+    return {};
+}
+
+Result<std::unique_ptr<FrameSink>> makeSink(std::string_view specView) {
+    const std::string spec(specView);
+    auto bad = [&](const std::string &why) {
+        return makeError(ErrorCode::InvalidArgument, "sink: " + spec + ": " + why);
+    };
+    if (spec == "null") return std::unique_ptr<FrameSink>(std::make_unique<NullSink>());
+    if (spec.rfind("video:", 0) == 0) {
+        const std::string path = spec.substr(6);
+        if (path.empty()) return bad("no path after 'video:'");
+        if (videoFourcc(lowerExtension(path)) == 0)
+            return bad("unknown video extension '" + lowerExtension(path) +
+                       "' (expected .mp4, .m4v, .mov, .avi or .mkv)");
+        return std::unique_ptr<FrameSink>(std::make_unique<VideoFileSink>(path));
+    }
+    if (spec.rfind("images:", 0) == 0) {
+        const std::string folder = spec.substr(7);
+        if (folder.empty()) return bad("no folder after 'images:'");
+        return std::unique_ptr<FrameSink>(std::make_unique<ImageFolderSink>(folder));
+    }
+    if (videoFourcc(lowerExtension(spec)) != 0)
+        return std::unique_ptr<FrameSink>(std::make_unique<VideoFileSink>(spec));
+    return bad("expected null, video:PATH, images:FOLDER or a .mp4/.avi path");
+}
+
+}  // namespace ftd::drivers

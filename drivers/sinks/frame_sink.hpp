@@ -1,0 +1,114 @@
+#pragma once
+// FrameSink: where frames (or any BGR/grey pictures) go out of the device: a video file, a
+// folder of PNGs, or nowhere (the null sink, for benchmarks and dry runs).
+//
+//   open(format) -> write(...)* -> close()
+//
+// write() takes a BGR (CV_8UC3) or grey (CV_8UC1) cv::Mat of exactly the size given to open(),
+// or a Frame (converted to BGR first). close() finishes the output and reports errors that only
+// show at the end (a video's trailer); the destructor closes too but cannot report.
+// Thread-safety: a sink is used from one thread at a time. No call throws.
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include <opencv2/core.hpp>
+
+#include "core/common/result.hpp"
+#include "drivers/camera/frame.hpp"
+
+namespace ftd::drivers {
+
+struct SinkFormat {
+    int width = 0;   // > 0
+    int height = 0;  // > 0
+    double fps = 25; // > 0; the rate a video is played back at
+};
+
+class FrameSink {
+public:
+    virtual ~FrameSink() = default;
+    virtual std::string name() const = 0;
+    // InvalidArgument for a bad format or when already open; IoError when the output cannot be
+    // created (the message names the path).
+    virtual Result<void> open(const SinkFormat &format) = 0;
+    // InvalidArgument when not open, for an empty image, a type other than CV_8UC3/CV_8UC1, or a
+    // size other than the open() size; IoError when writing fails.
+    virtual Result<void> write(const cv::Mat &image, std::chrono::nanoseconds timestamp) = 0;
+    // A no-op when not open.
+    virtual Result<void> close() = 0;
+    virtual std::int64_t framesWritten() const noexcept = 0;
+
+    // The frame's BGR picture (its conversion error otherwise) with its time stamp.
+    Result<void> write(const Frame &frame);
+};
+
+// A video file; the codec follows the extension: .mp4, .m4v, .mov -> MPEG-4 Part 2 (mp4v);
+// .avi, .mkv -> Motion-JPEG. Frames go to a hidden temporary file beside the path, renamed over
+// it by close(), so the path never holds half a video; closing after no frames leaves no file
+// and says so (InvalidArgument). Time stamps are not stored: the video
+// plays at SinkFormat::fps.
+class VideoFileSink final : public FrameSink {
+public:
+    explicit VideoFileSink(std::string path);
+    ~VideoFileSink() override;
+    std::string name() const override;
+    Result<void> open(const SinkFormat &format) override;
+    Result<void> write(const cv::Mat &image, std::chrono::nanoseconds timestamp) override;
+    Result<void> close() override;
+    std::int64_t framesWritten() const noexcept override { return written_; }
+    using FrameSink::write;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+    std::string path_;
+    std::int64_t written_ = 0;
+};
+
+// One PNG per frame, PREFIX000000.png, PREFIX000001.png, ... in a folder created if needed
+// (existing files of the same names are replaced). Time stamps are not stored.
+class ImageFolderSink final : public FrameSink {
+public:
+    explicit ImageFolderSink(std::string folder, std::string prefix = "frame_");
+    std::string name() const override;
+    Result<void> open(const SinkFormat &format) override;
+    Result<void> write(const cv::Mat &image, std::chrono::nanoseconds timestamp) override;
+    Result<void> close() override;
+    std::int64_t framesWritten() const noexcept override { return written_; }
+    using FrameSink::write;
+
+    std::string pathOf(std::int64_t index) const;  // the file frame `index` goes to
+
+private:
+    std::string folder_, prefix_;
+    SinkFormat format_;
+    bool open_ = false;
+    std::int64_t written_ = 0;
+};
+
+// Checks and counts frames, keeps nothing.
+class NullSink final : public FrameSink {
+public:
+    std::string name() const override { return "null"; }
+    Result<void> open(const SinkFormat &format) override;
+    Result<void> write(const cv::Mat &image, std::chrono::nanoseconds timestamp) override;
+    Result<void> close() override;
+    std::int64_t framesWritten() const noexcept override { return written_; }
+    using FrameSink::write;
+
+private:
+    SinkFormat format_;
+    bool open_ = false;
+    std::int64_t written_ = 0;
+};
+
+// A sink from a spec: "null", "video:PATH" (VideoFileSink), "images:FOLDER" (ImageFolderSink),
+// or a bare PATH ending in a video extension. InvalidArgument naming the spec otherwise, or for
+// a video extension the sink does not know.
+Result<std::unique_ptr<FrameSink>> makeSink(std::string_view spec);
+
+}  // namespace ftd::drivers
