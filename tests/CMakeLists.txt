@@ -44,3 +44,48 @@ target_link_libraries(ftd_driver_tests PRIVATE ftd_drivers ftd_v4l2_sim GTest::g
 # libcamera logs every manager start at INFO level; only its errors are of interest in tests.
 gtest_discover_tests(ftd_driver_tests DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS unit ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+
+# The drivers on the real clips (label integration): replay of every clip, frame-exact seeking,
+# sinks writing franck.mp4 back out. Configured when the data step has run (CI always runs it).
+if(EXISTS "${FTD_DATA_DIR}/franck.mp4")
+  add_executable(ftd_driver_integration_tests drivers/test_real_clips.cpp)
+  target_link_libraries(ftd_driver_integration_tests PRIVATE ftd_drivers GTest::gtest_main
+                        ftd_warnings)
+  target_compile_definitions(ftd_driver_integration_tests PRIVATE FTD_DATA_DIR="${FTD_DATA_DIR}")
+  gtest_discover_tests(ftd_driver_integration_tests DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS integration ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+
+  add_test(NAME ftd_probe.capture_replay
+           COMMAND ftd-probe --no-libcamera --frames 50
+                   --capture "replay:${FTD_DATA_DIR}/franck.mp4?last=49")
+  set_tests_properties(ftd_probe.capture_replay PROPERTIES LABELS integration
+    PASS_REGULAR_EXPRESSION "frames   50 captured \\(BGR24 360x288\\), 0 dropped, 0 timeouts, 0 errors")
+else()
+  message(STATUS "FTD: ${FTD_DATA_DIR}/franck.mp4 missing: run scripts/fetch-data.sh for the "
+                 "real-clip driver tests")
+endif()
+
+# ftd-probe on this machine: it lists what there is, says so when there is nothing, exits 0.
+add_test(NAME ftd_probe.help COMMAND ftd-probe --help)
+set_tests_properties(ftd_probe.help PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "usage: ftd-probe")
+add_test(NAME ftd_probe.runs COMMAND ftd-probe)
+set_tests_properties(ftd_probe.runs PROPERTIES LABELS unit)
+add_test(NAME ftd_probe.says_no_devices COMMAND ftd-probe)
+set_tests_properties(ftd_probe.says_no_devices PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "V4L2: no video devices \\(/dev/video\\* absent\\)\nlibcamera v[0-9.]+: no cameras")
+add_test(NAME ftd_probe.lists_a_device COMMAND ftd-probe --simulate --no-libcamera)
+set_tests_properties(ftd_probe.lists_a_device PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "/dev/video0: FTD Simulated Camera \\(driver ftd-sim[^\n]*\n    capabilities: video-capture streaming\n    YUYV 'YUYV 4:2:2': 320x240 @ 30, 15 fps; 640x480 @ 30, 15 fps; 1280x720 @ 10, 5 fps")
+add_test(NAME ftd_probe.capture_simulated
+         COMMAND ftd-probe --simulate --no-libcamera --frames 20
+                 --capture "v4l2:/dev/video0?format=mjpeg&width=320&height=240&faults=drop@5")
+set_tests_properties(ftd_probe.capture_simulated PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "frames   20 captured \\(MJPEG 320x240\\), 1 dropped, 0 timeouts, 0 errors")
+add_test(NAME ftd_probe.capture_absent COMMAND ftd-probe --no-libcamera --capture v4l2:/dev/video99)
+set_tests_properties(ftd_probe.capture_absent PROPERTIES LABELS unit WILL_FAIL TRUE)
+add_test(NAME ftd_probe.capture_absent_message COMMAND ftd-probe --no-libcamera --capture v4l2:/dev/video99)
+set_tests_properties(ftd_probe.capture_absent_message PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "not found: source: v4l2:/dev/video99: v4l2 /dev/video99: no such video device")
+add_test(NAME ftd_probe.bad_uri COMMAND ftd-probe --no-libcamera --capture "v4l2:/dev/video0?fps=abc")
+set_tests_properties(ftd_probe.bad_uri PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "source: v4l2:/dev/video0\\?fps=abc: 'fps' expects a number, got 'abc'")
