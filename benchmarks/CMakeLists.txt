@@ -3,3 +3,10 @@ find_package(benchmark REQUIRED)
 add_executable(ftd_bench_mpeg4 bench_mpeg4.cpp)
 target_link_libraries(ftd_bench_mpeg4 PRIVATE ftd_core benchmark::benchmark_main ftd_warnings)
 target_include_directories(ftd_bench_mpeg4 PRIVATE ${PROJECT_SOURCE_DIR})
+
+add_executable(ftd_bench_drivers bench_drivers.cpp)
+target_link_libraries(ftd_bench_drivers PRIVATE ftd_drivers ftd_v4l2_sim benchmark::benchmark_main
+                      ftd_warnings)
+if(EXISTS "${FTD_DATA_DIR}/franck.mp4")
+  target_compile_definitions(ftd_bench_drivers PRIVATE FTD_DATA_DIR="${FTD_DATA_DIR}")
+endif()
