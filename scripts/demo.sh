@@ -11,3 +11,10 @@ cd "$root"
 echo
 echo "== ftd-fap: summary of a hand-written smile"
 "$bin/tools/ftd-fap" tests/data/smile.fap
+echo
+echo "== ftd-probe: the cameras of this machine"
+"$bin/tools/ftd-probe"
+echo
+echo "== ftd-probe: 120 frames of franck.mp4 through the fake camera, with faults"
+"$bin/tools/ftd-probe" --no-libcamera --frames 120 \
+    --capture "replay:${FTD_DATA_DIR:-$root/.cache/data}/franck.mp4?faults=drop=0.05,dup@30,stall=300@60,seed=2"

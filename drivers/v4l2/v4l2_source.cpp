@@ -114,6 +114,7 @@ struct V4l2Source::Impl {
     StreamFormat format;
     bool started = false;
     bool lost = false;  // unplugged since the last open
+    bool kernelBuffers = false;  // the driver may still hold an allocation of ours
     std::uint64_t expectedSequence = 0;
 
     std::string label() const {
@@ -191,20 +192,23 @@ struct V4l2Source::Impl {
 
     // Gives up the current allocation: frames still held keep their buffers mapped.
     Result<void> freeBuffers() {
-        if (!buffers) return {};
-        buffers->retire();
-        buffers.reset();
-        if (!dev) return {};
+        if (buffers) {
+            buffers->retire();
+            buffers.reset();
+            kernelBuffers = true;
+        }
+        if (!dev || !kernelBuffers) return {};
         v4l2_requestbuffers rb{};
         rb.count = 0;
         rb.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
         rb.memory = V4L2_MEMORY_MMAP;
         const int e = dev->ioctl(VIDIOC_REQBUFS, &rb);
-        if (e == EBUSY)
+        if (e == EBUSY)  // kept: the next configure() tries again
             return err(ErrorCode::Busy,
                        "frames of the previous configuration are still held and this kernel "
                        "cannot orphan them; release them before reconfiguring", e);
         if (e != 0) return ioctlError("VIDIOC_REQBUFS(0)", e);
+        kernelBuffers = false;
         return {};
     }
 
@@ -213,6 +217,7 @@ struct V4l2Source::Impl {
         buffers.reset();
         if (dev) dev->close();
         dev.reset();
+        kernelBuffers = false;  // closing the file frees the driver's queue
     }
 
     void markLost() noexcept {
@@ -270,6 +275,7 @@ struct V4l2Source::Impl {
             set->slots[i].length = b.length;
         }
         buffers = std::move(set);
+        kernelBuffers = true;
         format.bufferCount = static_cast<int>(rb.count);
         return {};
     }

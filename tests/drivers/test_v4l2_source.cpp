@@ -558,6 +558,14 @@ TEST_F(V4l2SourceTest, OldKernelsRefuseToReconfigureWhileFramesAreHeld) {
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, ErrorCode::Busy);
     EXPECT_NE(r.error().message.find("still held"), std::string::npos);
+    auto again = src->configure({});  // still held: the same explanation, not "another program"
+    ASSERT_FALSE(again.ok());
+    EXPECT_NE(again.error().message.find("still held"), std::string::npos) << again.error().message;
+    held->release();
+    auto ok = src->configure({});
+    ASSERT_TRUE(ok.ok()) << ok.error().describe();
+    ASSERT_TRUE(src->start().ok());
+    EXPECT_TRUE(src->nextFrame(1s).ok());
 }
 
 TEST_F(V4l2SourceTest, CorruptBuffersAreSkippedAndCountedAsDropped) {
