@@ -35,7 +35,9 @@ struct Raw {
 
 Raw raw640(std::uint32_t fourcc) {
     Raw r;
-    const std::size_t stride = fourcc == V4L2_PIX_FMT_YUYV ? 1280 : fourcc == V4L2_PIX_FMT_NV12 ? 640 : 0;
+    const std::size_t stride = fourcc == V4L2_PIX_FMT_YUYV   ? 1280
+                               : fourcc == V4L2_PIX_FMT_NV12 ? 640
+                                                             : 0;
     r.bytes = encodeForV4l2(picture640(), fourcc, stride);
     r.view = {*fromV4l2Fourcc(fourcc), 640, 480, stride, r.bytes.data(), r.bytes.size(), nullptr};
     return r;
@@ -53,12 +55,24 @@ void convertBench(benchmark::State &state, std::uint32_t fourcc, bool grey) {
     state.counters["bytes_in"] = static_cast<double>(r.bytes.size());
 }
 
-void BM_YuyvToBgr640(benchmark::State &s) { convertBench(s, V4L2_PIX_FMT_YUYV, false); }
-void BM_Nv12ToBgr640(benchmark::State &s) { convertBench(s, V4L2_PIX_FMT_NV12, false); }
-void BM_MjpegToBgr640(benchmark::State &s) { convertBench(s, V4L2_PIX_FMT_MJPEG, false); }
-void BM_YuyvToGrey640(benchmark::State &s) { convertBench(s, V4L2_PIX_FMT_YUYV, true); }
-void BM_Nv12ToGrey640(benchmark::State &s) { convertBench(s, V4L2_PIX_FMT_NV12, true); }
-void BM_MjpegToGrey640(benchmark::State &s) { convertBench(s, V4L2_PIX_FMT_MJPEG, true); }
+void BM_YuyvToBgr640(benchmark::State &s) {
+    convertBench(s, V4L2_PIX_FMT_YUYV, false);
+}
+void BM_Nv12ToBgr640(benchmark::State &s) {
+    convertBench(s, V4L2_PIX_FMT_NV12, false);
+}
+void BM_MjpegToBgr640(benchmark::State &s) {
+    convertBench(s, V4L2_PIX_FMT_MJPEG, false);
+}
+void BM_YuyvToGrey640(benchmark::State &s) {
+    convertBench(s, V4L2_PIX_FMT_YUYV, true);
+}
+void BM_Nv12ToGrey640(benchmark::State &s) {
+    convertBench(s, V4L2_PIX_FMT_NV12, true);
+}
+void BM_MjpegToGrey640(benchmark::State &s) {
+    convertBench(s, V4L2_PIX_FMT_MJPEG, true);
+}
 BENCHMARK(BM_YuyvToBgr640)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_Nv12ToBgr640)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_MjpegToBgr640)->Unit(benchmark::kMicrosecond)->UseRealTime();

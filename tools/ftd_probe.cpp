@@ -36,7 +36,8 @@ void printV4l2(V4l2System &system, const std::string &where) {
         }
         const auto &i = *e.info;
         std::cout << "  " << e.path << ": " << i.card << " (driver " << i.driver << ", bus "
-                  << i.busInfo << ")\n    capabilities: " << describeV4l2Capabilities(i.capabilities)
+                  << i.busInfo
+                  << ")\n    capabilities: " << describeV4l2Capabilities(i.capabilities)
                   << (i.usable() ? "" : "  [not usable for capture]") << "\n";
         for (const auto &f : i.formats) {
             std::cout << "    " << fourccToString(f.fourcc) << " '" << f.description << "'"
@@ -44,8 +45,10 @@ void printV4l2(V4l2System &system, const std::string &where) {
             for (std::size_t k = 0; k < f.sizes.size(); ++k) {
                 const auto &s = f.sizes[k];
                 std::cout << (k ? ";" : "") << " " << s.width << "x" << s.height;
-                if (!s.fps.empty()) std::cout << " @ " << fpsList(s.fps) << " fps";
-                else if (s.maxFps > 0) std::cout << " @ up to " << s.maxFps << " fps";
+                if (!s.fps.empty())
+                    std::cout << " @ " << fpsList(s.fps) << " fps";
+                else if (s.maxFps > 0)
+                    std::cout << " @ up to " << s.maxFps << " fps";
             }
             if (f.range)
                 std::cout << " " << f.range->minWidth << "x" << f.range->minHeight << " to "
@@ -138,18 +141,22 @@ int capture(const std::string &uri, long frames, long timeoutMs, const std::stri
             }
         }
     }
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     s.stop();
     if (sink) {
         if (auto c = sink->close(); !c) std::cerr << "ftd-probe: " << c.error().message << "\n";
     }
-    std::printf("source   %s\nframes   %ld captured (%s %dx%d), %llu dropped, %ld timeouts, %ld "
-                "errors in %.2f s (%.1f fps)\n",
-                s.name().c_str(), got, std::string(toString(format)).c_str(), size.width,
-                size.height, static_cast<unsigned long long>(dropped), timeouts, errors, secs,
-                secs > 0 ? got / secs : 0.0);
+    std::printf(
+        "source   %s\nframes   %ld captured (%s %dx%d), %llu dropped, %ld timeouts, %ld "
+        "errors in %.2f s (%.1f fps)\n",
+        s.name().c_str(), got, std::string(toString(format)).c_str(), size.width, size.height,
+        static_cast<unsigned long long>(dropped), timeouts, errors, secs,
+        secs > 0 ? got / secs : 0.0);
     if (!lastError.empty()) std::printf("last     %s\n", lastError.c_str());
-    if (sink) std::printf("written  %lld frames to %s\n", static_cast<long long>(sink->framesWritten()), sink->name().c_str());
+    if (sink)
+        std::printf("written  %lld frames to %s\n", static_cast<long long>(sink->framesWritten()),
+                    sink->name().c_str());
     return got > 0 ? 0 : 1;
 }
 
@@ -165,7 +172,8 @@ int main(int argc, char **argv) {
                      "frames\nand reports what came (exit 1 when nothing did).");
     args.option("dev-dir", "DIR", "where to look for video nodes", std::string("/dev"));
     args.flag("no-libcamera", "do not start libcamera");
-    args.flag("simulate", "also list a simulated camera as /dev/video0 (shows the output; for tests)");
+    args.flag("simulate",
+              "also list a simulated camera as /dev/video0 (shows the output; for tests)");
     args.option("capture", "URI", "capture from this source instead of listing");
     args.option("frames", "N", "frames to capture", std::string("100"));
     args.option("timeout", "MS", "how long to wait for each frame", std::string("2000"));
@@ -194,15 +202,17 @@ int main(int argc, char **argv) {
     try {
         if (args.has("capture")) {
             return capture(args.get("capture"), args.getInt("frames", 1, 1000000),
-                           args.getInt("timeout", 1, 600000), args.has("out") ? args.get("out") : "",
-                           env);
+                           args.getInt("timeout", 1, 600000),
+                           args.has("out") ? args.get("out") : "", env);
         }
     } catch (const std::exception &e) {
         std::cerr << "ftd-probe: " << e.what() << "\n";
         return 2;
     }
     printV4l2(*env.v4l2, sim ? std::string("simulated") : devDir);
-    if (env.useLibcamera) printLibcamera(env);
-    else std::cout << "libcamera: not asked (--no-libcamera)\n";
+    if (env.useLibcamera)
+        printLibcamera(env);
+    else
+        std::cout << "libcamera: not asked (--no-libcamera)\n";
     return 0;
 }

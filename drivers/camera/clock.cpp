@@ -14,7 +14,9 @@ void SteadyClock::sleepUntil(std::chrono::nanoseconds deadline) {
         std::chrono::duration_cast<std::chrono::steady_clock::duration>(deadline)));
 }
 
-std::shared_ptr<Clock> makeSteadyClock() { return std::make_shared<SteadyClock>(); }
+std::shared_ptr<Clock> makeSteadyClock() {
+    return std::make_shared<SteadyClock>();
+}
 
 std::chrono::nanoseconds ManualClock::now() const {
     std::lock_guard lock(mutex_);

@@ -12,7 +12,7 @@
 namespace ftd::drivers {
 
 class Clock {
-public:
+  public:
     virtual ~Clock() = default;
     virtual std::chrono::nanoseconds now() const = 0;
     // Returns at or after `deadline` (at once when it has passed).
@@ -21,7 +21,7 @@ public:
 
 // std::chrono::steady_clock. Thread-safe.
 class SteadyClock final : public Clock {
-public:
+  public:
     std::chrono::nanoseconds now() const override;
     void sleepUntil(std::chrono::nanoseconds deadline) override;
 };
@@ -31,7 +31,7 @@ std::shared_ptr<Clock> makeSteadyClock();
 // A clock that moves only when told: advance() by the test, or sleepUntil(), which jumps to the
 // deadline at once instead of waiting. Thread-safe.
 class ManualClock final : public Clock {
-public:
+  public:
     explicit ManualClock(std::chrono::nanoseconds start = std::chrono::seconds(1000))
         : now_(start) {}
     std::chrono::nanoseconds now() const override;
@@ -39,7 +39,7 @@ public:
     void advance(std::chrono::nanoseconds by);
     int sleepCount() const;  // calls of sleepUntil() that moved time forward
 
-private:
+  private:
     mutable std::mutex mutex_;
     std::chrono::nanoseconds now_;
     int sleeps_ = 0;

@@ -47,14 +47,14 @@ const cv::Mat &studioToFullRange() {
 Result<void> decodeJpeg(const ImageView &v, int flags, cv::Mat &out) {
     unshare(out);
     try {
-        const cv::Mat buf(1, static_cast<int>(v.bytes), CV_8UC1, const_cast<std::uint8_t *>(v.data));
+        const cv::Mat buf(1, static_cast<int>(v.bytes), CV_8UC1,
+                          const_cast<std::uint8_t *>(v.data));
         cv::imdecode(buf, flags | cv::IMREAD_IGNORE_ORIENTATION, &out);
     } catch (const cv::Exception &e) {
         out.release();
         return bad(v, std::to_string(v.bytes) + " bytes do not decode as JPEG (" + e.err + ")");
     }
-    if (out.empty())
-        return bad(v, std::to_string(v.bytes) + " bytes do not decode as JPEG");
+    if (out.empty()) return bad(v, std::to_string(v.bytes) + " bytes do not decode as JPEG");
     if (out.cols != v.width || out.rows != v.height) {
         const std::string got = std::to_string(out.cols) + "x" + std::to_string(out.rows);
         out.release();
@@ -94,7 +94,9 @@ Result<void> convertToBgr(const ImageView &v, cv::Mat &out) {
     unshare(out);
     try {
         switch (v.format) {
-            case PixelFormat::Bgr24: wrap(v, v.height, CV_8UC3, v.data).copyTo(out); break;
+            case PixelFormat::Bgr24:
+                wrap(v, v.height, CV_8UC3, v.data).copyTo(out);
+                break;
             case PixelFormat::Bgrx32:
                 cv::cvtColor(wrap(v, v.height, CV_8UC4, v.data), out, cv::COLOR_BGRA2BGR);
                 break;
@@ -111,7 +113,8 @@ Result<void> convertToBgr(const ImageView &v, cv::Mat &out) {
                 cv::cvtColorTwoPlane(y, uv, out, cv::COLOR_YUV2BGR_NV12);
                 break;
             }
-            case PixelFormat::Mjpeg: break;  // handled above
+            case PixelFormat::Mjpeg:
+                break;  // handled above
         }
     } catch (const cv::Exception &e) {
         out.release();
@@ -132,7 +135,9 @@ Result<void> convertToGrey(const ImageView &v, cv::Mat &out) {
             case PixelFormat::Bgrx32:
                 cv::cvtColor(wrap(v, v.height, CV_8UC4, v.data), out, cv::COLOR_BGRA2GRAY);
                 break;
-            case PixelFormat::Grey: wrap(v, v.height, CV_8UC1, v.data).copyTo(out); break;
+            case PixelFormat::Grey:
+                wrap(v, v.height, CV_8UC1, v.data).copyTo(out);
+                break;
             case PixelFormat::Nv12:  // the Y plane is the grey picture, in studio range
                 cv::LUT(wrap(v, v.height, CV_8UC1, v.data), studioToFullRange(), out);
                 break;
@@ -140,7 +145,8 @@ Result<void> convertToGrey(const ImageView &v, cv::Mat &out) {
                 cv::cvtColor(wrap(v, v.height, CV_8UC2, v.data), out, cv::COLOR_YUV2GRAY_YUYV);
                 cv::LUT(out, studioToFullRange(), out);
                 break;
-            case PixelFormat::Mjpeg: break;  // handled above
+            case PixelFormat::Mjpeg:
+                break;  // handled above
         }
     } catch (const cv::Exception &e) {
         out.release();

@@ -19,11 +19,11 @@ struct ImageView {
     PixelFormat format = PixelFormat::Bgr24;
     int width = 0;
     int height = 0;
-    std::size_t stride = 0;           // bytes per line of the first plane (ignored for MJPEG)
+    std::size_t stride = 0;  // bytes per line of the first plane (ignored for MJPEG)
     const std::uint8_t *data = nullptr;
-    std::size_t bytes = 0;            // valid bytes from data (a JPEG's length for MJPEG)
-    const std::uint8_t *uv = nullptr; // NV12 only: the UV plane when it does not follow Y
-                                      // directly (stride * height after data); same stride
+    std::size_t bytes = 0;             // valid bytes from data (a JPEG's length for MJPEG)
+    const std::uint8_t *uv = nullptr;  // NV12 only: the UV plane when it does not follow Y
+                                       // directly (stride * height after data); same stride
 };
 
 // ParseError naming the format, size and byte counts when the view cannot hold such a frame

@@ -7,23 +7,23 @@ namespace ftd::drivers {
 namespace {
 
 class MatBuffer final : public FrameBuffer {
-public:
+  public:
     explicit MatBuffer(cv::Mat m) : mat_(std::move(m)) {}
     const std::uint8_t *data() const noexcept override { return mat_.data; }
     std::size_t capacity() const noexcept override { return mat_.step[0] * mat_.rows; }
     cv::Mat sharedMat() const override { return mat_; }
 
-private:
+  private:
     cv::Mat mat_;
 };
 
 class BytesBuffer final : public FrameBuffer {
-public:
+  public:
     explicit BytesBuffer(std::vector<std::uint8_t> b) : bytes_(std::move(b)) {}
     const std::uint8_t *data() const noexcept override { return bytes_.data(); }
     std::size_t capacity() const noexcept override { return bytes_.size(); }
 
-private:
+  private:
     std::vector<std::uint8_t> bytes_;
 };
 
@@ -32,7 +32,9 @@ private:
 Frame::Frame(FrameInfo info, std::unique_ptr<FrameBuffer> buffer) noexcept
     : info_(info), buffer_(std::move(buffer)) {}
 
-Frame::~Frame() { release(); }
+Frame::~Frame() {
+    release();
+}
 
 Frame::Frame(Frame &&other) noexcept
     : info_(other.info_),
@@ -109,8 +111,13 @@ Result<cv::Mat> Frame::grey() const {
         // A released frame can still give grey from its cached BGR picture.
         if (bgr_.empty())
             return makeError(ErrorCode::InvalidArgument, "grey() of an empty or released frame");
-        ImageView v{PixelFormat::Bgr24, bgr_.cols, bgr_.rows, bgr_.step[0], bgr_.data,
-                    bgr_.step[0] * static_cast<std::size_t>(bgr_.rows), nullptr};
+        ImageView v{PixelFormat::Bgr24,
+                    bgr_.cols,
+                    bgr_.rows,
+                    bgr_.step[0],
+                    bgr_.data,
+                    bgr_.step[0] * static_cast<std::size_t>(bgr_.rows),
+                    nullptr};
         if (auto ok = convertToGrey(v, grey_); !ok) return ok.error();
         return grey_;
     }
@@ -145,6 +152,8 @@ Frame Frame::clone() const {
     return copy;
 }
 
-void Frame::release() noexcept { buffer_.reset(); }
+void Frame::release() noexcept {
+    buffer_.reset();
+}
 
 }  // namespace ftd::drivers

@@ -24,7 +24,7 @@ namespace ftd::drivers {
 // The memory behind one frame. Sources derive from it; the destructor gives the buffer back (it
 // must not throw and may run on any thread, after the source is gone).
 class FrameBuffer {
-public:
+  public:
     virtual ~FrameBuffer() = default;
     virtual const std::uint8_t *data() const noexcept = 0;
     virtual std::size_t capacity() const noexcept = 0;
@@ -48,7 +48,7 @@ struct FrameInfo {
 };
 
 class Frame {
-public:
+  public:
     Frame() = default;  // an empty frame (empty() is true)
     // Requires buffer to hold info.bytesUsed readable bytes; the Frame takes it over.
     Frame(FrameInfo info, std::unique_ptr<FrameBuffer> buffer) noexcept;
@@ -93,7 +93,7 @@ public:
     // For sources and decorators that lose frames: the count of frames lost before this one.
     void setDropped(std::uint64_t n) noexcept { info_.dropped = n; }
 
-private:
+  private:
     FrameInfo info_;
     std::unique_ptr<FrameBuffer> buffer_;
     mutable cv::Mat bgr_, grey_;

@@ -26,7 +26,7 @@
 namespace ftd::drivers {
 
 class FrameSource {
-public:
+  public:
     virtual ~FrameSource() = default;  // stops the source
 
     // Short human-readable identity for logs and errors, e.g. "v4l2:/dev/video0 (HD Webcam)".

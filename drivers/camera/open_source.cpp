@@ -55,8 +55,9 @@ Result<std::unique_ptr<FrameSource>> openAuto(const SourceUri &uri, SourceEnviro
     if (env.v4l2) {
         for (const auto &entry : probeV4l2Devices(*env.v4l2)) {
             if (!entry.info || !entry.info->usable()) {
-                v4l2Seen += (v4l2Seen.empty() ? "" : ", ") + entry.path +
-                            (entry.info ? " (not a usable capture node)" : " (" + entry.error + ")");
+                v4l2Seen +=
+                    (v4l2Seen.empty() ? "" : ", ") + entry.path +
+                    (entry.info ? " (not a usable capture node)" : " (" + entry.error + ")");
                 continue;
             }
             std::unique_ptr<FrameSource> src = std::make_unique<V4l2Source>(env.v4l2, entry.path);
@@ -66,7 +67,8 @@ Result<std::unique_ptr<FrameSource>> openAuto(const SourceUri &uri, SourceEnviro
         }
     }
     looked += "; V4L2: " + (v4l2Seen.empty() ? std::string("no video devices") : v4l2Seen);
-    return makeError(ErrorCode::NotFound, "source: " + uri.text + ": no camera found (" + looked + ")");
+    return makeError(ErrorCode::NotFound,
+                     "source: " + uri.text + ": no camera found (" + looked + ")");
 }
 
 }  // namespace

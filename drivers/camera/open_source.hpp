@@ -21,7 +21,7 @@ namespace ftd::drivers {
 struct SourceEnvironment {
     std::shared_ptr<V4l2System> v4l2 = makeLinuxV4l2System();
     bool useLibcamera = true;  // false: libcamera: URIs fail and "auto" looks at V4L2 only
-    std::shared_ptr<LibcameraContext> libcamera;  // made on first use when null
+    std::shared_ptr<LibcameraContext> libcamera;       // made on first use when null
     std::shared_ptr<Clock> clock = makeSteadyClock();  // paces replay and faults
 
     // The libcamera context, made now if needed. Unsupported when useLibcamera is false.

@@ -10,12 +10,18 @@ namespace ftd::drivers {
 
 std::string_view toString(PixelFormat format) noexcept {
     switch (format) {
-        case PixelFormat::Bgr24: return "BGR24";
-        case PixelFormat::Bgrx32: return "BGRX32";
-        case PixelFormat::Grey: return "GREY";
-        case PixelFormat::Yuyv: return "YUYV";
-        case PixelFormat::Nv12: return "NV12";
-        case PixelFormat::Mjpeg: return "MJPEG";
+        case PixelFormat::Bgr24:
+            return "BGR24";
+        case PixelFormat::Bgrx32:
+            return "BGRX32";
+        case PixelFormat::Grey:
+            return "GREY";
+        case PixelFormat::Yuyv:
+            return "YUYV";
+        case PixelFormat::Nv12:
+            return "NV12";
+        case PixelFormat::Mjpeg:
+            return "MJPEG";
     }
     return "?";
 }
@@ -34,17 +40,25 @@ Result<PixelFormat> parsePixelFormat(std::string_view text) {
                          "' (expected bgr, bgrx, grey, yuyv, nv12 or mjpeg)");
 }
 
-bool isCompressed(PixelFormat format) noexcept { return format == PixelFormat::Mjpeg; }
+bool isCompressed(PixelFormat format) noexcept {
+    return format == PixelFormat::Mjpeg;
+}
 
 std::size_t packedStride(PixelFormat format, int width) noexcept {
     const auto w = static_cast<std::size_t>(width < 0 ? 0 : width);
     switch (format) {
-        case PixelFormat::Bgr24: return 3 * w;
-        case PixelFormat::Bgrx32: return 4 * w;
-        case PixelFormat::Grey: return w;
-        case PixelFormat::Yuyv: return 2 * w;
-        case PixelFormat::Nv12: return w;
-        case PixelFormat::Mjpeg: return 0;
+        case PixelFormat::Bgr24:
+            return 3 * w;
+        case PixelFormat::Bgrx32:
+            return 4 * w;
+        case PixelFormat::Grey:
+            return w;
+        case PixelFormat::Yuyv:
+            return 2 * w;
+        case PixelFormat::Nv12:
+            return w;
+        case PixelFormat::Mjpeg:
+            return 0;
     }
     return 0;
 }
@@ -62,26 +76,39 @@ std::size_t minimumFrameBytes(PixelFormat format, int width, int height,
 
 std::uint32_t toV4l2Fourcc(PixelFormat format) noexcept {
     switch (format) {
-        case PixelFormat::Bgr24: return V4L2_PIX_FMT_BGR24;
-        case PixelFormat::Bgrx32: return V4L2_PIX_FMT_XBGR32;
-        case PixelFormat::Grey: return V4L2_PIX_FMT_GREY;
-        case PixelFormat::Yuyv: return V4L2_PIX_FMT_YUYV;
-        case PixelFormat::Nv12: return V4L2_PIX_FMT_NV12;
-        case PixelFormat::Mjpeg: return V4L2_PIX_FMT_MJPEG;
+        case PixelFormat::Bgr24:
+            return V4L2_PIX_FMT_BGR24;
+        case PixelFormat::Bgrx32:
+            return V4L2_PIX_FMT_XBGR32;
+        case PixelFormat::Grey:
+            return V4L2_PIX_FMT_GREY;
+        case PixelFormat::Yuyv:
+            return V4L2_PIX_FMT_YUYV;
+        case PixelFormat::Nv12:
+            return V4L2_PIX_FMT_NV12;
+        case PixelFormat::Mjpeg:
+            return V4L2_PIX_FMT_MJPEG;
     }
     return 0;
 }
 
 std::optional<PixelFormat> fromV4l2Fourcc(std::uint32_t fourcc) noexcept {
     switch (fourcc) {
-        case V4L2_PIX_FMT_BGR24: return PixelFormat::Bgr24;
-        case V4L2_PIX_FMT_XBGR32: return PixelFormat::Bgrx32;
-        case V4L2_PIX_FMT_GREY: return PixelFormat::Grey;
-        case V4L2_PIX_FMT_YUYV: return PixelFormat::Yuyv;
-        case V4L2_PIX_FMT_NV12: return PixelFormat::Nv12;
+        case V4L2_PIX_FMT_BGR24:
+            return PixelFormat::Bgr24;
+        case V4L2_PIX_FMT_XBGR32:
+            return PixelFormat::Bgrx32;
+        case V4L2_PIX_FMT_GREY:
+            return PixelFormat::Grey;
+        case V4L2_PIX_FMT_YUYV:
+            return PixelFormat::Yuyv;
+        case V4L2_PIX_FMT_NV12:
+            return PixelFormat::Nv12;
         case V4L2_PIX_FMT_MJPEG:
-        case V4L2_PIX_FMT_JPEG: return PixelFormat::Mjpeg;
-        default: return std::nullopt;
+        case V4L2_PIX_FMT_JPEG:
+            return PixelFormat::Mjpeg;
+        default:
+            return std::nullopt;
     }
 }
 
@@ -116,10 +143,10 @@ Result<void> SourceConfig::validate() const {
         return makeError(ErrorCode::InvalidArgument, os.str());
     }
     if (bufferCount < kMinBufferCount || bufferCount > kMaxBufferCount)
-        return makeError(ErrorCode::InvalidArgument,
-                         "buffer count " + std::to_string(bufferCount) + " is outside " +
-                             std::to_string(kMinBufferCount) + ".." +
-                             std::to_string(kMaxBufferCount));
+        return makeError(ErrorCode::InvalidArgument, "buffer count " + std::to_string(bufferCount) +
+                                                         " is outside " +
+                                                         std::to_string(kMinBufferCount) + ".." +
+                                                         std::to_string(kMaxBufferCount));
     return {};
 }
 

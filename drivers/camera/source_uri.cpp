@@ -66,10 +66,14 @@ bool parseBool(const std::string &s, bool &out) {
 
 std::string_view toString(SourceKind kind) noexcept {
     switch (kind) {
-        case SourceKind::Auto: return "auto";
-        case SourceKind::V4l2: return "v4l2";
-        case SourceKind::Libcamera: return "libcamera";
-        case SourceKind::Replay: return "replay";
+        case SourceKind::Auto:
+            return "auto";
+        case SourceKind::V4l2:
+            return "v4l2";
+        case SourceKind::Libcamera:
+            return "libcamera";
+        case SourceKind::Replay:
+            return "replay";
     }
     return "?";
 }
@@ -80,13 +84,16 @@ Result<SourceUri> parseSourceUri(std::string_view text) {
     auto bad = [&](const std::string &why) {
         return makeError(ErrorCode::InvalidArgument, "source: " + uri.text + ": " + why);
     };
-    if (text.empty()) return bad("empty URI (expected auto, v4l2:DEVICE, libcamera:[CAMERA] or replay:PATH)");
+    if (text.empty())
+        return bad("empty URI (expected auto, v4l2:DEVICE, libcamera:[CAMERA] or replay:PATH)");
     const std::size_t q = text.find('?');
     const std::string_view head = text.substr(0, q);
-    const std::string_view query = q == std::string_view::npos ? std::string_view{} : text.substr(q + 1);
+    const std::string_view query =
+        q == std::string_view::npos ? std::string_view{} : text.substr(q + 1);
     const std::size_t colon = head.find(':');
     const std::string scheme(head.substr(0, colon));
-    const std::string_view rawTarget = colon == std::string_view::npos ? std::string_view{} : head.substr(colon + 1);
+    const std::string_view rawTarget =
+        colon == std::string_view::npos ? std::string_view{} : head.substr(colon + 1);
     if (scheme == "auto" && colon == std::string_view::npos) {
         uri.kind = SourceKind::Auto;
     } else if (colon == std::string_view::npos) {
@@ -112,8 +119,8 @@ Result<SourceUri> parseSourceUri(std::string_view text) {
     std::size_t start = 0;
     while (!query.empty() && start <= query.size()) {
         const std::size_t amp = query.find('&', start);
-        const std::string_view param =
-            query.substr(start, amp == std::string_view::npos ? std::string_view::npos : amp - start);
+        const std::string_view param = query.substr(
+            start, amp == std::string_view::npos ? std::string_view::npos : amp - start);
         start = amp == std::string_view::npos ? query.size() + 1 : amp + 1;
         if (param.empty()) return bad("empty parameter");
         const std::size_t eq = param.find('=');
@@ -124,7 +131,8 @@ Result<SourceUri> parseSourceUri(std::string_view text) {
         if (!percentDecode(param.substr(eq + 1), value, escape))
             return bad("bad escape '" + escape + "' in '" + key + "'");
         if (!seen.insert(key).second) return bad("'" + key + "' given twice");
-        const bool replayKey = key == "loop" || key == "realtime" || key == "first" || key == "last";
+        const bool replayKey =
+            key == "loop" || key == "realtime" || key == "first" || key == "last";
         if (replayKey && uri.kind != SourceKind::Replay)
             return bad("'" + key + "' applies to replay: sources only");
         long n = 0;
@@ -135,7 +143,8 @@ Result<SourceUri> parseSourceUri(std::string_view text) {
             (key == "width" ? uri.config.width : uri.config.height) = static_cast<int>(n);
         } else if (key == "fps") {
             if (!parseNumber(value, x)) return bad("'fps' expects a number, got '" + value + "'");
-            if (x <= 0 || x > 1000) return bad("'fps' expects a number in (0, 1000], got '" + value + "'");
+            if (x <= 0 || x > 1000)
+                return bad("'fps' expects a number in (0, 1000], got '" + value + "'");
             uri.config.fps = x;
         } else if (key == "format") {
             auto f = parsePixelFormat(value);
@@ -153,16 +162,20 @@ Result<SourceUri> parseSourceUri(std::string_view text) {
         } else if (key == "loop" || key == "realtime") {
             bool b = false;
             if (!parseBool(value, b))
-                return bad("'" + key + "' expects 0, 1, true, false, yes or no, got '" + value + "'");
+                return bad("'" + key + "' expects 0, 1, true, false, yes or no, got '" + value +
+                           "'");
             (key == "loop" ? uri.replay.loop : uri.replay.realtime) = b;
         } else if (key == "first" || key == "last") {
             if (!parseInt(value, 0, 1L << 40, n))
                 return bad("'" + key + "' expects a frame index >= 0, got '" + value + "'");
             (key == "first" ? uri.replay.firstFrame : uri.replay.lastFrame) = n;
         } else {
-            return bad("unknown key '" + key + "' (expected width, height, fps, format, buffers, "
-                       "faults" + std::string(uri.kind == SourceKind::Replay ? ", loop, realtime, first, last" : "") +
-                       ")");
+            return bad(
+                "unknown key '" + key +
+                "' (expected width, height, fps, format, buffers, "
+                "faults" +
+                std::string(uri.kind == SourceKind::Replay ? ", loop, realtime, first, last" : "") +
+                ")");
         }
     }
     if (uri.kind == SourceKind::Replay && uri.replay.lastFrame >= 0 &&

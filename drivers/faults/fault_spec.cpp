@@ -100,9 +100,8 @@ Result<FaultSpec> parseFaultSpec(std::string_view text) {
     std::size_t start = 0;
     while (start <= text.size()) {
         const std::size_t comma = text.find(',', start);
-        const std::string_view item =
-            trim(text.substr(start, comma == std::string_view::npos ? std::string_view::npos
-                                                                    : comma - start));
+        const std::string_view item = trim(text.substr(
+            start, comma == std::string_view::npos ? std::string_view::npos : comma - start));
         start = comma == std::string_view::npos ? text.size() + 1 : comma + 1;
         const std::string quoted = "'" + std::string(item) + "'";
         auto bad = [&](const std::string &why) {
@@ -114,8 +113,8 @@ Result<FaultSpec> parseFaultSpec(std::string_view text) {
         const std::size_t sep = item.find_first_of("=@");
         const std::string key(item.substr(0, sep));
         const char how = sep == std::string_view::npos ? '\0' : item[sep];
-        const std::string_view value = sep == std::string_view::npos ? std::string_view{}
-                                                                     : item.substr(sep + 1);
+        const std::string_view value =
+            sep == std::string_view::npos ? std::string_view{} : item.substr(sep + 1);
         const std::string v(value);
         std::int64_t n = 0;
         if (key == "drop" || key == "dup") {
@@ -160,8 +159,10 @@ Result<FaultSpec> parseFaultSpec(std::string_view text) {
                     return bad("'disconnect' expects frames before 'f', got '" + std::string(back) +
                                "'");
             } else if (!parseDuration(back, d.backAfter)) {
-                return bad("'disconnect' expects how long it stays away (50f, 500ms or 2s), "
-                           "got '" + std::string(back) + "'");
+                return bad(
+                    "'disconnect' expects how long it stays away (50f, 500ms or 2s), "
+                    "got '" +
+                    std::string(back) + "'");
             }
             spec.disconnects.push_back(d);
         } else if (key == "corrupt" || key == "truncate") {
@@ -171,7 +172,8 @@ Result<FaultSpec> parseFaultSpec(std::string_view text) {
             (key == "corrupt" ? spec.corruptAt : spec.truncateAt).push_back(n);
         } else if (key == "seed") {
             if (how != '=' || !parseIndex(value, n))
-                return bad("'seed' expects '=INTEGER'" + (how == '=' ? ", got '" + v + "'" : std::string()));
+                return bad("'seed' expects '=INTEGER'" +
+                           (how == '=' ? ", got '" + v + "'" : std::string()));
             spec.seed = static_cast<std::uint64_t>(n);
         } else {
             return bad("unknown fault '" + key +

@@ -35,9 +35,9 @@ std::string FaultySource::name() const {
 
 Result<StreamFormat> FaultySource::configure(const SourceConfig &config) {
     if (unplugged_ && clock_->now() < backAt_)
-        return faultError(ErrorCode::Disconnected,
-                          "still unplugged for " + msText(backAt_ - clock_->now()) + " (" +
-                              disconnectItem_ + ")");
+        return faultError(ErrorCode::Disconnected, "still unplugged for " +
+                                                       msText(backAt_ - clock_->now()) + " (" +
+                                                       disconnectItem_ + ")");
     auto r = inner_->configure(config);
     if (r && r->fps > 0) fps_ = r->fps;
     return r;
@@ -48,9 +48,9 @@ Result<void> FaultySource::start() {
     if (unplugged_) {
         const auto now = clock_->now();
         if (now < backAt_)
-            return faultError(ErrorCode::Disconnected, "still unplugged for " +
-                                                           msText(backAt_ - now) + " (" +
-                                                           disconnectItem_ + ")");
+            return faultError(
+                ErrorCode::Disconnected,
+                "still unplugged for " + msText(backAt_ - now) + " (" + disconnectItem_ + ")");
         unplugged_ = false;
     }
     if (auto r = inner_->start(); !r) return r;
@@ -64,7 +64,9 @@ void FaultySource::stop() noexcept {
     inner_->stop();
 }
 
-bool FaultySource::endOfStream() const noexcept { return inner_->endOfStream(); }
+bool FaultySource::endOfStream() const noexcept {
+    return inner_->endOfStream();
+}
 
 bool FaultySource::listed(const std::vector<std::int64_t> &at, std::int64_t index) const {
     return std::find(at.begin(), at.end(), index) != at.end();
@@ -80,10 +82,11 @@ Result<Frame> FaultySource::nextFrame(std::chrono::milliseconds timeout) {
         duplicate_.reset();
         return f;
     }
-    const auto deadline = clock_->now() + std::chrono::duration_cast<std::chrono::nanoseconds>(timeout);
+    const auto deadline =
+        clock_->now() + std::chrono::duration_cast<std::chrono::nanoseconds>(timeout);
     // A fast source under drop=1 would otherwise be pulled for ever within one call.
     constexpr int kMaxDropsPerCall = 1000;
-    for (int drops = 0;; ) {
+    for (int drops = 0;;) {
         for (std::size_t i = 0; i < spec_.disconnects.size(); ++i) {
             const auto &d = spec_.disconnects[i];
             if (disconnectFired_[i] || pulled_ < d.afterFrames) continue;
@@ -100,7 +103,8 @@ Result<Frame> FaultySource::nextFrame(std::chrono::milliseconds timeout) {
             started_ = false;
             duplicate_.reset();
             inner_->stop();
-            return faultError(ErrorCode::Disconnected, "simulated unplug (" + disconnectItem_ + ")");
+            return faultError(ErrorCode::Disconnected,
+                              "simulated unplug (" + disconnectItem_ + ")");
         }
         for (std::size_t i = 0; i < spec_.stalls.size(); ++i) {
             const auto &s = spec_.stalls[i];
@@ -132,9 +136,9 @@ Result<Frame> FaultySource::nextFrame(std::chrono::milliseconds timeout) {
         if (listed(spec_.dropAt, index) || dropDraw < spec_.dropProbability) {
             pendingDropped_ += 1 + f->dropped();
             if (++drops >= kMaxDropsPerCall || clock_->now() >= deadline)
-                return faultError(ErrorCode::Timeout,
-                                  "every frame within " + std::to_string(timeout.count()) +
-                                      " ms was dropped");
+                return faultError(
+                    ErrorCode::Timeout,
+                    "every frame within " + std::to_string(timeout.count()) + " ms was dropped");
             continue;  // the frame is released here, unseen
         }
         auto out = deliver(std::move(*f), index);

@@ -31,7 +31,7 @@
 namespace ftd::drivers {
 
 class FaultySource final : public FrameSource {
-public:
+  public:
     // Requires inner and clock not null. Takes over the inner source.
     FaultySource(std::unique_ptr<FrameSource> inner, FaultSpec spec, std::shared_ptr<Clock> clock);
     ~FaultySource() override;
@@ -49,7 +49,7 @@ public:
     FrameSource &inner() noexcept { return *inner_; }
     std::int64_t framesPulled() const noexcept { return pulled_; }
 
-private:
+  private:
     bool listed(const std::vector<std::int64_t> &at, std::int64_t index) const;
     Result<Frame> deliver(Frame frame, std::int64_t index);
 

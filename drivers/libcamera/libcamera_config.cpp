@@ -25,24 +25,37 @@ constexpr std::uint32_t kMjpeg = fourcc('M', 'J', 'P', 'G');
 
 std::optional<PixelFormat> fromLibcameraFourcc(std::uint32_t f) noexcept {
     switch (f) {
-        case kRgb888: return PixelFormat::Bgr24;
-        case kXrgb8888: return PixelFormat::Bgrx32;
-        case kR8: return PixelFormat::Grey;
-        case kYuyv: return PixelFormat::Yuyv;
-        case kNv12: return PixelFormat::Nv12;
-        case kMjpeg: return PixelFormat::Mjpeg;
-        default: return std::nullopt;
+        case kRgb888:
+            return PixelFormat::Bgr24;
+        case kXrgb8888:
+            return PixelFormat::Bgrx32;
+        case kR8:
+            return PixelFormat::Grey;
+        case kYuyv:
+            return PixelFormat::Yuyv;
+        case kNv12:
+            return PixelFormat::Nv12;
+        case kMjpeg:
+            return PixelFormat::Mjpeg;
+        default:
+            return std::nullopt;
     }
 }
 
 std::uint32_t toLibcameraFourcc(PixelFormat format) noexcept {
     switch (format) {
-        case PixelFormat::Bgr24: return kRgb888;
-        case PixelFormat::Bgrx32: return kXrgb8888;
-        case PixelFormat::Grey: return kR8;
-        case PixelFormat::Yuyv: return kYuyv;
-        case PixelFormat::Nv12: return kNv12;
-        case PixelFormat::Mjpeg: return kMjpeg;
+        case PixelFormat::Bgr24:
+            return kRgb888;
+        case PixelFormat::Bgrx32:
+            return kXrgb8888;
+        case PixelFormat::Grey:
+            return kR8;
+        case PixelFormat::Yuyv:
+            return kYuyv;
+        case PixelFormat::Nv12:
+            return kNv12;
+        case PixelFormat::Mjpeg:
+            return kMjpeg;
     }
     return 0;
 }

@@ -36,7 +36,8 @@ std::string rangeText(const lc::SizeRange &r) {
 }
 
 bool allDigits(const std::string &s) {
-    return !s.empty() && std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); });
+    return !s.empty() &&
+           std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); });
 }
 
 struct CameraHandle {
@@ -129,19 +130,20 @@ struct Session {
     }
     bool anyLeased() {
         std::lock_guard lock(mutex);
-        return std::any_of(state.begin(), state.end(), [](ReqState s) { return s == ReqState::Leased; });
+        return std::any_of(state.begin(), state.end(),
+                           [](ReqState s) { return s == ReqState::Leased; });
     }
 };
 
 class LibcameraLease final : public FrameBuffer {
-public:
+  public:
     LibcameraLease(std::shared_ptr<Session> s, std::size_t i) : s_(std::move(s)), i_(i) {}
     ~LibcameraLease() override { s_->giveBack(i_); }
     const std::uint8_t *data() const noexcept override { return s_->planes[i_].data; }
     std::size_t capacity() const noexcept override { return s_->planes[i_].length; }
     const std::uint8_t *uvPlane() const noexcept override { return s_->planes[i_].uv; }
 
-private:
+  private:
     std::shared_ptr<Session> s_;
     std::size_t i_;
 };
@@ -177,7 +179,9 @@ Result<std::shared_ptr<LibcameraContext>> LibcameraContext::create() {
     return ctx;
 }
 
-std::string LibcameraContext::version() { return lc::CameraManager::version(); }
+std::string LibcameraContext::version() {
+    return lc::CameraManager::version();
+}
 
 std::vector<LibcameraCameraInfo> LibcameraContext::cameras() const {
     std::vector<LibcameraCameraInfo> out;
@@ -188,13 +192,21 @@ std::vector<LibcameraCameraInfo> LibcameraContext::cameras() const {
         if (auto model = props.get(lc::properties::Model)) info.model = *model;
         if (auto loc = props.get(lc::properties::Location)) {
             switch (*loc) {
-                case lc::properties::CameraLocationFront: info.location = "front"; break;
-                case lc::properties::CameraLocationBack: info.location = "back"; break;
-                case lc::properties::CameraLocationExternal: info.location = "external"; break;
-                default: break;
+                case lc::properties::CameraLocationFront:
+                    info.location = "front";
+                    break;
+                case lc::properties::CameraLocationBack:
+                    info.location = "back";
+                    break;
+                case lc::properties::CameraLocationExternal:
+                    info.location = "external";
+                    break;
+                default:
+                    break;
             }
         }
-        if (auto cfg = cam->generateConfiguration({lc::StreamRole::Viewfinder}); cfg && !cfg->empty()) {
+        if (auto cfg = cam->generateConfiguration({lc::StreamRole::Viewfinder});
+            cfg && !cfg->empty()) {
             const auto &formats = cfg->at(0).formats();
             for (const auto &pf : formats.pixelformats())
                 info.formats.push_back(pf.toString() + " " + rangeText(formats.range(pf)));
@@ -219,7 +231,8 @@ struct LibcameraSource::Impl {
     std::uint64_t expectedSequence = 0;
 
     std::string label() const {
-        return "libcamera " + (id.empty() ? (spec.empty() ? std::string("(first camera)") : spec) : id);
+        return "libcamera " +
+               (id.empty() ? (spec.empty() ? std::string("(first camera)") : spec) : id);
     }
     Error err(ErrorCode code, const std::string &what, int e = 0) const {
         return makeError(code, label() + ": " + what, e);
@@ -246,11 +259,14 @@ struct LibcameraSource::Impl {
         } else if (allDigits(spec)) {
             const auto index = std::stoul(spec);
             if (index >= cams.size())
-                return makeError(ErrorCode::NotFound, "libcamera: no camera #" + spec + " (" + there + ")");
+                return makeError(ErrorCode::NotFound,
+                                 "libcamera: no camera #" + spec + " (" + there + ")");
             cam = cams[index];
         } else {
             cam = m.get(spec);
-            if (!cam) return makeError(ErrorCode::NotFound, "libcamera: no camera '" + spec + "' (" + there + ")");
+            if (!cam)
+                return makeError(ErrorCode::NotFound,
+                                 "libcamera: no camera '" + spec + "' (" + there + ")");
         }
         if (const int r = cam->acquire(); r < 0) {
             id = cam->id();
@@ -293,18 +309,21 @@ struct LibcameraSource::Impl {
             if (pl.empty()) return err(ErrorCode::IoError, "a buffer without planes");
             std::map<int, std::size_t> span;  // fd -> bytes to map
             for (const auto &p : pl)
-                span[p.fd.get()] = std::max<std::size_t>(span[p.fd.get()], std::size_t{p.offset} + p.length);
+                span[p.fd.get()] =
+                    std::max<std::size_t>(span[p.fd.get()], std::size_t{p.offset} + p.length);
             std::map<int, std::uint8_t *> base;
             for (const auto &[fd, n] : span) {
                 void *addr = ::mmap(nullptr, n, PROT_READ, MAP_SHARED, fd, 0);
-                if (addr == MAP_FAILED) return err(ErrorCode::IoError, "mmap of a buffer failed", errno);
+                if (addr == MAP_FAILED)
+                    return err(ErrorCode::IoError, "mmap of a buffer failed", errno);
                 s.mappings.emplace_back(addr, n);
                 base[fd] = static_cast<std::uint8_t *>(addr);
             }
             Session::Planes &out = s.planes[i];
             out.data = base[pl[0].fd.get()] + pl[0].offset;
             out.length = pl[0].length;
-            if (pl.size() >= 2 && fromLibcameraFourcc(sc.pixelFormat.fourcc()) == PixelFormat::Nv12) {
+            if (pl.size() >= 2 &&
+                fromLibcameraFourcc(sc.pixelFormat.fourcc()) == PixelFormat::Nv12) {
                 const std::uint8_t *uv = base[pl[1].fd.get()] + pl[1].offset;
                 if (uv == out.data + std::size_t{sc.stride} * sc.size.height) {
                     out.uvContiguous = true;
@@ -324,7 +343,8 @@ struct LibcameraSource::Impl {
     }
 
     Result<StreamFormat> configureCamera(const SourceConfig &c) {
-        if (started) return err(ErrorCode::InvalidArgument, "configure() while streaming; stop() first");
+        if (started)
+            return err(ErrorCode::InvalidArgument, "configure() while streaming; stop() first");
         if (auto ok = c.validate(); !ok) return err(ErrorCode::InvalidArgument, ok.error().message);
         if (session && session->anyLeased())
             return err(ErrorCode::Busy,
@@ -337,7 +357,8 @@ struct LibcameraSource::Impl {
         }
         lc::Camera &cam = *handle->camera;
         auto cfg = cam.generateConfiguration({lc::StreamRole::Viewfinder});
-        if (!cfg || cfg->empty()) return err(ErrorCode::Unsupported, "cannot make a viewfinder stream");
+        if (!cfg || cfg->empty())
+            return err(ErrorCode::Unsupported, "cannot make a viewfinder stream");
         lc::StreamConfiguration &sc = cfg->at(0);
         std::vector<std::uint32_t> offered;
         for (const auto &pf : sc.formats().pixelformats()) offered.push_back(pf.fourcc());
@@ -361,7 +382,8 @@ struct LibcameraSource::Impl {
         s->handle = handle;
         s->stream = sc.stream();
         s->allocator = std::make_unique<lc::FrameBufferAllocator>(handle->camera);
-        if (const int r = s->allocator->allocate(s->stream); r < 0) return callError("buffer allocation", r);
+        if (const int r = s->allocator->allocate(s->stream); r < 0)
+            return callError("buffer allocation", r);
         const auto &buffers = s->allocator->buffers(s->stream);
         if (buffers.empty()) return err(ErrorCode::IoError, "no buffers allocated");
         for (std::size_t i = 0; i < buffers.size(); ++i) {
@@ -380,7 +402,9 @@ struct LibcameraSource::Impl {
         f.pixelFormat = *chosen;
         f.width = static_cast<int>(sc.size.width);
         f.height = static_cast<int>(sc.size.height);
-        f.stride = isCompressed(f.pixelFormat) ? 0 : std::max<std::size_t>(sc.stride, packedStride(f.pixelFormat, f.width));
+        f.stride = isCompressed(f.pixelFormat)
+                       ? 0
+                       : std::max<std::size_t>(sc.stride, packedStride(f.pixelFormat, f.width));
         f.bufferCount = static_cast<int>(buffers.size());
         frameDuration.reset();
         if (c.fps > 0 && cam.controls().count(lc::controls::FrameDurationLimits.id()) > 0) {
@@ -402,7 +426,8 @@ struct LibcameraSource::Impl {
                 if (wasLost && (r.error().code == ErrorCode::NotFound ||
                                 r.error().code == ErrorCode::Disconnected)) {
                     lost = true;
-                    return err(ErrorCode::Disconnected, "still unplugged (" + r.error().message + ")");
+                    return err(ErrorCode::Disconnected,
+                               "still unplugged (" + r.error().message + ")");
                 }
                 return r.error();
             }
@@ -452,7 +477,8 @@ struct LibcameraSource::Impl {
     }
 
     Result<Frame> nextFrame(std::chrono::milliseconds timeout) {
-        if (lost) return err(ErrorCode::Disconnected, "camera unplugged (start() looks for it again)");
+        if (lost)
+            return err(ErrorCode::Disconnected, "camera unplugged (start() looks for it again)");
         if (!started) return err(ErrorCode::InvalidArgument, "nextFrame() before start()");
         const auto deadline = SteadyTime::now() + timeout;
         std::uint64_t skipped = 0;
@@ -467,7 +493,8 @@ struct LibcameraSource::Impl {
                 return err(ErrorCode::Disconnected, "camera unplugged");
             }
             if (!ready)
-                return err(ErrorCode::Timeout, "no frame within " + std::to_string(timeout.count()) + " ms");
+                return err(ErrorCode::Timeout,
+                           "no frame within " + std::to_string(timeout.count()) + " ms");
             const std::size_t i = session->completed.front();
             session->completed.pop_front();
             const lc::FrameBuffer *buffer = session->requests[i]->findBuffer(session->stream);
@@ -523,9 +550,13 @@ Result<StreamFormat> LibcameraSource::configure(const SourceConfig &config) {
     return impl_->configure(config);
 }
 
-Result<void> LibcameraSource::start() { return impl_->start(); }
+Result<void> LibcameraSource::start() {
+    return impl_->start();
+}
 
-void LibcameraSource::stop() noexcept { impl_->stop(); }
+void LibcameraSource::stop() noexcept {
+    impl_->stop();
+}
 
 Result<Frame> LibcameraSource::nextFrame(std::chrono::milliseconds timeout) {
     return impl_->nextFrame(timeout);

@@ -30,14 +30,14 @@
 namespace ftd::drivers {
 
 struct LibcameraCameraInfo {
-    std::string id;        // stable across reboots and replugs
-    std::string model;     // properties::Model, or empty
-    std::string location;  // "front", "back", "external", or empty
+    std::string id;                    // stable across reboots and replugs
+    std::string model;                 // properties::Model, or empty
+    std::string location;              // "front", "back", "external", or empty
     std::vector<std::string> formats;  // viewfinder formats, e.g. "YUYV 160x120-1280x720"
 };
 
 class LibcameraContext {
-public:
+  public:
     // Starts the camera manager. Busy when another context of this process is alive; IoError
     // when libcamera cannot start.
     static Result<std::shared_ptr<LibcameraContext>> create();
@@ -51,13 +51,13 @@ public:
     struct Impl;
     Impl &impl() noexcept { return *impl_; }
 
-private:
+  private:
     LibcameraContext();
     std::unique_ptr<Impl> impl_;
 };
 
 class LibcameraSource final : public FrameSource {
-public:
+  public:
     // `camera`: empty for the first camera, all digits for an index (0 is the first), or an id.
     LibcameraSource(std::shared_ptr<LibcameraContext> context, std::string camera);
     ~LibcameraSource() override;
@@ -74,7 +74,7 @@ public:
     void stop() noexcept override;
     Result<Frame> nextFrame(std::chrono::milliseconds timeout) override;
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

@@ -67,7 +67,7 @@ bool naturalLess(const std::string &a, const std::string &b) {
 
 // A sequence of pictures with a read position.
 class Clip {
-public:
+  public:
     virtual ~Clip() = default;
     // The picture at the read position, then advances. nullopt at the end; an error for a
     // picture that cannot be read (the position still advances).
@@ -81,14 +81,15 @@ public:
 };
 
 class ImageClip final : public Clip {
-public:
+  public:
     explicit ImageClip(std::vector<std::string> files) : files_(std::move(files)) {
         count = static_cast<std::int64_t>(files_.size());
         fps = kDefaultImageFps;
     }
     Result<void> open() {
         const cv::Mat first = cv::imread(files_.front(), cv::IMREAD_COLOR);
-        if (first.empty()) return replayError(ErrorCode::ParseError, "cannot read image " + files_.front());
+        if (first.empty())
+            return replayError(ErrorCode::ParseError, "cannot read image " + files_.front());
         size = first.size();
         return {};
     }
@@ -104,8 +105,8 @@ public:
         if (m.empty()) return replayError(ErrorCode::ParseError, "cannot read image " + file);
         if (m.size() != size) {
             std::ostringstream os;
-            os << file << " is " << m.cols << "x" << m.rows << ", the clip is " << size.width
-               << "x" << size.height;
+            os << file << " is " << m.cols << "x" << m.rows << ", the clip is " << size.width << "x"
+               << size.height;
             return replayError(ErrorCode::ParseError, os.str());
         }
         return std::optional<cv::Mat>(std::move(m));
@@ -120,13 +121,13 @@ public:
         return {};
     }
 
-private:
+  private:
     std::vector<std::string> files_;
     std::int64_t pos_ = 0;
 };
 
 class VideoClip final : public Clip {
-public:
+  public:
     explicit VideoClip(std::string path) : path_(std::move(path)) {}
     Result<void> open() {
         if (!reopen())
@@ -159,9 +160,12 @@ public:
         ++pos_;
         if (m.type() != CV_8UC3) {
             cv::Mat bgr;
-            if (m.channels() == 1) cv::cvtColor(m, bgr, cv::COLOR_GRAY2BGR);
-            else if (m.channels() == 4) cv::cvtColor(m, bgr, cv::COLOR_BGRA2BGR);
-            else return replayError(ErrorCode::ParseError, path_ + ": unexpected frame type");
+            if (m.channels() == 1)
+                cv::cvtColor(m, bgr, cv::COLOR_GRAY2BGR);
+            else if (m.channels() == 4)
+                cv::cvtColor(m, bgr, cv::COLOR_BGRA2BGR);
+            else
+                return replayError(ErrorCode::ParseError, path_ + ": unexpected frame type");
             m = bgr;
         }
         return std::optional<cv::Mat>(std::move(m));
@@ -194,7 +198,7 @@ public:
         return {};
     }
 
-private:
+  private:
     bool reopen() {
         try {
             cap_.release();
@@ -224,7 +228,8 @@ Result<std::unique_ptr<Clip>> openClip(const std::string &path) {
         if (files.empty())
             return replayError(ErrorCode::NotFound,
                                "no images (.png, .jpg, .jpeg, .bmp, .ppm, .pgm, .tif, .tiff, "
-                               ".webp) in folder " + path);
+                               ".webp) in folder " +
+                                   path);
         std::sort(files.begin(), files.end(), naturalLess);
         auto clip = std::make_unique<ImageClip>(std::move(files));
         if (auto ok = clip->open(); !ok) return ok.error();
@@ -250,10 +255,10 @@ struct ReplaySource::Impl {
     bool configured = false;
     bool started = false;
     bool ended = false;
-    bool freshRun = true;          // the next frame is the first of a start()..stop() run
-    std::int64_t length = -1;      // frames in one pass (first..last); -1 unknown
-    std::int64_t next = 0;         // play index the decoder returns next
-    std::int64_t base = 0;         // a play index where a pass starts
+    bool freshRun = true;      // the next frame is the first of a start()..stop() run
+    std::int64_t length = -1;  // frames in one pass (first..last); -1 unknown
+    std::int64_t next = 0;     // play index the decoder returns next
+    std::int64_t base = 0;     // a play index where a pass starts
     std::int64_t lastDelivered = -1;
     bool anchored = false;
     std::chrono::nanoseconds anchor{0};  // clock time of play index 0 (real time)
@@ -275,20 +280,22 @@ struct ReplaySource::Impl {
 
     Result<StreamFormat> configure(const SourceConfig &c) {
         if (started)
-            return replayError(ErrorCode::InvalidArgument, "configure() while started; stop() first");
-        if (auto ok = c.validate(); !ok) return replayError(ErrorCode::InvalidArgument, ok.error().message);
-        if (c.pixelFormat && *c.pixelFormat != PixelFormat::Bgr24 && *c.pixelFormat != PixelFormat::Grey)
-            return replayError(ErrorCode::Unsupported,
-                               "produces BGR24 or GREY frames, not " +
-                                   std::string(toString(*c.pixelFormat)));
+            return replayError(ErrorCode::InvalidArgument,
+                               "configure() while started; stop() first");
+        if (auto ok = c.validate(); !ok)
+            return replayError(ErrorCode::InvalidArgument, ok.error().message);
+        if (c.pixelFormat && *c.pixelFormat != PixelFormat::Bgr24 &&
+            *c.pixelFormat != PixelFormat::Grey)
+            return replayError(ErrorCode::Unsupported, "produces BGR24 or GREY frames, not " +
+                                                           std::string(toString(*c.pixelFormat)));
         const auto &o = options;
         if (o.firstFrame < 0)
             return replayError(ErrorCode::InvalidArgument,
                                "first=" + std::to_string(o.firstFrame) + " is negative");
         if (o.lastFrame >= 0 && o.lastFrame < o.firstFrame)
             return replayError(ErrorCode::InvalidArgument,
-                               "last=" + std::to_string(o.lastFrame) + " is before first=" +
-                                   std::to_string(o.firstFrame));
+                               "last=" + std::to_string(o.lastFrame) +
+                                   " is before first=" + std::to_string(o.firstFrame));
         if (!std::isfinite(o.fps) || o.fps < 0 || o.fps > 1000)
             return replayError(ErrorCode::InvalidArgument, "fps must be in 0..1000");
         auto opened = openClip(o.path);
@@ -305,21 +312,23 @@ struct ReplaySource::Impl {
                                    o.path + " (" + std::to_string(n) + " frames)");
         if (auto ok = newClip->seek(o.firstFrame); !ok) return ok.error();
         clip = std::move(newClip);
-        length = o.lastFrame >= 0 ? o.lastFrame - o.firstFrame + 1
-                 : n > 0          ? n - o.firstFrame
-                                  : -1;
+        length = o.lastFrame >= 0 ? o.lastFrame - o.firstFrame + 1 : n > 0 ? n - o.firstFrame : -1;
 
         StreamFormat f;
         f.pixelFormat = c.pixelFormat.value_or(PixelFormat::Bgr24);
         const cv::Size s = clip->size;
         f.width = c.width > 0 ? c.width
-                  : c.height > 0 ? static_cast<int>(std::lround(1.0 * s.width * c.height / s.height))
-                                 : s.width;
-        f.height = c.height > 0 ? c.height
+                  : c.height > 0
+                      ? static_cast<int>(std::lround(1.0 * s.width * c.height / s.height))
+                      : s.width;
+        f.height = c.height > 0  ? c.height
                    : c.width > 0 ? static_cast<int>(std::lround(1.0 * s.height * c.width / s.width))
                                  : s.height;
         f.stride = packedStride(f.pixelFormat, f.width);
-        f.fps = c.fps > 0 ? c.fps : o.fps > 0 ? o.fps : clip->fps > 0 ? clip->fps : kDefaultImageFps;
+        f.fps = c.fps > 0       ? c.fps
+                : o.fps > 0     ? o.fps
+                : clip->fps > 0 ? clip->fps
+                                : kDefaultImageFps;
         f.bufferCount = c.bufferCount;
         format = f;
         next = 0;
@@ -354,8 +363,10 @@ struct ReplaySource::Impl {
             }
             bool atEnd = false;
             while (next < target && !atEnd) {
-                if (clip->skip()) ++next;
-                else atEnd = true;
+                if (clip->skip())
+                    ++next;
+                else
+                    atEnd = true;
             }
             if (!atEnd) {
                 auto m = clip->read();
@@ -368,7 +379,8 @@ struct ReplaySource::Impl {
             // The file ended before its container said, or it did not say: the frames read in
             // this pass are the whole clip.
             const std::int64_t read = length > 0 ? (next - base) % length : next - base;
-            if (read == 0) return replayError(ErrorCode::ParseError, options.path + " yields no frames");
+            if (read == 0)
+                return replayError(ErrorCode::ParseError, options.path + " yields no frames");
             length = read;
             if (!options.loop) return std::optional<cv::Mat>();
             base = next;
@@ -392,9 +404,9 @@ struct ReplaySource::Impl {
     }
 
     Error endError() const {
-        return replayError(ErrorCode::Disconnected,
-                           "end of " + options.path + " after " + std::to_string(lastDelivered + 1) +
-                               " frames");
+        return replayError(
+            ErrorCode::Disconnected,
+            "end of " + options.path + " after " + std::to_string(lastDelivered + 1) + " frames");
     }
 
     Result<Frame> nextFrame(std::chrono::milliseconds timeout) {
@@ -403,14 +415,16 @@ struct ReplaySource::Impl {
         std::int64_t target = lastDelivered + 1;
         if (options.realtime) {
             const auto now = clock->now();
-            const auto deadline = now + std::chrono::duration_cast<std::chrono::nanoseconds>(timeout);
+            const auto deadline =
+                now + std::chrono::duration_cast<std::chrono::nanoseconds>(timeout);
             const std::int64_t live = liveIndex(now);
             if (live < target) {
                 const auto when = due(target);
                 if (when > deadline) {
                     clock->sleepUntil(deadline);
-                    return replayError(ErrorCode::Timeout,
-                                       "no frame within " + std::to_string(timeout.count()) + " ms");
+                    return replayError(
+                        ErrorCode::Timeout,
+                        "no frame within " + std::to_string(timeout.count()) + " ms");
                 }
                 clock->sleepUntil(when);
             }
@@ -454,26 +468,36 @@ ReplaySource::ReplaySource(ReplayOptions options, std::shared_ptr<Clock> clock)
 
 ReplaySource::~ReplaySource() = default;
 
-std::string ReplaySource::name() const { return "replay:" + impl_->options.path; }
+std::string ReplaySource::name() const {
+    return "replay:" + impl_->options.path;
+}
 
 Result<StreamFormat> ReplaySource::configure(const SourceConfig &config) {
     return impl_->configure(config);
 }
 
-Result<void> ReplaySource::start() { return impl_->start(); }
+Result<void> ReplaySource::start() {
+    return impl_->start();
+}
 
-void ReplaySource::stop() noexcept { impl_->started = false; }
+void ReplaySource::stop() noexcept {
+    impl_->started = false;
+}
 
 Result<Frame> ReplaySource::nextFrame(std::chrono::milliseconds timeout) {
     return impl_->nextFrame(timeout);
 }
 
-bool ReplaySource::endOfStream() const noexcept { return impl_->ended; }
+bool ReplaySource::endOfStream() const noexcept {
+    return impl_->ended;
+}
 
 std::int64_t ReplaySource::clipFrameCount() const noexcept {
     return impl_->clip ? impl_->clip->count : -1;
 }
 
-double ReplaySource::clipFps() const noexcept { return impl_->clip ? impl_->clip->fps : 0; }
+double ReplaySource::clipFps() const noexcept {
+    return impl_->clip ? impl_->clip->fps : 0;
+}
 
 }  // namespace ftd::drivers

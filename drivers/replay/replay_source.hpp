@@ -38,7 +38,7 @@ struct ReplayOptions {
 };
 
 class ReplaySource final : public FrameSource {
-public:
+  public:
     // `clock` paces real-time playback (and is unused otherwise); it must not be null.
     ReplaySource(ReplayOptions options, std::shared_ptr<Clock> clock);
     ~ReplaySource() override;
@@ -63,7 +63,7 @@ public:
     std::int64_t clipFrameCount() const noexcept;
     double clipFps() const noexcept;
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

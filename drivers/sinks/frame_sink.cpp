@@ -25,7 +25,8 @@ std::string lowerExtension(const std::string &path) {
 
 // The fourcc for a video extension, 0 when the extension is not one.
 int videoFourcc(const std::string &ext) {
-    if (ext == ".mp4" || ext == ".m4v" || ext == ".mov") return cv::VideoWriter::fourcc('m', 'p', '4', 'v');
+    if (ext == ".mp4" || ext == ".m4v" || ext == ".mov")
+        return cv::VideoWriter::fourcc('m', 'p', '4', 'v');
     if (ext == ".avi" || ext == ".mkv") return cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
     return 0;
 }
@@ -43,8 +44,9 @@ Result<void> checkImage(const std::string &who, bool open, const SinkFormat &f, 
     if (!open) return makeError(ErrorCode::InvalidArgument, who + ": write() before open()");
     if (m.empty()) return makeError(ErrorCode::InvalidArgument, who + ": empty image");
     if (m.type() != CV_8UC3 && m.type() != CV_8UC1)
-        return makeError(ErrorCode::InvalidArgument,
-                         who + ": images must be 8-bit BGR or grey, got type " + std::to_string(m.type()));
+        return makeError(
+            ErrorCode::InvalidArgument,
+            who + ": images must be 8-bit BGR or grey, got type " + std::to_string(m.type()));
     if (m.cols != f.width || m.rows != f.height)
         return makeError(ErrorCode::InvalidArgument,
                          who + ": image " + std::to_string(m.cols) + "x" + std::to_string(m.rows) +
@@ -70,11 +72,16 @@ struct VideoFileSink::Impl {
     bool open = false;
 };
 
-VideoFileSink::VideoFileSink(std::string path) : impl_(std::make_unique<Impl>()), path_(std::move(path)) {}
+VideoFileSink::VideoFileSink(std::string path)
+    : impl_(std::make_unique<Impl>()), path_(std::move(path)) {}
 
-VideoFileSink::~VideoFileSink() { (void)close(); }
+VideoFileSink::~VideoFileSink() {
+    (void)close();
+}
 
-std::string VideoFileSink::name() const { return "video:" + path_; }
+std::string VideoFileSink::name() const {
+    return "video:" + path_;
+}
 
 Result<void> VideoFileSink::open(const SinkFormat &format) {
     const std::string who = "video sink " + path_;
@@ -92,7 +99,8 @@ Result<void> VideoFileSink::open(const SinkFormat &format) {
     if (!fs::is_directory(dir, ec))
         return makeError(ErrorCode::IoError, who + ": folder " + dir.string() + " does not exist");
     // The temporary keeps the extension: the writer picks the container by it.
-    impl_->temp = (dir / ("." + p.stem().string() + ".partial-" + std::to_string(::getpid()) + ext)).string();
+    impl_->temp =
+        (dir / ("." + p.stem().string() + ".partial-" + std::to_string(::getpid()) + ext)).string();
     bool ok = false;
     try {
         ok = impl_->writer.open(impl_->temp, cv::CAP_FFMPEG, fourcc, format.fps,
@@ -143,7 +151,8 @@ Result<void> VideoFileSink::close() {
     if (written_ == 0) {
         // A video without frames does not play anywhere; leave nothing rather than that.
         fs::remove(impl_->temp, ec);
-        return makeError(ErrorCode::InvalidArgument, who + ": no frames were written; no file made");
+        return makeError(ErrorCode::InvalidArgument,
+                         who + ": no frames were written; no file made");
     }
     const auto size = fs::file_size(impl_->temp, ec);
     if (ec || size == 0) {
@@ -163,7 +172,9 @@ Result<void> VideoFileSink::close() {
 ImageFolderSink::ImageFolderSink(std::string folder, std::string prefix)
     : folder_(std::move(folder)), prefix_(std::move(prefix)) {}
 
-std::string ImageFolderSink::name() const { return "images:" + folder_; }
+std::string ImageFolderSink::name() const {
+    return "images:" + folder_;
+}
 
 std::string ImageFolderSink::pathOf(std::int64_t index) const {
     char digits[32];

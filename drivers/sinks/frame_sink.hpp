@@ -23,13 +23,13 @@
 namespace ftd::drivers {
 
 struct SinkFormat {
-    int width = 0;   // > 0
-    int height = 0;  // > 0
-    double fps = 25; // > 0; the rate a video is played back at
+    int width = 0;    // > 0
+    int height = 0;   // > 0
+    double fps = 25;  // > 0; the rate a video is played back at
 };
 
 class FrameSink {
-public:
+  public:
     virtual ~FrameSink() = default;
     virtual std::string name() const = 0;
     // InvalidArgument for a bad format or when already open; IoError when the output cannot be
@@ -52,7 +52,7 @@ public:
 // and says so (InvalidArgument). Time stamps are not stored: the video
 // plays at SinkFormat::fps.
 class VideoFileSink final : public FrameSink {
-public:
+  public:
     explicit VideoFileSink(std::string path);
     ~VideoFileSink() override;
     std::string name() const override;
@@ -62,7 +62,7 @@ public:
     std::int64_t framesWritten() const noexcept override { return written_; }
     using FrameSink::write;
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
     std::string path_;
@@ -72,7 +72,7 @@ private:
 // One PNG per frame, PREFIX000000.png, PREFIX000001.png, ... in a folder created if needed
 // (existing files of the same names are replaced). Time stamps are not stored.
 class ImageFolderSink final : public FrameSink {
-public:
+  public:
     explicit ImageFolderSink(std::string folder, std::string prefix = "frame_");
     std::string name() const override;
     Result<void> open(const SinkFormat &format) override;
@@ -83,7 +83,7 @@ public:
 
     std::string pathOf(std::int64_t index) const;  // the file frame `index` goes to
 
-private:
+  private:
     std::string folder_, prefix_;
     SinkFormat format_;
     bool open_ = false;
@@ -92,7 +92,7 @@ private:
 
 // Checks and counts frames, keeps nothing.
 class NullSink final : public FrameSink {
-public:
+  public:
     std::string name() const override { return "null"; }
     Result<void> open(const SinkFormat &format) override;
     Result<void> write(const cv::Mat &image, std::chrono::nanoseconds timestamp) override;
@@ -100,7 +100,7 @@ public:
     std::int64_t framesWritten() const noexcept override { return written_; }
     using FrameSink::write;
 
-private:
+  private:
     SinkFormat format_;
     bool open_ = false;
     std::int64_t written_ = 0;

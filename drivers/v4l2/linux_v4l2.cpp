@@ -19,7 +19,7 @@ namespace ftd::drivers {
 namespace {
 
 class LinuxV4l2Device final : public V4l2Device {
-public:
+  public:
     explicit LinuxV4l2Device(int fd) : fd_(fd) {}
     ~LinuxV4l2Device() override { close(); }
 
@@ -71,7 +71,7 @@ public:
         if (fd >= 0) ::close(fd);
     }
 
-private:
+  private:
     std::atomic<int> fd_;
 };
 
@@ -84,7 +84,7 @@ long videoNumber(const char *name) {
 }
 
 class LinuxV4l2System final : public V4l2System {
-public:
+  public:
     explicit LinuxV4l2System(std::string dir) : dir_(std::move(dir)) {}
 
     Result<std::shared_ptr<V4l2Device>> open(const std::string &path) override {
@@ -118,7 +118,7 @@ public:
         return paths;
     }
 
-private:
+  private:
     std::string dir_;
 };
 

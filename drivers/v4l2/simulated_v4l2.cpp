@@ -22,9 +22,13 @@ void copyName(std::uint8_t *dst, std::size_t n, const std::string &s) {
     std::memcpy(dst, s.data(), std::min(n - 1, s.size()));
 }
 
-std::size_t alignUp(std::size_t v, std::size_t a) { return a <= 1 ? v : (v + a - 1) / a * a; }
+std::size_t alignUp(std::size_t v, std::size_t a) {
+    return a <= 1 ? v : (v + a - 1) / a * a;
+}
 
-std::uint8_t clip(int v) { return static_cast<std::uint8_t>(std::clamp(v, 0, 255)); }
+std::uint8_t clip(int v) {
+    return static_cast<std::uint8_t>(std::clamp(v, 0, 255));
+}
 
 int nearestStep(int want, int lo, int hi, int step) {
     step = std::max(step, 1);
@@ -38,7 +42,10 @@ int nearestStep(int want, int lo, int hi, int step) {
 std::vector<SimFormatSpec> SimCameraSpec::defaultFormats() {
     return {
         {V4L2_PIX_FMT_YUYV, "YUYV 4:2:2", {{320, 240}, {640, 480}}, std::nullopt, {30, 15}},
-        {V4L2_PIX_FMT_MJPEG, "Motion-JPEG", {{320, 240}, {640, 480}, {1280, 720}}, std::nullopt,
+        {V4L2_PIX_FMT_MJPEG,
+         "Motion-JPEG",
+         {{320, 240}, {640, 480}, {1280, 720}},
+         std::nullopt,
          {30, 15}},
         {V4L2_PIX_FMT_NV12, "Y/UV 4:2:0", {{320, 240}, {640, 480}}, std::nullopt, {30, 15}},
         {V4L2_PIX_FMT_GREY, "8-bit Greyscale", {{640, 480}}, std::nullopt, {30}},
@@ -65,8 +72,7 @@ cv::Mat simulatedScene(cv::Size size, std::uint64_t sequence) {
     return img;
 }
 
-std::vector<std::uint8_t> encodeForV4l2(const cv::Mat &bgr, std::uint32_t fourcc,
-                                        std::size_t bpl) {
+std::vector<std::uint8_t> encodeForV4l2(const cv::Mat &bgr, std::uint32_t fourcc, std::size_t bpl) {
     const int w = bgr.cols, h = bgr.rows;
     const auto H = static_cast<std::size_t>(h);
     std::vector<std::uint8_t> out;
@@ -76,7 +82,9 @@ std::vector<std::uint8_t> encodeForV4l2(const cv::Mat &bgr, std::uint32_t fourcc
             std::memcpy(out.data() + bpl * static_cast<std::size_t>(y), m.ptr(y), lineBytes);
     };
     switch (fourcc) {
-        case V4L2_PIX_FMT_BGR24: rows(bgr, 3 * static_cast<std::size_t>(w)); break;
+        case V4L2_PIX_FMT_BGR24:
+            rows(bgr, 3 * static_cast<std::size_t>(w));
+            break;
         case V4L2_PIX_FMT_XBGR32: {
             cv::Mat bgra;
             cv::cvtColor(bgr, bgra, cv::COLOR_BGR2BGRA);
@@ -131,8 +139,10 @@ std::vector<std::uint8_t> encodeForV4l2(const cv::Mat &bgr, std::uint32_t fourcc
             for (std::size_t y = 0; y < H / 2; ++y) {
                 std::uint8_t *dst = out.data() + bpl * (H + y);
                 for (int x = 0; x < w / 2; ++x) {
-                    dst[2 * x] = up[static_cast<std::size_t>(w / 2) * y + static_cast<std::size_t>(x)];
-                    dst[2 * x + 1] = vp[static_cast<std::size_t>(w / 2) * y + static_cast<std::size_t>(x)];
+                    dst[2 * x] =
+                        up[static_cast<std::size_t>(w / 2) * y + static_cast<std::size_t>(x)];
+                    dst[2 * x + 1] =
+                        vp[static_cast<std::size_t>(w / 2) * y + static_cast<std::size_t>(x)];
                 }
             }
             break;
@@ -141,14 +151,16 @@ std::vector<std::uint8_t> encodeForV4l2(const cv::Mat &bgr, std::uint32_t fourcc
         case V4L2_PIX_FMT_JPEG:
             cv::imencode(".jpg", bgr, out, {cv::IMWRITE_JPEG_QUALITY, 90});
             break;
-        default: out.assign(bpl * H, 0x80); break;
+        default:
+            out.assign(bpl * H, 0x80);
+            break;
     }
     return out;
 }
 
 // One open file of a simulated node.
 class SimV4l2Device final : public V4l2Device {
-public:
+  public:
     SimV4l2Device(std::shared_ptr<SimV4l2Camera> cam, int file, std::uint64_t generation)
         : cam_(std::move(cam)), file_(file), generation_(generation) {}
     ~SimV4l2Device() override {
@@ -200,7 +212,7 @@ public:
         if (!was) cam_->closeFile(file_, generation_);
     }
 
-private:
+  private:
     bool closed() {
         std::lock_guard lock(mutex_);
         return closed_;
@@ -334,7 +346,8 @@ void SimV4l2Camera::adjustFormat(v4l2_pix_format &pix) const {
             break;
         default: {
             std::size_t bpp = 2;
-            if (pix.pixelformat == V4L2_PIX_FMT_GREY || pix.pixelformat == V4L2_PIX_FMT_NV12) bpp = 1;
+            if (pix.pixelformat == V4L2_PIX_FMT_GREY || pix.pixelformat == V4L2_PIX_FMT_NV12)
+                bpp = 1;
             if (pix.pixelformat == V4L2_PIX_FMT_BGR24) bpp = 3;
             if (pix.pixelformat == V4L2_PIX_FMT_XBGR32) bpp = 4;
             const std::size_t bpl = alignUp(w * bpp, spec_.strideAlign);
@@ -447,7 +460,8 @@ int SimV4l2Camera::ioctl(int file, std::uint64_t generation, unsigned long reque
             if (iv->index >= rates.size()) return EINVAL;
             iv->type = V4L2_FRMIVAL_TYPE_DISCRETE;
             iv->discrete.numerator = 1000;
-            iv->discrete.denominator = static_cast<std::uint32_t>(std::lround(rates[iv->index] * 1000));
+            iv->discrete.denominator =
+                static_cast<std::uint32_t>(std::lround(rates[iv->index] * 1000));
             return 0;
         }
         case VIDIOC_G_FMT:
@@ -482,7 +496,8 @@ int SimV4l2Camera::ioctl(int file, std::uint64_t generation, unsigned long reque
             std::memset(&p->parm, 0, sizeof p->parm);
             p->parm.capture.capability = V4L2_CAP_TIMEPERFRAME;
             p->parm.capture.timeperframe.numerator = 1000;
-            p->parm.capture.timeperframe.denominator = static_cast<std::uint32_t>(std::lround(fps_ * 1000));
+            p->parm.capture.timeperframe.denominator =
+                static_cast<std::uint32_t>(std::lround(fps_ * 1000));
             p->parm.capture.readbuffers = 0;
             return 0;
         }
@@ -493,8 +508,8 @@ int SimV4l2Camera::ioctl(int file, std::uint64_t generation, unsigned long reque
             if (notOwner() || streaming_) return EBUSY;
             rb->capabilities = V4L2_BUF_CAP_SUPPORTS_MMAP |
                                (spec_.orphanBuffers ? V4L2_BUF_CAP_SUPPORTS_ORPHANED_BUFS : 0);
-            if (!spec_.orphanBuffers &&
-                std::any_of(buffers_.begin(), buffers_.end(), [](const Buffer &b) { return b.mapped > 0; }))
+            if (!spec_.orphanBuffers && std::any_of(buffers_.begin(), buffers_.end(),
+                                                    [](const Buffer &b) { return b.mapped > 0; }))
                 return EBUSY;
             freeBuffers();
             if (rb->count == 0) {
@@ -581,7 +596,8 @@ int SimV4l2Camera::ioctl(int file, std::uint64_t generation, unsigned long reque
             changed_.notify_all();
             return 0;
         }
-        default: return ENOTTY;
+        default:
+            return ENOTTY;
     }
 }
 
@@ -671,9 +687,9 @@ bool SimV4l2Camera::captureLocked() {
     buf.sequence = seq;
     // Time stamps as a sensor running at the configured rate would give them.
     const double period = fps_ > 0 ? 1.0 / fps_ : 1.0 / 30;
-    const auto t = std::chrono::seconds(100) +
-                   std::chrono::duration_cast<std::chrono::microseconds>(
-                       std::chrono::duration<double>(period * seq));
+    const auto t =
+        std::chrono::seconds(100) + std::chrono::duration_cast<std::chrono::microseconds>(
+                                        std::chrono::duration<double>(period * seq));
     buf.timestamp.tv_sec = static_cast<time_t>(t.count() / 1000000);
     buf.timestamp.tv_usec = static_cast<suseconds_t>(t.count() % 1000000);
     buf.state = Buffer::State::Done;
@@ -756,8 +772,9 @@ Result<std::shared_ptr<V4l2Device>> SimV4l2System::open(const std::string &path)
     auto cam = camera(path);
     if (!cam) return makeError(ErrorCode::NotFound, path + ": no such video device", ENOENT);
     auto file = cam->openFile();
-    if (!file) return makeError(file.error().code, path + ": " + file.error().message,
-                                file.error().errnoValue);
+    if (!file)
+        return makeError(file.error().code, path + ": " + file.error().message,
+                         file.error().errnoValue);
     return std::shared_ptr<V4l2Device>(
         std::make_shared<SimV4l2Device>(cam, file->first, file->second));
 }

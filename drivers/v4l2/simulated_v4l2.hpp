@@ -57,13 +57,13 @@ struct SimCameraSpec {
     std::string card = "FTD Simulated Camera";
     std::string busInfo = "platform:ftd-sim";
     std::uint32_t deviceCaps = V4L2_CAP_VIDEO_CAPTURE | V4L2_CAP_STREAMING;
-    bool notV4l2 = false;        // a node that answers QUERYCAP with ENOTTY
+    bool notV4l2 = false;  // a node that answers QUERYCAP with ENOTTY
     std::vector<SimFormatSpec> formats = defaultFormats();
     std::size_t strideAlign = 1;  // bytesperline rounded up to a multiple of this
     std::uint32_t maxBuffers = 32;
-    bool exclusiveOpen = false;   // a second open() fails with EBUSY
-    bool orphanBuffers = true;    // REQBUFS(0) with mapped buffers succeeds (else EBUSY)
-    bool autoCapture = true;      // poll() captures a frame at once when a buffer is queued
+    bool exclusiveOpen = false;  // a second open() fails with EBUSY
+    bool orphanBuffers = true;   // REQBUFS(0) with mapped buffers succeeds (else EBUSY)
+    bool autoCapture = true;     // poll() captures a frame at once when a buffer is queued
 
     // YUYV (320x240, 640x480 @30/15; 1280x720 @10/5), MJPEG (320x240, 640x480, 1280x720 @30/15),
     // NV12 (320x240, 640x480 @30/15), GREY (640x480 @30): what a typical USB webcam offers.
@@ -89,7 +89,7 @@ class SimV4l2Device;
 class SimV4l2System;
 
 class SimV4l2Camera : public std::enable_shared_from_this<SimV4l2Camera> {
-public:
+  public:
     explicit SimV4l2Camera(SimCameraSpec spec);
 
     // One frame time of the sensor. True when a buffer was filled; false when the frame was
@@ -101,8 +101,8 @@ public:
     void setAutoCapture(bool on);
 
     struct Stats {
-        int opens = 0;         // successful open() calls
-        int openFiles = 0;     // files open now
+        int opens = 0;      // successful open() calls
+        int openFiles = 0;  // files open now
         int qbufs = 0, dqbufs = 0, streamOns = 0, streamOffs = 0;
         std::size_t liveMappings = 0;  // mmaps not yet unmapped (any generation)
         std::uint32_t allocated = 0, queued = 0, done = 0;
@@ -118,7 +118,7 @@ public:
     cv::Mat expectedScene(std::uint64_t sequence) const;
     const SimCameraSpec &spec() const { return spec_; }
 
-private:
+  private:
     friend class SimV4l2Device;
     friend class SimV4l2System;
     struct Buffer {
@@ -135,8 +135,7 @@ private:
     void closeFile(int file, std::uint64_t generation);
     int ioctl(int file, std::uint64_t generation, unsigned long request, void *arg);
     std::shared_ptr<std::vector<std::uint8_t>> map(int file, std::uint64_t generation,
-                                                   std::size_t length, off_t offset,
-                                                   int &error);
+                                                   std::size_t length, off_t offset, int &error);
     void unmapped(std::shared_ptr<std::vector<std::uint8_t>> memory);
     int poll(int file, std::uint64_t generation, int timeoutMs, short &revents);
 
@@ -168,7 +167,7 @@ private:
 };
 
 class SimV4l2System final : public V4l2System {
-public:
+  public:
     // Adds a node; its path shows in listDevices(). Returns the camera for test control.
     std::shared_ptr<SimV4l2Camera> addCamera(const std::string &path, SimCameraSpec spec = {});
     std::shared_ptr<SimV4l2Camera> camera(const std::string &path) const;
@@ -176,7 +175,7 @@ public:
     Result<std::shared_ptr<V4l2Device>> open(const std::string &path) override;
     std::vector<std::string> listDevices() override;
 
-private:
+  private:
     mutable std::mutex mutex_;
     std::map<std::string, std::shared_ptr<SimV4l2Camera>> cameras_;
 };

@@ -25,7 +25,7 @@ namespace ftd::drivers {
 // Thread-safety: calls may come from several threads (the frame-return path queues buffers
 // while the capture thread polls), as the kernel allows.
 class V4l2Device {
-public:
+  public:
     virtual ~V4l2Device() = default;  // closes the node if still open
 
     // ioctl(2), retried on EINTR. Returns 0 or the errno value.
@@ -41,7 +41,7 @@ public:
 
 // Opens and lists device nodes. Thread-safe.
 class V4l2System {
-public:
+  public:
     virtual ~V4l2System() = default;
     // Opens a node read-write and non-blocking. Errors name the path: NotFound (no such node),
     // Busy (EBUSY: a driver that allows one user), IoError otherwise (e.g. EACCES).

@@ -61,12 +61,18 @@ struct Candidate {
 
 int preferenceOf(PixelFormat f) {
     switch (f) {
-        case PixelFormat::Bgr24: return 0;
-        case PixelFormat::Bgrx32: return 1;
-        case PixelFormat::Yuyv: return 2;
-        case PixelFormat::Nv12: return 3;
-        case PixelFormat::Mjpeg: return 4;
-        case PixelFormat::Grey: return 5;
+        case PixelFormat::Bgr24:
+            return 0;
+        case PixelFormat::Bgrx32:
+            return 1;
+        case PixelFormat::Yuyv:
+            return 2;
+        case PixelFormat::Nv12:
+            return 3;
+        case PixelFormat::Mjpeg:
+            return 4;
+        case PixelFormat::Grey:
+            return 5;
     }
     return 9;
 }
@@ -210,8 +216,10 @@ std::vector<V4l2ProbeEntry> probeV4l2Devices(V4l2System &system) {
             e.error = dev.error().describe();
         } else {
             auto info = queryV4l2Device(**dev, path);
-            if (info) e.info = std::move(*info);
-            else e.error = info.error().describe();
+            if (info)
+                e.info = std::move(*info);
+            else
+                e.error = info.error().describe();
             (*dev)->close();
         }
         out.push_back(std::move(e));
@@ -221,10 +229,10 @@ std::vector<V4l2ProbeEntry> probeV4l2Devices(V4l2System &system) {
 
 Result<V4l2Choice> chooseV4l2Format(const std::vector<V4l2FormatInfo> &formats,
                                     const SourceConfig &config) {
-    const int w = config.width > 0 ? config.width
+    const int w = config.width > 0    ? config.width
                   : config.height > 0 ? config.height * 4 / 3
                                       : kDefaultCameraWidth;
-    const int h = config.height > 0 ? config.height
+    const int h = config.height > 0  ? config.height
                   : config.width > 0 ? config.width * 3 / 4
                                      : kDefaultCameraHeight;
     std::vector<Candidate> candidates;
@@ -243,16 +251,19 @@ Result<V4l2Choice> chooseV4l2Format(const std::vector<V4l2FormatInfo> &formats,
                              "format " + std::string(toString(*config.pixelFormat)) +
                                  " is not offered (the device offers " + offeredList(formats) +
                                  ")");
-        return makeError(ErrorCode::Unsupported, "no format this driver can convert (the device "
-                                                 "offers " +
-                                                     offeredList(formats) + ")");
+        return makeError(ErrorCode::Unsupported,
+                         "no format this driver can convert (the device "
+                         "offers " +
+                             offeredList(formats) + ")");
     }
-    const auto best = std::min_element(
-        candidates.begin(), candidates.end(), [](const Candidate &a, const Candidate &b) {
-            if (a.distance != b.distance) return a.distance < b.distance;
-            if (a.shortfall != b.shortfall) return a.shortfall < b.shortfall;
-            return a.preference < b.preference;
-        });
+    const auto best = std::min_element(candidates.begin(), candidates.end(),
+                                       [](const Candidate &a, const Candidate &b) {
+                                           if (a.distance != b.distance)
+                                               return a.distance < b.distance;
+                                           if (a.shortfall != b.shortfall)
+                                               return a.shortfall < b.shortfall;
+                                           return a.preference < b.preference;
+                                       });
     V4l2Choice choice;
     choice.fourcc = best->format->fourcc;
     choice.pixelFormat = *best->format->pixelFormat;

@@ -40,10 +40,10 @@ struct V4l2FormatInfo {
 struct V4l2DeviceInfo {
     std::string path;
     std::string driver, card, busInfo;
-    std::uint32_t capabilities = 0;  // the node's device_caps (or capabilities on old drivers)
-    bool videoCapture = false;       // single-planar video capture
-    bool multiplanarOnly = false;    // capture only through the multi-planar API (unsupported)
-    bool streaming = false;          // V4L2_CAP_STREAMING (mmap)
+    std::uint32_t capabilities = 0;       // the node's device_caps (or capabilities on old drivers)
+    bool videoCapture = false;            // single-planar video capture
+    bool multiplanarOnly = false;         // capture only through the multi-planar API (unsupported)
+    bool streaming = false;               // V4L2_CAP_STREAMING (mmap)
     std::vector<V4l2FormatInfo> formats;  // capture formats; empty for non-capture nodes
 
     bool usable() const;  // a capture node with streaming and at least one convertible format

@@ -82,7 +82,7 @@ struct BufferSet {
 };
 
 class V4l2Lease final : public FrameBuffer {
-public:
+  public:
     V4l2Lease(std::shared_ptr<BufferSet> set, std::uint32_t index)
         : set_(std::move(set)), index_(index) {}
     ~V4l2Lease() override { set_->giveBack(index_); }
@@ -91,7 +91,7 @@ public:
     }
     std::size_t capacity() const noexcept override { return set_->slots[index_].length; }
 
-private:
+  private:
     std::shared_ptr<BufferSet> set_;
     std::uint32_t index_;
 };
@@ -113,13 +113,11 @@ struct V4l2Source::Impl {
     std::optional<SourceConfig> config;  // of the last successful configure()
     StreamFormat format;
     bool started = false;
-    bool lost = false;  // unplugged since the last open
+    bool lost = false;           // unplugged since the last open
     bool kernelBuffers = false;  // the driver may still hold an allocation of ours
     std::uint64_t expectedSequence = 0;
 
-    std::string label() const {
-        return "v4l2 " + (path.empty() ? device : path);
-    }
+    std::string label() const { return "v4l2 " + (path.empty() ? device : path); }
 
     Error err(ErrorCode code, const std::string &what, int e = 0) const {
         return makeError(code, label() + ": " + what, e);
@@ -129,8 +127,8 @@ struct V4l2Source::Impl {
     Error ioctlError(const char *call, int e) const {
         if (e == ENODEV) return err(ErrorCode::Disconnected, "device unplugged", e);
         if (e == EBUSY)
-            return err(ErrorCode::Busy, std::string(call) +
-                                            ": busy (another program is capturing from it)", e);
+            return err(ErrorCode::Busy,
+                       std::string(call) + ": busy (another program is capturing from it)", e);
         return err(ErrorCode::IoError, std::string(call) + " failed", e);
     }
 
@@ -139,11 +137,10 @@ struct V4l2Source::Impl {
             return err(ErrorCode::Unsupported,
                        "offers only the multi-planar capture API, which this driver does not use");
         if (!info.videoCapture)
-            return err(ErrorCode::Unsupported,
-                       "not a video capture device (capabilities: " +
-                           describeV4l2Capabilities(info.capabilities) + ")");
-        if (!info.streaming)
-            return err(ErrorCode::Unsupported, "does not support mmap streaming");
+            return err(ErrorCode::Unsupported, "not a video capture device (capabilities: " +
+                                                   describeV4l2Capabilities(info.capabilities) +
+                                                   ")");
+        if (!info.streaming) return err(ErrorCode::Unsupported, "does not support mmap streaming");
         return {};
     }
 
@@ -176,12 +173,13 @@ struct V4l2Source::Impl {
                 if (!q || !q->usable()) continue;
                 if (exact && seen.find(p) == std::string::npos)
                     seen += (seen.empty() ? "" : ", ") + ("'" + q->card + "' at " + p);
-                if (exact ? q->card == device : lower(q->card) == lower(device)) return openByPath(p);
+                if (exact ? q->card == device : lower(q->card) == lower(device))
+                    return openByPath(p);
             }
         }
-        return makeError(ErrorCode::NotFound,
-                         "v4l2: no capture device with card name '" + device + "' (found: " +
-                             (seen.empty() ? "none" : seen) + ")");
+        return makeError(ErrorCode::NotFound, "v4l2: no capture device with card name '" + device +
+                                                  "' (found: " + (seen.empty() ? "none" : seen) +
+                                                  ")");
     }
 
     Result<void> openDevice() {
@@ -206,7 +204,8 @@ struct V4l2Source::Impl {
         if (e == EBUSY)  // kept: the next configure() tries again
             return err(ErrorCode::Busy,
                        "frames of the previous configuration are still held and this kernel "
-                       "cannot orphan them; release them before reconfiguring", e);
+                       "cannot orphan them; release them before reconfiguring",
+                       e);
         if (e != 0) return ioctlError("VIDIOC_REQBUFS(0)", e);
         kernelBuffers = false;
         return {};
@@ -269,7 +268,8 @@ struct V4l2Source::Impl {
             void *p = dev->mmap(b.length, static_cast<off_t>(b.m.offset), e);
             if (p == nullptr) {
                 if (e == ENODEV) return ioctlError("mmap", e);
-                return err(ErrorCode::IoError, "mmap of buffer " + std::to_string(i) + " failed", e);
+                return err(ErrorCode::IoError, "mmap of buffer " + std::to_string(i) + " failed",
+                           e);
             }
             set->slots[i].data = p;
             set->slots[i].length = b.length;
@@ -287,7 +287,8 @@ struct V4l2Source::Impl {
     }
 
     Result<StreamFormat> configureDevice(const SourceConfig &c) {
-        if (started) return err(ErrorCode::InvalidArgument, "configure() while streaming; stop() first");
+        if (started)
+            return err(ErrorCode::InvalidArgument, "configure() while streaming; stop() first");
         if (auto ok = c.validate(); !ok) return err(ErrorCode::InvalidArgument, ok.error().message);
         if (!dev) {
             if (auto ok = openDevice(); !ok) return ok.error();
@@ -308,13 +309,14 @@ struct V4l2Source::Impl {
                 return err(ErrorCode::Unsupported,
                            "VIDIOC_S_FMT refused " + std::string(toString(choice->pixelFormat)) +
                                " " + std::to_string(choice->width) + "x" +
-                               std::to_string(choice->height), e);
+                               std::to_string(choice->height),
+                           e);
             return ioctlError("VIDIOC_S_FMT", e);
         }
         if (f.fmt.pix.pixelformat != choice->fourcc)
-            return err(ErrorCode::Unsupported,
-                       "the driver replaced " + std::string(toString(choice->pixelFormat)) +
-                           " by " + fourccToString(f.fmt.pix.pixelformat));
+            return err(ErrorCode::Unsupported, "the driver replaced " +
+                                                   std::string(toString(choice->pixelFormat)) +
+                                                   " by " + fourccToString(f.fmt.pix.pixelformat));
         StreamFormat fmt;
         fmt.pixelFormat = choice->pixelFormat;
         fmt.width = static_cast<int>(f.fmt.pix.width);
@@ -344,8 +346,8 @@ struct V4l2Source::Impl {
                 const auto code = r.error().code;
                 if (wasLost && (code == ErrorCode::NotFound || code == ErrorCode::Disconnected)) {
                     lost = true;
-                    return err(ErrorCode::Disconnected, "still unplugged (" + r.error().message + ")",
-                               r.error().errnoValue);
+                    return err(ErrorCode::Disconnected,
+                               "still unplugged (" + r.error().message + ")", r.error().errnoValue);
                 }
                 return r.error();
             }
@@ -427,13 +429,14 @@ struct V4l2Source::Impl {
                 const std::size_t need = minimumFrameBytes(format.pixelFormat, format.width,
                                                            format.height, format.stride);
                 std::string why;
-                if (b.flags & V4L2_BUF_FLAG_ERROR) why = "the driver flagged the buffer as corrupt";
+                if (b.flags & V4L2_BUF_FLAG_ERROR)
+                    why = "the driver flagged the buffer as corrupt";
                 else if (used > slot.length)
                     why = "bytesused " + std::to_string(used) + " exceeds the buffer (" +
                           std::to_string(slot.length) + ")";
                 else if (used < std::max<std::size_t>(need, 1))
-                    why = "short frame (" + std::to_string(used) + " of " +
-                          std::to_string(need) + " bytes)";
+                    why = "short frame (" + std::to_string(used) + " of " + std::to_string(need) +
+                          " bytes)";
                 if (!why.empty()) {
                     buffers->giveBack(b.index);
                     skipped += gap + 1;
@@ -459,12 +462,13 @@ struct V4l2Source::Impl {
             if (e != EAGAIN) return ioctlError("VIDIOC_DQBUF", e);
             if (pollError)
                 return err(ErrorCode::IoError, "poll reports an error but no buffer is ready");
-            const auto left = std::chrono::ceil<std::chrono::milliseconds>(deadline - SteadyTime::now());
+            const auto left =
+                std::chrono::ceil<std::chrono::milliseconds>(deadline - SteadyTime::now());
             if (left.count() <= 0) {
                 if (!corrupt.empty())
-                    return err(ErrorCode::ParseError,
-                               "only corrupt frames for " + std::to_string(timeout.count()) +
-                                   " ms (" + corrupt + ")");
+                    return err(ErrorCode::ParseError, "only corrupt frames for " +
+                                                          std::to_string(timeout.count()) +
+                                                          " ms (" + corrupt + ")");
                 return err(ErrorCode::Timeout,
                            "no frame within " + std::to_string(timeout.count()) + " ms");
             }
@@ -498,14 +502,20 @@ Result<StreamFormat> V4l2Source::configure(const SourceConfig &config) {
     return impl_->configure(config);
 }
 
-Result<void> V4l2Source::start() { return impl_->start(); }
+Result<void> V4l2Source::start() {
+    return impl_->start();
+}
 
-void V4l2Source::stop() noexcept { impl_->stop(); }
+void V4l2Source::stop() noexcept {
+    impl_->stop();
+}
 
 Result<Frame> V4l2Source::nextFrame(std::chrono::milliseconds timeout) {
     return impl_->nextFrame(timeout);
 }
 
-const V4l2DeviceInfo &V4l2Source::deviceInfo() const noexcept { return impl_->info; }
+const V4l2DeviceInfo &V4l2Source::deviceInfo() const noexcept {
+    return impl_->info;
+}
 
 }  // namespace ftd::drivers

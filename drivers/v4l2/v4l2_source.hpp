@@ -25,7 +25,7 @@
 namespace ftd::drivers {
 
 class V4l2Source final : public FrameSource {
-public:
+  public:
     // `device`: a path ("/dev/video0"; anything starting with '/') or a card name, matched
     // exactly, then case-insensitively, against the usable capture nodes of `system`.
     V4l2Source(std::shared_ptr<V4l2System> system, std::string device);
@@ -42,7 +42,7 @@ public:
     // What QUERYCAP and the enumeration said at the last open; empty before configure().
     const V4l2DeviceInfo &deviceInfo() const noexcept;
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

@@ -15,7 +15,7 @@
 namespace ftd::test {
 
 class TempDir {
-public:
+  public:
     TempDir() {
         std::string tmpl = (std::filesystem::temp_directory_path() / "ftd-test-XXXXXX").string();
         if (::mkdtemp(tmpl.data()) != nullptr) path_ = tmpl;
@@ -29,7 +29,7 @@ public:
     const std::string &path() const { return path_; }
     std::string operator/(const std::string &name) const { return path_ + "/" + name; }
 
-private:
+  private:
     std::string path_;
 };
 
@@ -58,8 +58,7 @@ inline void writeImageFolder(const std::string &dir, int n, cv::Size size = {64,
 
 // An MJPG .avi of n frames (every frame a key frame, so decoding is exact and fast).
 inline bool writeVideo(const std::string &path, int n, double fps, cv::Size size = {64, 48}) {
-    cv::VideoWriter w(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), fps,
-                      size);
+    cv::VideoWriter w(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), fps, size);
     if (!w.isOpened()) return false;
     for (int k = 0; k < n; ++k) w.write(flatFrame(k, size));
     return true;

@@ -52,21 +52,31 @@ TEST(FaultSpecParse, EmptyMeansNoFaults) {
 
 TEST(FaultSpecParse, ErrorsNameTheItemAndThePart) {
     const std::pair<const char *, const char *> cases[] = {
-        {"stall=abc@3", "faults: 'stall=abc@3': 'stall' expects a duration (500, 500ms or 2s), got 'abc'"},
-        {"stall=500", "faults: 'stall=500': 'stall' needs '@FRAME' after the duration (e.g. stall=500@120)"},
+        {"stall=abc@3",
+         "faults: 'stall=abc@3': 'stall' expects a duration (500, 500ms or 2s), got 'abc'"},
+        {"stall=500",
+         "faults: 'stall=500': 'stall' needs '@FRAME' after the duration (e.g. stall=500@120)"},
         {"stall=500@x", "faults: 'stall=500@x': 'stall' expects a frame index after '@', got 'x'"},
         {"drop=1.5", "faults: 'drop=1.5': 'drop' expects a probability in [0, 1], got '1.5'"},
         {"drop=abc", "faults: 'drop=abc': 'drop' expects a probability in [0, 1], got 'abc'"},
         {"drop", "faults: 'drop': 'drop' needs '=PROBABILITY' or '@FRAME'"},
         {"dup@-1", "faults: 'dup@-1': 'dup@' expects a frame index, got '-1'"},
-        {"disconnect=300", "faults: 'disconnect=300': 'disconnect' needs '+BACK' after the frame (e.g. disconnect=300+50f)"},
+        {"disconnect=300",
+         "faults: 'disconnect=300': 'disconnect' needs '+BACK' after the frame (e.g. "
+         "disconnect=300+50f)"},
         {"disconnect=x+5", "faults: 'disconnect=x+5': 'disconnect' expects a frame index, got 'x'"},
-        {"disconnect=3+soon", "faults: 'disconnect=3+soon': 'disconnect' expects how long it stays away (50f, 500ms or 2s), got 'soon'"},
-        {"disconnect=3+xf", "faults: 'disconnect=3+xf': 'disconnect' expects frames before 'f', got 'xf'"},
+        {"disconnect=3+soon",
+         "faults: 'disconnect=3+soon': 'disconnect' expects how long it stays away (50f, 500ms or "
+         "2s), got 'soon'"},
+        {"disconnect=3+xf",
+         "faults: 'disconnect=3+xf': 'disconnect' expects frames before 'f', got 'xf'"},
         {"corrupt=4", "faults: 'corrupt=4': 'corrupt' expects '@FRAME' (e.g. corrupt@40)"},
-        {"truncate@z", "faults: 'truncate@z': 'truncate' expects '@FRAME' (e.g. truncate@40), got 'z'"},
+        {"truncate@z",
+         "faults: 'truncate@z': 'truncate' expects '@FRAME' (e.g. truncate@40), got 'z'"},
         {"seed=-3", "faults: 'seed=-3': 'seed' expects '=INTEGER', got '-3'"},
-        {"dorp=0.1", "faults: 'dorp=0.1': unknown fault 'dorp' (expected drop, dup, stall, disconnect, corrupt, truncate or seed)"},
+        {"dorp=0.1",
+         "faults: 'dorp=0.1': unknown fault 'dorp' (expected drop, dup, stall, disconnect, "
+         "corrupt, truncate or seed)"},
         {"drop=0.1,,dup@3", "faults: empty item in 'drop=0.1,,dup@3'"},
     };
     for (const auto &[text, message] : cases) {
@@ -78,7 +88,7 @@ TEST(FaultSpecParse, ErrorsNameTheItemAndThePart) {
 }
 
 class FaultTest : public ::testing::Test {
-protected:
+  protected:
     test::TempDir tmp;
     std::shared_ptr<ManualClock> clock = std::make_shared<ManualClock>();
     std::string dir;
@@ -92,7 +102,8 @@ protected:
                                          bool realtime = false) {
         auto s = parseFaultSpec(spec);
         EXPECT_TRUE(s.ok()) << s.error().describe();
-        auto inner = std::make_unique<ReplaySource>(ReplayOptions{dir, loop, realtime, 0, -1, 0}, clock);
+        auto inner =
+            std::make_unique<ReplaySource>(ReplayOptions{dir, loop, realtime, 0, -1, 0}, clock);
         auto f = std::make_unique<FaultySource>(std::move(inner), *s, clock);
         EXPECT_TRUE(f->configure({}).ok());
         EXPECT_TRUE(f->start().ok());
@@ -219,7 +230,7 @@ TEST_F(FaultTest, StallTimesOutUntilItIsOverOnTheClock) {
 
 TEST_F(FaultTest, StallOnARealTimeSourceLosesTheFramesItCovers) {
     auto src = faulty("stall=200@2", false, /*realtime=*/true);  // 25 fps
-    ASSERT_EQ(take(*src, 2).size(), 2u);  // frames 0 and 1, at 0 and 40 ms
+    ASSERT_EQ(take(*src, 2).size(), 2u);                         // frames 0 and 1, at 0 and 40 ms
     auto f = src->nextFrame(1s);
     ASSERT_TRUE(f.ok());
     EXPECT_EQ(f->sequence(), 6u);  // at 40 + 200 ms, frame 6 is current
@@ -241,13 +252,14 @@ TEST_F(FaultTest, DisconnectUnplugsAndComesBackLater) {
     EXPECT_EQ(early.error().code, ErrorCode::Disconnected);
     EXPECT_EQ(early.error().message, "faults: still unplugged for 200 ms (disconnect=4+200ms)");
     clock->advance(150ms);
-    EXPECT_EQ(src->start().error().message, "faults: still unplugged for 50 ms (disconnect=4+200ms)");
+    EXPECT_EQ(src->start().error().message,
+              "faults: still unplugged for 50 ms (disconnect=4+200ms)");
     clock->advance(50ms);
     auto back = src->start();
     ASSERT_TRUE(back.ok()) << back.error().describe();
     auto f = src->nextFrame(1s);
     ASSERT_TRUE(f.ok());
-    EXPECT_EQ(f->sequence(), 4u);  // as-fast-as-possible replay resumes where it was
+    EXPECT_EQ(f->sequence(), 4u);          // as-fast-as-possible replay resumes where it was
     EXPECT_EQ(take(*src, 20).size(), 7u);  // and the outage happens once
 }
 
@@ -300,8 +312,8 @@ TEST_F(FaultTest, TruncateDeliversAFrameWhoseConversionFails) {
 
 TEST_F(FaultTest, InnerErrorsPassThrough) {
     auto s = parseFaultSpec("drop@1");
-    auto inner = std::make_unique<ReplaySource>(ReplayOptions{tmp / "missing", false, false, 0, -1, 0},
-                                                clock);
+    auto inner = std::make_unique<ReplaySource>(
+        ReplayOptions{tmp / "missing", false, false, 0, -1, 0}, clock);
     FaultySource src(std::move(inner), *s, clock);
     auto r = src.configure({});
     ASSERT_FALSE(r.ok());

@@ -18,15 +18,17 @@ namespace {
 
 // A buffer that records when it is given back, and can keep NV12's planes apart.
 class CountingBuffer final : public FrameBuffer {
-public:
+  public:
     CountingBuffer(std::vector<std::uint8_t> y, int &returned, std::vector<std::uint8_t> uv = {})
         : y_(std::move(y)), uv_(std::move(uv)), returned_(returned) {}
     ~CountingBuffer() override { ++returned_; }
     const std::uint8_t *data() const noexcept override { return y_.data(); }
     std::size_t capacity() const noexcept override { return y_.size(); }
-    const std::uint8_t *uvPlane() const noexcept override { return uv_.empty() ? nullptr : uv_.data(); }
+    const std::uint8_t *uvPlane() const noexcept override {
+        return uv_.empty() ? nullptr : uv_.data();
+    }
 
-private:
+  private:
     std::vector<std::uint8_t> y_, uv_;
     int &returned_;
 };
@@ -84,7 +86,7 @@ TEST(FrameTest, TheBufferGoesBackExactlyOnce) {
         EXPECT_TRUE(h.empty());
         EXPECT_EQ(h.data(), nullptr);
         EXPECT_EQ(grey->at<std::uint8_t>(1, 3), 7);  // the Mat owns its pixels
-        auto cached = h.grey();  // a released frame still has what it converted
+        auto cached = h.grey();                      // a released frame still has what it converted
         ASSERT_TRUE(cached.ok());
         auto bgr = h.bgr();
         ASSERT_FALSE(bgr.ok());
@@ -127,7 +129,8 @@ TEST(FrameTest, BgrFramesShareTheirMatAndCacheConversions) {
 }
 
 TEST(FrameTest, CloneIsADeepCopy) {
-    std::vector<std::uint8_t> yuyv = encodeForV4l2(simulatedScene({32, 16}, 1), V4L2_PIX_FMT_YUYV, 64);
+    std::vector<std::uint8_t> yuyv =
+        encodeForV4l2(simulatedScene({32, 16}, 1), V4L2_PIX_FMT_YUYV, 64);
     int returned = 0;
     FrameInfo info = infoFor(PixelFormat::Yuyv, 32, 16, 64, yuyv.size());
     info.sequence = 4;
@@ -155,7 +158,8 @@ TEST(FrameTest, Nv12WithASeparateUvPlane) {
     EXPECT_LT(meanAbsDiff(*bgr, scene), 3.0);
     Frame c = f.clone();  // the copy puts the planes together
     c.setDropped(0);
-    Frame fresh = Frame::fromBytes(c.info(), std::vector<std::uint8_t>(c.data(), c.data() + c.info().bytesUsed));
+    Frame fresh = Frame::fromBytes(
+        c.info(), std::vector<std::uint8_t>(c.data(), c.data() + c.info().bytesUsed));
     auto again = fresh.bgr();
     ASSERT_TRUE(again.ok()) << again.error().describe();
     EXPECT_LT(meanAbsDiff(*again, scene), 3.0);
@@ -174,11 +178,14 @@ TEST(ConvertTest, RejectsBuffersThatCannotHoldTheFrame) {
     };
     check({PixelFormat::Yuyv, 640, 480, 1280, bytes.data(), bytes.size(), nullptr},
           "YUYV 640x480 frame: has 100 bytes, needs 614400");
-    check({PixelFormat::Yuyv, 5, 2, 10, bytes.data(), bytes.size(), nullptr}, "YUYV 5x2 frame: odd width");
-    check({PixelFormat::Nv12, 4, 3, 4, bytes.data(), bytes.size(), nullptr}, "NV12 4x3 frame: odd height");
+    check({PixelFormat::Yuyv, 5, 2, 10, bytes.data(), bytes.size(), nullptr},
+          "YUYV 5x2 frame: odd width");
+    check({PixelFormat::Nv12, 4, 3, 4, bytes.data(), bytes.size(), nullptr},
+          "NV12 4x3 frame: odd height");
     check({PixelFormat::Bgr24, 10, 2, 20, bytes.data(), bytes.size(), nullptr},
           "BGR24 10x2 frame: stride 20 is narrower than a line (30 bytes)");
-    check({PixelFormat::Grey, 0, 2, 20, bytes.data(), bytes.size(), nullptr}, "GREY 0x2 frame: empty size");
+    check({PixelFormat::Grey, 0, 2, 20, bytes.data(), bytes.size(), nullptr},
+          "GREY 0x2 frame: empty size");
     check({PixelFormat::Grey, 2, 2, 2, nullptr, 4, nullptr}, "GREY 2x2 frame: no data");
     check({PixelFormat::Mjpeg, 8, 8, 0, bytes.data(), 2, nullptr},
           "MJPEG 8x8 frame: 2 bytes is too short for a JPEG");
@@ -209,9 +216,15 @@ TEST(ConvertTest, ReusesTheOutputButNeverOneThatIsShared) {
 TEST(ConvertTest, GreyOfYuvMatchesTheGreyOfItsBgr) {
     const cv::Mat scene = simulatedScene({64, 48}, 5);
     for (std::uint32_t fourcc : {V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_NV12}) {
-        std::vector<std::uint8_t> raw = encodeForV4l2(scene, fourcc, 64 * (fourcc == V4L2_PIX_FMT_YUYV ? 2 : 1));
-        const ImageView v{*fromV4l2Fourcc(fourcc), 64, 48, 64u * (fourcc == V4L2_PIX_FMT_YUYV ? 2 : 1),
-                          raw.data(), raw.size(), nullptr};
+        std::vector<std::uint8_t> raw =
+            encodeForV4l2(scene, fourcc, 64 * (fourcc == V4L2_PIX_FMT_YUYV ? 2 : 1));
+        const ImageView v{*fromV4l2Fourcc(fourcc),
+                          64,
+                          48,
+                          64u * (fourcc == V4L2_PIX_FMT_YUYV ? 2 : 1),
+                          raw.data(),
+                          raw.size(),
+                          nullptr};
         cv::Mat bgr, grey, greyOfBgr;
         ASSERT_TRUE(convertToBgr(v, bgr).ok());
         ASSERT_TRUE(convertToGrey(v, grey).ok());

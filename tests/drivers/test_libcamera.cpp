@@ -47,7 +47,8 @@ TEST(LibcameraConfig, ChoosesTheViewfinderFormat) {
     auto missing = chooseLibcameraFormat(uvc, fourcc("YUYV"), c);
     ASSERT_FALSE(missing.ok());
     EXPECT_EQ(missing.error().code, ErrorCode::Unsupported);
-    EXPECT_EQ(missing.error().message, "format GREY is not offered (the camera offers MJPEG, YUYV)");
+    EXPECT_EQ(missing.error().message,
+              "format GREY is not offered (the camera offers MJPEG, YUYV)");
     auto none = chooseLibcameraFormat({fourcc("YU12"), fourcc("pBAA")}, fourcc("YU12"), {});
     ASSERT_FALSE(none.ok());
     EXPECT_EQ(none.error().message,
@@ -83,7 +84,8 @@ TEST(LibcameraSourceTest, ClearErrorsWhenTheCameraIsNotThere) {
     auto r = byIndex.configure({});
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, ErrorCode::NotFound);
-    EXPECT_NE(r.error().message.find("libcamera: no camera #" + beyond + " (" + there), std::string::npos)
+    EXPECT_NE(r.error().message.find("libcamera: no camera #" + beyond + " (" + there),
+              std::string::npos)
         << r.error().message;
     EXPECT_EQ(byIndex.start().error().code, ErrorCode::NotFound);
     EXPECT_EQ(byIndex.nextFrame(10ms).error().code, ErrorCode::InvalidArgument);
@@ -126,7 +128,8 @@ TEST(LibcameraSourceTest, TheFactoryMakesOneContextAndReportsNoCamera) {
     auto r = openSource("libcamera:7", env);
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, ErrorCode::NotFound);
-    EXPECT_NE(r.error().message.find("source: libcamera:7: libcamera: no camera #7"), std::string::npos)
+    EXPECT_NE(r.error().message.find("source: libcamera:7: libcamera: no camera #7"),
+              std::string::npos)
         << r.error().message;
     ASSERT_NE(env.libcamera, nullptr);
     const auto kept = env.libcamera;

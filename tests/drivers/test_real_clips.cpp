@@ -175,7 +175,8 @@ TEST(RealClips, SinksWriteFranckAndReadBack) {
     ASSERT_TRUE(pngs.close().ok());
     ASSERT_EQ(sent.size(), 48u);
     int files = 0;
-    for (const auto &e : fs::directory_iterator(tmp / "pngs")) files += e.path().extension() == ".png";
+    for (const auto &e : fs::directory_iterator(tmp / "pngs"))
+        files += e.path().extension() == ".png";
     EXPECT_EQ(files, 48);
     for (std::size_t k = 0; k < sent.size(); k += 7) {
         const cv::Mat back = cv::imread(pngs.pathOf(static_cast<std::int64_t>(k)));

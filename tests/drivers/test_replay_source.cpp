@@ -15,7 +15,7 @@ using ftd::test::frameIdOf;
 namespace {
 
 class ReplayTest : public ::testing::Test {
-protected:
+  protected:
     test::TempDir tmp;
     std::shared_ptr<ManualClock> clock = std::make_shared<ManualClock>();
 
@@ -108,7 +108,8 @@ TEST_F(ReplayTest, PlaysAVideoFileAtItsOwnRate) {
 TEST_F(ReplayTest, SeeksAVideoToTheFirstFrameExactly) {
     auto src = replay({video(60, 30), true, false, 53, 57, 0});
     ASSERT_TRUE(src->start().ok());
-    EXPECT_EQ(playAll(*src, 12), (std::vector<int>{53, 54, 55, 56, 57, 53, 54, 55, 56, 57, 53, 54}));
+    EXPECT_EQ(playAll(*src, 12),
+              (std::vector<int>{53, 54, 55, 56, 57, 53, 54, 55, 56, 57, 53, 54}));
 }
 
 TEST_F(ReplayTest, LoopsAWholeVideo) {
@@ -288,7 +289,8 @@ TEST_F(ReplayTest, ClearErrorsForBadClipsAndOptions) {
     EXPECT_EQ(past.error().code, ErrorCode::InvalidArgument);
     EXPECT_EQ(past.error().message, "replay: first=10 is past the end of " + dir + " (10 frames)");
     auto lastPast = replay({dir, false, false, 0, 12, 0})->configure({});
-    EXPECT_EQ(lastPast.error().message, "replay: last=12 is past the end of " + dir + " (10 frames)");
+    EXPECT_EQ(lastPast.error().message,
+              "replay: last=12 is past the end of " + dir + " (10 frames)");
     auto backwards = replay({dir, false, false, 5, 3, 0})->configure({});
     EXPECT_EQ(backwards.error().message, "replay: last=3 is before first=5");
 

@@ -32,7 +32,7 @@ int countFrames(const std::string &path, cv::Size &size) {
 }
 
 class SinkTest : public ::testing::Test {
-protected:
+  protected:
     test::TempDir tmp;
 };
 
@@ -96,7 +96,8 @@ TEST_F(SinkTest, ImageFolderWritesExactPngs) {
     EXPECT_EQ(sink.framesWritten(), 5);
     EXPECT_EQ(sink.pathOf(3), tmp / "out/pngs/frame_000003.png");
     int n = 0;
-    for (const auto &e : fs::directory_iterator(tmp / "out/pngs")) n += e.path().extension() == ".png";
+    for (const auto &e : fs::directory_iterator(tmp / "out/pngs"))
+        n += e.path().extension() == ".png";
     EXPECT_EQ(n, 5);
     const cv::Mat back = cv::imread(sink.pathOf(3), cv::IMREAD_UNCHANGED);
     ASSERT_FALSE(back.empty());
@@ -130,15 +131,18 @@ TEST_F(SinkTest, ErrorsNameThePathAndTheProblem) {
     EXPECT_NE(d.error().message.find("does not exist"), std::string::npos);
 
     VideoFileSink video(tmp / "v.avi");
-    EXPECT_EQ(video.open({0, 48, 25}).error().message, "video sink " + tmp / "v.avi" + ": bad size 0x48");
+    EXPECT_EQ(video.open({0, 48, 25}).error().message,
+              "video sink " + tmp / "v.avi" + ": bad size 0x48");
     EXPECT_EQ(video.write(test::flatFrame(0), 0ns).error().message,
               "video sink " + tmp / "v.avi" + ": write() before open()");
     ASSERT_TRUE(video.open({64, 48, 25}).ok());
-    EXPECT_EQ(video.open({64, 48, 25}).error().message, "video sink " + tmp / "v.avi" + ": already open");
+    EXPECT_EQ(video.open({64, 48, 25}).error().message,
+              "video sink " + tmp / "v.avi" + ": already open");
     cv::Mat floats(48, 64, CV_32FC3);
     EXPECT_NE(video.write(floats, 0ns).error().message.find("images must be 8-bit BGR or grey"),
               std::string::npos);
-    EXPECT_EQ(video.write(cv::Mat(), 0ns).error().message, "video sink " + tmp / "v.avi" + ": empty image");
+    EXPECT_EQ(video.write(cv::Mat(), 0ns).error().message,
+              "video sink " + tmp / "v.avi" + ": empty image");
     EXPECT_EQ(video.write(Frame()).error().code, ErrorCode::InvalidArgument);  // an empty frame
     EXPECT_EQ(video.framesWritten(), 0);
     ASSERT_TRUE(video.write(test::flatFrame(0), 0ns).ok());
@@ -150,7 +154,8 @@ TEST_F(SinkTest, ErrorsNameThePathAndTheProblem) {
     auto i = images.open({64, 48, 25});
     ASSERT_FALSE(i.ok());
     EXPECT_EQ(i.error().code, ErrorCode::IoError);
-    EXPECT_EQ(i.error().message, "image sink " + tmp / "blocker/sub" + ": cannot create the folder");
+    EXPECT_EQ(i.error().message,
+              "image sink " + tmp / "blocker/sub" + ": cannot create the folder");
 }
 
 TEST_F(SinkTest, ClosingAnEmptyVideoIsAnErrorAndLeavesNoFile) {
@@ -158,7 +163,8 @@ TEST_F(SinkTest, ClosingAnEmptyVideoIsAnErrorAndLeavesNoFile) {
     ASSERT_TRUE(sink.open({64, 48, 25}).ok());
     auto r = sink.close();
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().message, "video sink " + tmp / "empty.mp4" + ": no frames were written; no file made");
+    EXPECT_EQ(r.error().message,
+              "video sink " + tmp / "empty.mp4" + ": no frames were written; no file made");
     EXPECT_TRUE(fs::is_empty(tmp.path()));  // neither the video nor its temporary
     EXPECT_TRUE(sink.close().ok());         // closing again is a no-op
 }
@@ -177,7 +183,8 @@ TEST(SinkFactory, MakesSinksFromSpecs) {
     ASSERT_TRUE(i.ok());
     EXPECT_EQ((*i)->name(), "images:out/frames");
     EXPECT_EQ(makeSink("video:x.gif").error().message,
-              "sink: video:x.gif: unknown video extension '.gif' (expected .mp4, .m4v, .mov, .avi or .mkv)");
+              "sink: video:x.gif: unknown video extension '.gif' (expected .mp4, .m4v, .mov, .avi "
+              "or .mkv)");
     EXPECT_EQ(makeSink("images:").error().message, "sink: images:: no folder after 'images:'");
     EXPECT_EQ(makeSink("http://x").error().message,
               "sink: http://x: expected null, video:PATH, images:FOLDER or a .mp4/.avi path");

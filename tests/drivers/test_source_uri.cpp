@@ -74,27 +74,50 @@ TEST(SourceUriParse, ReplayWithLoopRealtimeFirstLastAndFaults) {
 
 TEST(SourceUriParse, BadUrisNameThePartAtFault) {
     const std::pair<const char *, const char *> cases[] = {
-        {"v4l2:/dev/video0?fps=abc", "source: v4l2:/dev/video0?fps=abc: 'fps' expects a number, got 'abc'"},
-        {"v4l2:/dev/video0?fps=0", "source: v4l2:/dev/video0?fps=0: 'fps' expects a number in (0, 1000], got '0'"},
-        {"v4l2:/dev/video0?width=-5", "source: v4l2:/dev/video0?width=-5: 'width' expects an integer in 1..16384, got '-5'"},
-        {"v4l2:/dev/video0?height=4k", "source: v4l2:/dev/video0?height=4k: 'height' expects an integer in 1..16384, got '4k'"},
-        {"v4l2:/dev/video0?format=h264", "source: v4l2:/dev/video0?format=h264: 'format': unknown pixel format 'h264' (expected bgr, bgrx, grey, yuyv, nv12 or mjpeg)"},
-        {"v4l2:/dev/video0?buffers=1", "source: v4l2:/dev/video0?buffers=1: 'buffers' expects an integer in 2..32, got '1'"},
-        {"v4l2:/dev/video0?wdth=640", "source: v4l2:/dev/video0?wdth=640: unknown key 'wdth' (expected width, height, fps, format, buffers, faults)"},
-        {"v4l2:/dev/video0?loop=1", "source: v4l2:/dev/video0?loop=1: 'loop' applies to replay: sources only"},
-        {"v4l2:/dev/video0?width=1&width=2", "source: v4l2:/dev/video0?width=1&width=2: 'width' given twice"},
-        {"v4l2:/dev/video0?width", "source: v4l2:/dev/video0?width: parameter 'width' has no '=VALUE'"},
+        {"v4l2:/dev/video0?fps=abc",
+         "source: v4l2:/dev/video0?fps=abc: 'fps' expects a number, got 'abc'"},
+        {"v4l2:/dev/video0?fps=0",
+         "source: v4l2:/dev/video0?fps=0: 'fps' expects a number in (0, 1000], got '0'"},
+        {"v4l2:/dev/video0?width=-5",
+         "source: v4l2:/dev/video0?width=-5: 'width' expects an integer in 1..16384, got '-5'"},
+        {"v4l2:/dev/video0?height=4k",
+         "source: v4l2:/dev/video0?height=4k: 'height' expects an integer in 1..16384, got '4k'"},
+        {"v4l2:/dev/video0?format=h264",
+         "source: v4l2:/dev/video0?format=h264: 'format': unknown pixel format 'h264' (expected "
+         "bgr, bgrx, grey, yuyv, nv12 or mjpeg)"},
+        {"v4l2:/dev/video0?buffers=1",
+         "source: v4l2:/dev/video0?buffers=1: 'buffers' expects an integer in 2..32, got '1'"},
+        {"v4l2:/dev/video0?wdth=640",
+         "source: v4l2:/dev/video0?wdth=640: unknown key 'wdth' (expected width, height, fps, "
+         "format, buffers, faults)"},
+        {"v4l2:/dev/video0?loop=1",
+         "source: v4l2:/dev/video0?loop=1: 'loop' applies to replay: sources only"},
+        {"v4l2:/dev/video0?width=1&width=2",
+         "source: v4l2:/dev/video0?width=1&width=2: 'width' given twice"},
+        {"v4l2:/dev/video0?width",
+         "source: v4l2:/dev/video0?width: parameter 'width' has no '=VALUE'"},
         {"v4l2:/dev/video0?width=640&", "source: v4l2:/dev/video0?width=640&: empty parameter"},
         {"v4l2:", "source: v4l2:: no device after 'v4l2:' (e.g. v4l2:/dev/video0)"},
         {"v4l2:/dev/vid%zz", "source: v4l2:/dev/vid%zz: bad escape '%zz'"},
         {"replay:", "source: replay:: no path after 'replay:' (e.g. replay:clip.mp4)"},
-        {"replay:a.mp4?loop=maybe", "source: replay:a.mp4?loop=maybe: 'loop' expects 0, 1, true, false, yes or no, got 'maybe'"},
-        {"replay:a.mp4?first=-1", "source: replay:a.mp4?first=-1: 'first' expects a frame index >= 0, got '-1'"},
-        {"replay:a.mp4?first=9&last=3", "source: replay:a.mp4?first=9&last=3: 'last' (3) is before 'first' (9)"},
-        {"replay:a.mp4?faults=stall=abc@3", "source: replay:a.mp4?faults=stall=abc@3: faults: 'stall=abc@3': 'stall' expects a duration (500, 500ms or 2s), got 'abc'"},
-        {"replay:a.mp4?speed=2", "source: replay:a.mp4?speed=2: unknown key 'speed' (expected width, height, fps, format, buffers, faults, loop, realtime, first, last)"},
-        {"webcam:0", "source: webcam:0: unknown scheme 'webcam' (expected auto, v4l2, libcamera or replay)"},
-        {"/dev/video0", "source: /dev/video0: no scheme (expected auto, v4l2:DEVICE, libcamera:[CAMERA] or replay:PATH)"},
+        {"replay:a.mp4?loop=maybe",
+         "source: replay:a.mp4?loop=maybe: 'loop' expects 0, 1, true, false, yes or no, got "
+         "'maybe'"},
+        {"replay:a.mp4?first=-1",
+         "source: replay:a.mp4?first=-1: 'first' expects a frame index >= 0, got '-1'"},
+        {"replay:a.mp4?first=9&last=3",
+         "source: replay:a.mp4?first=9&last=3: 'last' (3) is before 'first' (9)"},
+        {"replay:a.mp4?faults=stall=abc@3",
+         "source: replay:a.mp4?faults=stall=abc@3: faults: 'stall=abc@3': 'stall' expects a "
+         "duration (500, 500ms or 2s), got 'abc'"},
+        {"replay:a.mp4?speed=2",
+         "source: replay:a.mp4?speed=2: unknown key 'speed' (expected width, height, fps, format, "
+         "buffers, faults, loop, realtime, first, last)"},
+        {"webcam:0",
+         "source: webcam:0: unknown scheme 'webcam' (expected auto, v4l2, libcamera or replay)"},
+        {"/dev/video0",
+         "source: /dev/video0: no scheme (expected auto, v4l2:DEVICE, libcamera:[CAMERA] or "
+         "replay:PATH)"},
         {"", "source: : empty URI (expected auto, v4l2:DEVICE, libcamera:[CAMERA] or replay:PATH)"},
     };
     for (const auto &[text, message] : cases) {
@@ -106,7 +129,7 @@ TEST(SourceUriParse, BadUrisNameThePartAtFault) {
 }
 
 class OpenSourceTest : public ::testing::Test {
-protected:
+  protected:
     std::shared_ptr<SimV4l2System> sim = std::make_shared<SimV4l2System>();
     SourceEnvironment env;
     test::TempDir tmp;
@@ -135,14 +158,16 @@ TEST_F(OpenSourceTest, DeviceErrorsCarryTheUri) {
     auto absent = openSource("v4l2:/dev/video3", env);
     ASSERT_FALSE(absent.ok());
     EXPECT_EQ(absent.error().code, ErrorCode::NotFound);
-    EXPECT_EQ(absent.error().message, "source: v4l2:/dev/video3: v4l2 /dev/video3: no such video device");
+    EXPECT_EQ(absent.error().message,
+              "source: v4l2:/dev/video3: v4l2 /dev/video3: no such video device");
     sim->addCamera("/dev/video0");
     auto unsupported = openSource("v4l2:/dev/video0?format=bgr", env);
     ASSERT_FALSE(unsupported.ok());
     EXPECT_EQ(unsupported.error().code, ErrorCode::Unsupported);
     auto bad = openSource("v4l2:/dev/video0?fps=abc", env);
     ASSERT_FALSE(bad.ok());
-    EXPECT_EQ(bad.error().message, "source: v4l2:/dev/video0?fps=abc: 'fps' expects a number, got 'abc'");
+    EXPECT_EQ(bad.error().message,
+              "source: v4l2:/dev/video0?fps=abc: 'fps' expects a number, got 'abc'");
 }
 
 TEST_F(OpenSourceTest, AutoTakesTheFirstUsableCamera) {
@@ -166,7 +191,8 @@ TEST_F(OpenSourceTest, AutoWithNoCameraSaysWhatItLookedAt) {
     sim->addCamera("/dev/video1", meta);
     auto useless = openSource("auto", env);
     ASSERT_FALSE(useless.ok());
-    EXPECT_NE(useless.error().message.find("/dev/video1 (not a usable capture node)"), std::string::npos)
+    EXPECT_NE(useless.error().message.find("/dev/video1 (not a usable capture node)"),
+              std::string::npos)
         << useless.error().message;
 }
 
@@ -210,7 +236,8 @@ TEST_F(OpenSourceTest, LibcameraSwitchedOffIsUnsupported) {
     auto r = openSource("libcamera:0", env);
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, ErrorCode::Unsupported);
-    EXPECT_EQ(r.error().message, "source: libcamera:0: libcamera is switched off in this environment");
+    EXPECT_EQ(r.error().message,
+              "source: libcamera:0: libcamera is switched off in this environment");
 }
 
 }  // namespace

@@ -26,7 +26,7 @@ double meanAbsDiff(const cv::Mat &a, const cv::Mat &b) {
 }
 
 class V4l2SourceTest : public ::testing::Test {
-protected:
+  protected:
     std::shared_ptr<SimV4l2System> sys = std::make_shared<SimV4l2System>();
     std::shared_ptr<SimV4l2Camera> cam;
 
@@ -262,8 +262,8 @@ TEST_F(V4l2SourceTest, DetectsDroppedFramesFromSequenceGaps) {
     ASSERT_TRUE(c2.ok());
     EXPECT_EQ(c2->sequence(), 5u);
     EXPECT_EQ(c2->dropped(), 3u);
-    const auto dt = std::chrono::duration_cast<std::chrono::microseconds>(c2->timestamp() -
-                                                                          b->timestamp());
+    const auto dt =
+        std::chrono::duration_cast<std::chrono::microseconds>(c2->timestamp() - b->timestamp());
     EXPECT_NEAR(static_cast<double>(dt.count()), 4e6 / 30, 2.0);
 }
 
@@ -273,7 +273,8 @@ TEST_F(V4l2SourceTest, TimestampsFollowTheFrameRate) {
     auto a = src->nextFrame(1s);
     auto b = src->nextFrame(1s);
     ASSERT_TRUE(a.ok() && b.ok());
-    const auto dt = std::chrono::duration_cast<std::chrono::microseconds>(b->timestamp() - a->timestamp());
+    const auto dt =
+        std::chrono::duration_cast<std::chrono::microseconds>(b->timestamp() - a->timestamp());
     EXPECT_NEAR(static_cast<double>(dt.count()), 1e6 / 30, 1.0);
 }
 
@@ -704,7 +705,7 @@ TEST(SimulatedV4l2, FollowsTheKernelsStreamingSemantics) {
     EXPECT_EQ(da.ioctl(VIDIOC_QBUF, &buf), EINVAL);
     short rev = 0;
     EXPECT_EQ(da.poll(0, rev), 0);
-    EXPECT_TRUE(rev & POLLERR);  // not streaming
+    EXPECT_TRUE(rev & POLLERR);                       // not streaming
     EXPECT_EQ(da.ioctl(VIDIOC_DQBUF, &buf), EINVAL);  // not streaming
     ASSERT_EQ(da.ioctl(VIDIOC_STREAMON, &type), 0);
     EXPECT_EQ(da.ioctl(VIDIOC_DQBUF, &buf), EAGAIN);
