@@ -8,3 +8,10 @@ add_executable(ftd_bench_learning bench_learning.cpp)
 target_link_libraries(ftd_bench_learning PRIVATE ftd_learning_tools benchmark::benchmark_main ftd_warnings)
 target_compile_definitions(ftd_bench_learning PRIVATE
   FTD_DATA_DIR="${FTD_DATA_DIR}" FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}")
+
+add_executable(ftd_bench_drivers bench_drivers.cpp)
+target_link_libraries(ftd_bench_drivers PRIVATE ftd_drivers ftd_v4l2_sim benchmark::benchmark_main
+                      ftd_warnings)
+if(EXISTS "${FTD_DATA_DIR}/franck.mp4")
+  target_compile_definitions(ftd_bench_drivers PRIVATE FTD_DATA_DIR="${FTD_DATA_DIR}")
+endif()

@@ -20,3 +20,8 @@ install(TARGETS ftd-train RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 add_executable(ftd-eval ftd_eval.cpp)
 target_link_libraries(ftd-eval PRIVATE ftd_learning_tools ftd_warnings)
 install(TARGETS ftd-eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Lists the cameras (V4L2 and libcamera) and test-captures from any source URI.
+add_executable(ftd-probe ftd_probe.cpp)
+target_link_libraries(ftd-probe PRIVATE ftd_drivers ftd_v4l2_sim ftd_cli ftd_warnings)
+install(TARGETS ftd-probe RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
