@@ -31,7 +31,7 @@ check train-unknown-option 2 "unknown option --frobnicate" -- "$train" --frobnic
 check train-bad-svr 2 "--svr: regressor 'svm' is not one of" -- "$train" --clip "$clip" --out "$work/m.ftd" --svr svm
 check train-bad-variance 2 "--variance: expected a number in" -- "$train" --clip "$clip" --out "$work/m.ftd" --variance 2
 check train-bad-crop 2 "--crop: expected WxH" -- "$train" --clip "$clip" --out "$work/m.ftd" --crop 200by240
-check train-missing-clip 1 "nope.mp4: cannot open as a video" -- "$train" --clip "$work/nope.mp4" --out "$work/m.ftd"
+check train-missing-clip 1 "no such file or folder: .*nope.mp4" -- "$train" --clip "$work/nope.mp4" --out "$work/m.ftd"
 check train-missing-landmarks 1 "cannot open dlib's landmark model" -- "$train" --clip "$clip" --out "$work/m.ftd" --landmarks "$work/none.dat"
 printf 'frame,2.1.x\n0,1\n' > "$work/bad.csv"
 check train-bad-annotations 1 "bad.csv:1: column .* missing or repeated" -- "$train" --clip "$clip" --out "$work/m.ftd" --annotations "$work/bad.csv"

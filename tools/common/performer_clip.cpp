@@ -8,12 +8,13 @@
 #include <sstream>
 
 #include <nlohmann/json.hpp>
-#include <opencv2/videoio.hpp>
 
 #include "core/mpeg4/fapu.hpp"
 #include "core/mpeg4/faps.hpp"
 #include "core/mpeg4/head_pose.hpp"
+#include "drivers/camera/clock.hpp"
 #include "drivers/files/file_io.hpp"
+#include "drivers/replay/replay_source.hpp"
 #include "tools/common/cli.hpp"
 
 namespace ftd::tools {
@@ -152,13 +153,15 @@ Result<std::vector<std::pair<int, FeaturePoints>>> readAnnotations(const std::st
 
 Result<PerformerClip> loadPerformerClip(const std::string &path, const ClipOptions &o,
                                         face::FaceLandmarker *landmarker) {
-    cv::VideoCapture cap(path);
-    if (!cap.isOpened()) {
-        return makeError(ErrorCode::NotFound, path + ": cannot open as a video (missing, or not a clip FFmpeg reads)");
-    }
+    // The clip plays through the fake camera, as fast as it decodes: the same code path as the
+    // device. A folder of images or a single image works too.
+    drivers::ReplaySource source(drivers::ReplayOptions{path}, std::make_shared<drivers::SteadyClock>());
+    auto format = source.configure(drivers::SourceConfig{});
+    if (!format) return format.error();  // the replay source names the path
+    if (auto started = source.start(); !started) return started.error();
     PerformerClip clip;
     clip.path = path;
-    clip.fps = cap.get(cv::CAP_PROP_FPS);
+    clip.fps = source.clipFps();
     if (!(clip.fps > 0 && clip.fps < 1000)) clip.fps = 25;
 
     std::map<int, FeaturePoints> given;
@@ -169,11 +172,20 @@ Result<PerformerClip> loadPerformerClip(const std::string &path, const ClipOptio
     }
     // Decode everything once (clips are small), keeping every stride-th frame.
     std::vector<std::pair<int, cv::Mat>> decoded;
-    cv::Mat img;
-    for (int k = 0; cap.read(img); ++k) {
+    for (;;) {
+        auto frame = source.nextFrame(std::chrono::seconds(5));
+        if (!frame) {
+            if (source.endOfStream()) break;
+            return makeError(frame.error().code, path + ": " + frame.error().message);
+        }
+        const int k = static_cast<int>(frame->sequence());
         const bool wanted = k % std::max(1, o.stride) == 0 || (o.neutralFrame && k == *o.neutralFrame);
-        if (wanted) decoded.emplace_back(k, img.clone());
+        if (!wanted) continue;
+        auto bgr = frame->bgr();
+        if (!bgr) return makeError(bgr.error().code, path + ": frame " + std::to_string(k) + ": " + bgr.error().message);
+        decoded.emplace_back(k, *bgr);
     }
+    source.stop();
     clip.decoded = static_cast<int>(decoded.size());
     if (decoded.empty()) return makeError(ErrorCode::ParseError, path + ": no frames could be decoded");
     if (o.neutralFrame && std::none_of(decoded.begin(), decoded.end(), [&](auto &d) { return d.first == *o.neutralFrame; })) {
