@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
+#include <streambuf>
 
 #include <opencv2/imgproc.hpp>
 
@@ -14,7 +16,43 @@ namespace ftd::face {
 struct FaceLandmarker::Impl {
     dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
     dlib::shape_predictor predictor;
+    mpeg4::IbugLandmarks meanShape{};
 };
+
+namespace {
+// A pass-through stream buffer that keeps a copy of the first bytes read through it. dlib keeps
+// the predictor's initial (mean) shape private, but it is the first field serialised, so a copy
+// of the head of the stream taken while the model loads gives it back without reading the
+// 100 MB model twice. It has no buffer of its own, so it never reads past what dlib asks for.
+class PrefixCapture : public std::streambuf {
+public:
+    PrefixCapture(std::streambuf *source, std::size_t limit) : source_(source), limit_(limit) {}
+    const std::string &prefix() const { return prefix_; }
+
+protected:
+    int_type underflow() override { return source_->sgetc(); }
+    int_type uflow() override {
+        const int_type c = source_->sbumpc();
+        if (!traits_type::eq_int_type(c, traits_type::eof()) && prefix_.size() < limit_) {
+            prefix_.push_back(traits_type::to_char_type(c));
+        }
+        return c;
+    }
+    std::streamsize xsgetn(char *s, std::streamsize n) override {
+        const std::streamsize got = source_->sgetn(s, n);
+        if (got > 0 && prefix_.size() < limit_) {
+            prefix_.append(s, std::min<std::size_t>(static_cast<std::size_t>(got),
+                                                    limit_ - prefix_.size()));
+        }
+        return got;
+    }
+
+private:
+    std::streambuf *source_;
+    std::size_t limit_;
+    std::string prefix_;
+};
+}  // namespace
 
 FaceLandmarker::FaceLandmarker(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 FaceLandmarker::FaceLandmarker(FaceLandmarker &&) noexcept = default;
@@ -23,8 +61,11 @@ FaceLandmarker::~FaceLandmarker() = default;
 
 Result<FaceLandmarker> FaceLandmarker::create(std::istream &in, const std::string &what) {
     auto impl = std::make_unique<Impl>();
+    // 136 floats in dlib's portable encoding take at most about 1.6 kB after the version.
+    PrefixCapture capture(in.rdbuf(), 4096);
+    std::istream tee(&capture);
     try {
-        dlib::deserialize(impl->predictor, in);
+        dlib::deserialize(impl->predictor, tee);
     } catch (const std::exception &e) {
         std::string msg = e.what();
         if (const auto nl = msg.find('\n'); nl != std::string::npos) msg.resize(nl);
@@ -36,6 +77,20 @@ Result<FaceLandmarker> FaceLandmarker::create(std::istream &in, const std::strin
                          what + ": shape predictor has " +
                              std::to_string(impl->predictor.num_parts()) +
                              " parts, the 68-point iBUG model is needed");
+    }
+    try {
+        std::istringstream head(capture.prefix());
+        int version = 0;
+        dlib::matrix<float, 0, 1> initial;
+        dlib::deserialize(version, head);
+        dlib::deserialize(initial, head);
+        if (initial.size() != 2 * 68) throw dlib::serialization_error("bad initial shape size");
+        for (long i = 0; i < 68; ++i) {
+            impl->meanShape[static_cast<std::size_t>(i)] = {initial(2 * i), initial(2 * i + 1)};
+        }
+    } catch (const std::exception &e) {
+        return makeError(ErrorCode::ParseError,
+                         what + ": could not read the predictor's mean shape (" + e.what() + ")");
     }
     return FaceLandmarker(std::move(impl));
 }
@@ -58,7 +113,7 @@ std::vector<FaceBox> FaceLandmarker::detect(const cv::Mat &image, const DetectOp
     if (!grey.isContinuous()) grey = grey.clone();
     dlib::cv_image<unsigned char> img(cvIplImage(grey));
     std::vector<std::pair<double, dlib::rectangle>> dets;
-    impl_->detector(img, dets, 0.0);
+    impl_->detector(img, dets, options.threshold);
     std::vector<FaceBox> out;
     for (const auto &[score, r] : dets) {
         FaceBox b;
@@ -85,6 +140,8 @@ mpeg4::IbugLandmarks FaceLandmarker::fit(const cv::Mat &image, const cv::Rect2d 
     }
     return l;
 }
+
+const mpeg4::IbugLandmarks &FaceLandmarker::meanShape() const { return impl_->meanShape; }
 
 cv::Rect2d FaceLandmarker::boxFromLandmarks(const mpeg4::IbugLandmarks &l) {
     // dlib's HOG boxes are square, span the jaw's width and reach from about the brows to just

@@ -28,6 +28,10 @@ struct DetectOptions {
     // square and finds faces down to 80 px / scale wide (above 1 for small faces). Boxes come
     // back in full-image coordinates.
     double scale = 1.0;
+    // Boxes scoring at least this come back. dlib's own decision threshold is 0; a negative value
+    // also returns weaker candidates, which is how a caller scores a region it already believes
+    // holds a face (the live tracker re-checks its tracked box this way).
+    double threshold = 0.0;
 };
 
 class FaceLandmarker {
@@ -51,6 +55,11 @@ public:
     // A box for fit() derived from landmarks of a previous frame, in the shape the HOG detector
     // would give for that face (used to track without detecting again).
     static cv::Rect2d boxFromLandmarks(const mpeg4::IbugLandmarks &landmarks);
+
+    // The predictor's initial shape: the mean face of its training set, in the coordinates of a
+    // unit detection box (0..1 across and down the box). It is where every fit starts, so the
+    // reference for judging whether a fitted shape looks like a face at all.
+    const mpeg4::IbugLandmarks &meanShape() const;
 
 private:
     struct Impl;

@@ -1,10 +1,12 @@
 // The landmarker on the real clips and the real dlib model (label "data").
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
 #include "core/face/face_landmarker.hpp"
@@ -62,4 +64,46 @@ TEST(FaceLandmarker, FindsTheMonaLisa) {
     auto faces = landmarker().detect(img, {0.5});
     ASSERT_GE(faces.size(), 1u);
     EXPECT_GT(faces[0].rect.width, 100);
+}
+
+TEST(FaceLandmarker, ExposesThePredictorsMeanShapeInUnitBoxCoordinates) {
+    const auto &m = landmarker().meanShape();
+    // The iBUG mean face in a unit box: jaw corners near the box's sides, the chin near its
+    // bottom, the eyes in the upper half, symmetric about x = 0.5 (values printed from the model:
+    // see the assertions' margins).
+    for (const Point &p : m) {
+        EXPECT_GT(p.x, -0.2);
+        EXPECT_LT(p.x, 1.2);
+        EXPECT_GT(p.y, -0.2);
+        EXPECT_LT(p.y, 1.2);
+    }
+    EXPECT_LT(m[0].x, 0.1);
+    EXPECT_GT(m[16].x, 0.9);
+    EXPECT_GT(m[8].y, 0.9);
+    EXPECT_LT(m[36].y, 0.5);
+    EXPECT_NEAR(0.5 * (m[36].x + m[45].x), 0.5, 0.03);
+    EXPECT_NEAR(m[36].y, m[45].y, 0.03);
+    std::printf("mean shape: 0 (%.3f %.3f) 8 (%.3f %.3f) 16 (%.3f %.3f) 36 (%.3f %.3f) "
+                "45 (%.3f %.3f)\n", m[0].x, m[0].y, m[8].x, m[8].y, m[16].x, m[16].y, m[36].x,
+                m[36].y, m[45].x, m[45].y);
+}
+
+TEST(FaceLandmarker, ANegativeThresholdAlsoReturnsWeakerCandidates) {
+    cv::VideoCapture cap(std::string(FTD_DATA_DIR) + "/franck.mp4");
+    ASSERT_TRUE(cap.isOpened());
+    cv::Mat frame;
+    ASSERT_TRUE(cap.read(frame));
+    // Blurred with sigma 10, franck's face is no longer a detection (measured score -0.30) but
+    // is still the best candidate at a threshold of -1.
+    cv::Mat blurred;
+    cv::GaussianBlur(frame, blurred, cv::Size(), 10.0);
+    EXPECT_TRUE(landmarker().detect(blurred).empty());
+    const auto loose = landmarker().detect(blurred, {1.0, -1.0});
+    ASSERT_EQ(loose.size(), 1u);
+    EXPECT_LT(loose[0].score, 0.0);
+    EXPECT_GE(loose[0].score, -1.0);
+    const auto sharp = landmarker().detect(frame);
+    ASSERT_EQ(sharp.size(), 1u);
+    const double iou = (sharp[0].rect & loose[0].rect).area() / (sharp[0].rect | loose[0].rect).area();
+    EXPECT_GT(iou, 0.5);
 }
