@@ -143,6 +143,33 @@ mpeg4::IbugLandmarks FaceLandmarker::fit(const cv::Mat &image, const cv::Rect2d 
 
 const mpeg4::IbugLandmarks &FaceLandmarker::meanShape() const { return impl_->meanShape; }
 
+mpeg4::IbugLandmarks FaceLandmarker::fit(const cv::Mat &image, const cv::Rect2d &box,
+                                         const FitOptions &options) const {
+    if (!(options.minBoxSide > box.width) || !(box.width > 0.0)) return fit(image, box);
+    const cv::Mat grey = toGrey(image);
+    // The predictor reads pixels a little beyond the box (the chin sits at 1.07 box heights): on
+    // franck and d18, crops with a margin of 0.3 box on each side gave exactly the landmarks of
+    // the whole frame, 0.2 did not. 0.35 keeps a safety margin.
+    const double m = 0.35 * box.width;
+    const cv::Rect region = cv::Rect(cv::Point(static_cast<int>(std::floor(box.x - m)),
+                                               static_cast<int>(std::floor(box.y - m))),
+                                     cv::Point(static_cast<int>(std::ceil(box.x + box.width + m)),
+                                               static_cast<int>(std::ceil(box.y + box.height + m)))) &
+                            cv::Rect(0, 0, grey.cols, grey.rows);
+    if (region.width < 2 || region.height < 2) return fit(image, box);
+    const double s = options.minBoxSide / box.width;
+    cv::Mat crop;
+    cv::resize(grey(region), crop, cv::Size(), s, s, cv::INTER_LINEAR);
+    // Pixel centres: crop pixel j samples region pixel (j + 0.5) / s - 0.5.
+    const auto toCrop = [&](double v, int origin) { return (v - origin + 0.5) * s - 0.5; };
+    const auto fromCrop = [&](double v, int origin) { return (v + 0.5) / s - 0.5 + origin; };
+    const cv::Rect2d inCrop(toCrop(box.x, region.x), toCrop(box.y, region.y), box.width * s,
+                            box.height * s);
+    mpeg4::IbugLandmarks l = fit(crop, inCrop);
+    for (Point &p : l) p = {fromCrop(p.x, region.x), fromCrop(p.y, region.y)};
+    return l;
+}
+
 cv::Rect2d FaceLandmarker::boxFromLandmarks(const mpeg4::IbugLandmarks &l) {
     // dlib's HOG boxes are square, span the jaw's width and reach from about the brows to just
     // below the chin; rebuild that from the jaw line (0..16) and the brows (17..26).

@@ -34,6 +34,15 @@ struct DetectOptions {
     double threshold = 0.0;
 };
 
+struct FitOptions {
+    // dlib returns landmarks rounded to whole pixels of the image it fits, which on a face 150 px
+    // wide is a visible jitter (an eyelid FAP moves by 1/IRISD per pixel). When the box is
+    // narrower than this (px), the fit runs on a crop around it resampled (bilinear) so that the
+    // box is this wide, and the landmarks come back with that sub-pixel resolution. 0 fits the
+    // image as it is.
+    double minBoxSide = 0.0;
+};
+
 class FaceLandmarker {
 public:
     // Reads dlib's serialised shape_predictor (shape_predictor_68_face_landmarks.dat) from
@@ -51,6 +60,8 @@ public:
     // The 68 landmarks of the face in `box` (image coordinates). The predictor depends on the box:
     // give it a stable one (see FINDINGS.md, pitfall 9).
     mpeg4::IbugLandmarks fit(const cv::Mat &image, const cv::Rect2d &box) const;
+    mpeg4::IbugLandmarks fit(const cv::Mat &image, const cv::Rect2d &box,
+                             const FitOptions &options) const;
 
     // A box for fit() derived from landmarks of a previous frame, in the shape the HOG detector
     // would give for that face (used to track without detecting again).
