@@ -9,6 +9,10 @@ add_library(ftd_core
   mpeg4/ibug68.cpp
   mpeg4/fap_file.cpp
   face/face_landmarker.cpp
+  track/one_euro.cpp
+  track/face_shape.cpp
+  track/neutral_calibrator.cpp
+  track/face_tracker.cpp
 )
 target_include_directories(ftd_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ftd_core PUBLIC opencv_core opencv_imgproc Eigen3::Eigen
