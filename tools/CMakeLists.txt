@@ -7,3 +7,15 @@ add_executable(ftd-fap ftd_fap.cpp)
 target_link_libraries(ftd-fap PRIVATE ftd_drivers ftd_cli ftd_warnings)
 
 install(TARGETS ftd-fap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Drawing the live tracker's state (overlay videos, contact sheets): ftd-track and the benchmarks.
+find_package(nlohmann_json 3 REQUIRED)
+add_library(ftd_track_draw STATIC common/track_draw.cpp)
+target_include_directories(ftd_track_draw PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ftd_track_draw PUBLIC ftd_core opencv_imgproc PRIVATE ftd_warnings)
+
+add_executable(ftd-track ftd_track.cpp)
+target_link_libraries(ftd-track PRIVATE ftd_core ftd_drivers ftd_cli ftd_track_draw
+                      opencv_videoio opencv_imgcodecs nlohmann_json::nlohmann_json ftd_warnings)
+target_compile_definitions(ftd-track PRIVATE FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}")
+install(TARGETS ftd-track RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
