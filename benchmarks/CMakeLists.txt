@@ -3,3 +3,13 @@ find_package(benchmark REQUIRED)
 add_executable(ftd_bench_mpeg4 bench_mpeg4.cpp)
 target_link_libraries(ftd_bench_mpeg4 PRIVATE ftd_core benchmark::benchmark_main ftd_warnings)
 target_include_directories(ftd_bench_mpeg4 PRIVATE ${PROJECT_SOURCE_DIR})
+
+# The live tracker against dlib detect-on-every-frame on the real clips (a program printing
+# figures, not a Google Benchmark: each figure is a whole-clip measurement).
+add_executable(ftd_bench_track bench_track.cpp)
+target_link_libraries(ftd_bench_track PRIVATE ftd_core ftd_cli ftd_track_draw opencv_videoio
+                      opencv_imgcodecs ftd_warnings)
+target_include_directories(ftd_bench_track PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(ftd_bench_track PRIVATE
+  FTD_DATA_DIR="${FTD_DATA_DIR}" FTD_SHARED_DATA_DIR="${FTD_SHARED_DATA_DIR}"
+  FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}")
