@@ -346,9 +346,9 @@ int main(int argc, char **argv) {
         // sigma 2 grey levels) on each copy. Jitter is the per-FAP standard deviation over the
         // frames with FAPs, averaged over the 31 FAPs, in FAPU.
         std::printf("FAP jitter on a still face (one frame repeated 200 times with Gaussian noise "
-                    "sigma 2), FAPU\n");
-        std::printf("%-36s %6s %10s %10s %10s %10s\n", "clip @ frame", "FAPs", "raw sd",
-                    "smooth sd", "raw step", "smooth step");
+                    "sigma 2), FAPU; head roll (FAP 50) in AU\n");
+        std::printf("%-36s %6s %10s %10s %10s %10s %12s %12s\n", "clip @ frame", "FAPs", "raw sd",
+                    "smooth sd", "raw step", "smooth step", "roll raw sd", "roll smooth");
         const std::vector<std::pair<std::string, int>> stills = {
             {clips[0], 600}, {clips.size() > 1 ? clips[1] : clips[0], 400}};
         for (const auto &[path, at] : stills) {
@@ -361,9 +361,21 @@ int main(int argc, char **argv) {
             long withFaps = 0;
             for (const auto &r : settled) withFaps += r.hasFaps;
             std::string name = path.substr(path.find_last_of('/') + 1) + " @ " + std::to_string(at);
-            std::printf("%-36s %6ld %10.2f %10.2f %10.2f %10.2f\n", name.c_str(), withFaps,
-                        fapJitter(settled, false), fapJitter(settled, true),
-                        fapStep(settled, false), fapStep(settled, true));
+            double roll[2][2] = {{0, 0}, {0, 0}};  // [raw, smoothed][sum, sum of squares]
+            for (const auto &r : settled) {
+                if (!r.hasFaps) continue;
+                roll[0][0] += r.rawHeadRoll;
+                roll[0][1] += r.rawHeadRoll * r.rawHeadRoll;
+                roll[1][0] += r.headRoll;
+                roll[1][1] += r.headRoll * r.headRoll;
+            }
+            auto sd = [&](int k) {
+                const double n = std::max(1L, withFaps), m = roll[k][0] / n;
+                return std::sqrt(std::max(0.0, roll[k][1] / n - m * m));
+            };
+            std::printf("%-36s %6ld %10.2f %10.2f %10.2f %10.2f %12.1f %12.1f\n", name.c_str(),
+                        withFaps, fapJitter(settled, false), fapJitter(settled, true),
+                        fapStep(settled, false), fapStep(settled, true), sd(0), sd(1));
         }
         // Real motion: how much the filter calms the frame-to-frame change on whole clips, and
         // how far the smoothed FAPs stay from the raw ones (the price in lag).
