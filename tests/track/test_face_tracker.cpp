@@ -186,8 +186,10 @@ TEST(FaceTracker, LosesTheFaceUnderAHandAndRecoversAfterIt) {
     const auto results = replay(tracker, frames, 25.0, first);
     ASSERT_EQ(results.size(), frames.size());
     int lostAt = -1, reacquiredAt = -1, fapsAgainAt = -1;
+    double identity = NAN;
     for (int i = first; i < first + static_cast<int>(results.size()); ++i) {
         const auto &r = results[static_cast<std::size_t>(i - first)];
+        if (std::isfinite(r.identityDistance)) identity = r.identityDistance;
         // FAPs only from well-tracked frames.
         if (r.hasFaps) {
             EXPECT_EQ(r.state, TrackState::Tracking) << i;
@@ -203,9 +205,11 @@ TEST(FaceTracker, LosesTheFaceUnderAHandAndRecoversAfterIt) {
         if (reacquiredAt > 0 && fapsAgainAt < 0 && r.hasFaps) fapsAgainAt = i;
         EXPECT_LE(r.visitor, 1) << "the same visitor came back, not a new one (frame " << i << ")";
     }
-    std::printf("hand pass %d-%d (covering %d-%d): lost at %d, re-acquired at %d, FAPs from %d\n",
-                pass.start, pass.end() - 1, pass.start + pass.enter,
-                pass.start + pass.enter + pass.hold - 1, lostAt, reacquiredAt, fapsAgainAt);
+    std::printf("hand pass %d-%d (covering %d-%d): lost at %d, re-acquired at %d (identity "
+                "distance %.3f), FAPs from %d\n", pass.start, pass.end() - 1,
+                pass.start + pass.enter, pass.start + pass.enter + pass.hold - 1, lostAt,
+                reacquiredAt, identity, fapsAgainAt);
+    EXPECT_LE(identity, 0.045);
     // Lost once the hand covers the face (not before it reaches it, not long after).
     EXPECT_GE(lostAt, pass.start);
     EXPECT_LE(lostAt, pass.start + pass.enter + 8);
