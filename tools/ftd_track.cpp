@@ -1,6 +1,7 @@
 // ftd-track: the live tracker on a clip, frame by frame: the FAP stream (.fap, with head roll as
 // FAP 50), optionally every frame's tracker state as JSON, an overlay video of the 32 FPs and the
 // tracker state, and a PNG contact sheet of it.
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <fstream>

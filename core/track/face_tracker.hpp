@@ -69,6 +69,10 @@ struct TrackingConfig {
 struct QualityConfig {
     // Thresholds on the signals of FrameQuality. A shape further than maxShapeResidual from the
     // mean face is poor outright; the other three trigger an immediate detector re-check.
+    // Measured on the six clips (every frame tracked): residual 0.025 to 0.157, non-rigid change
+    // up to 0.062, jump up to 0.2 (cap12 leaning in), re-check scores 0.61 to 2.6. Under the
+    // synthetic hand the predictor still returned face-like shapes (residual 0.04 to 0.13):
+    // the detector is what tells, it found no candidate above -1 on the covered face.
     double maxShapeResidual = 0.22;
     double maxNonRigidChange = 0.06;
     double maxJump = 0.25;
@@ -76,8 +80,6 @@ struct QualityConfig {
     int lostAfter = 5;               // K: poor frames in a row after which the face is lost
 };
 
-// Telling the visitor who comes back (after a hand over the face, a look away) from a new one.
-// Identity signatures (face_shape.hpp) are compared at matching yaw.
 struct IdentityConfig {
     int probeFrames = 15;       // good frames after a re-acquisition, compared with the visitor
     int sampleEvery = 5;        // the visitor's good frames kept as references: one in this many

@@ -210,6 +210,13 @@ TEST(FaceTracker, LosesTheFaceUnderAHandAndRecoversAfterIt) {
                 pass.start + pass.enter, pass.start + pass.enter + pass.hold - 1, lostAt,
                 reacquiredAt, identity, fapsAgainAt);
     EXPECT_LE(identity, 0.045);
+    for (int i = pass.start; i <= lostAt; ++i) {
+        const auto &q = results[static_cast<std::size_t>(i - first)].quality;
+        if (q.checked) {
+            std::printf("  frame %d: re-check score %.2f, residual %.3f\n", i, q.detectorScore,
+                        q.shapeResidual);
+        }
+    }
     // Lost once the hand covers the face (not before it reaches it, not long after).
     EXPECT_GE(lostAt, pass.start);
     EXPECT_LE(lostAt, pass.start + pass.enter + 8);
