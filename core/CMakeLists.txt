@@ -17,6 +17,10 @@ add_library(ftd_core
   ftd/regressor.cpp
   ftd/model.cpp
   ftd/trainer.cpp
+  track/one_euro.cpp
+  track/face_shape.cpp
+  track/neutral_calibrator.cpp
+  track/face_tracker.cpp
 )
 target_include_directories(ftd_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ftd_core PUBLIC opencv_core opencv_imgproc Eigen3::Eigen

@@ -10,6 +10,10 @@ add_executable(ftd_unit_tests
   texture/test_learning.cpp
   texture/test_model_file.cpp
   tools/test_annotations.cpp
+
+  track/test_one_euro.cpp
+  track/test_face_shape.cpp
+  track/test_neutral_calibrator.cpp
 )
 target_link_libraries(ftd_unit_tests PRIVATE ftd_core ftd_drivers ftd_learning_tools ${LIBSVM_LIBRARY} ZLIB::ZLIB
                       GTest::gtest_main ftd_warnings)
@@ -38,6 +42,7 @@ set_tests_properties(ftd_fap.check_valid PROPERTIES LABELS unit)
 # which both README commands run first.
 add_executable(ftd_data_tests
   face/test_face_landmarker.cpp
+  track/test_face_tracker.cpp
 )
 target_link_libraries(ftd_data_tests PRIVATE ftd_core ftd_drivers opencv_videoio opencv_imgcodecs
                       GTest::gtest_main ftd_warnings)
@@ -131,3 +136,37 @@ set_tests_properties(ftd_probe.capture_absent_message PROPERTIES LABELS unit
 add_test(NAME ftd_probe.bad_uri COMMAND ftd-probe --no-libcamera --capture "v4l2:/dev/video0?fps=abc")
 set_tests_properties(ftd_probe.bad_uri PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "source: v4l2:/dev/video0\\?fps=abc: 'fps' expects a number, got 'abc'")
+
+# ftd-track: its errors (no model or clip needed: the source is checked first) ...
+add_test(NAME ftd_track.missing_source
+         COMMAND ftd-track --source /nonexistent/clip.mp4 --out-fap ${CMAKE_CURRENT_BINARY_DIR}/x.fap)
+set_tests_properties(ftd_track.missing_source PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "ftd-track: source: replay:/nonexistent/clip.mp4: replay: no such file or folder")
+add_test(NAME ftd_track.absent_camera
+         COMMAND ftd-track --source v4l2:/dev/video0 --out-fap ${CMAKE_CURRENT_BINARY_DIR}/x.fap)
+set_tests_properties(ftd_track.absent_camera PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "v4l2 /dev/video0: no such video device")
+add_test(NAME ftd_track.not_a_video
+         COMMAND ftd-track --source ${CMAKE_CURRENT_SOURCE_DIR}/data/smile.fap
+                 --out-fap ${CMAKE_CURRENT_BINARY_DIR}/x.fap)
+set_tests_properties(ftd_track.not_a_video PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "smile.fap is not a video")
+add_test(NAME ftd_track.bad_pick
+         COMMAND ftd-track --source x.mp4 --out-fap x.fap --pick sideways)
+set_tests_properties(ftd_track.bad_pick PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "--pick: expected largest or central, got 'sideways'")
+# ... and a real clip through a replay URI: a .fap that ftd-fap accepts, with FAPs in it.
+add_test(NAME ftd_track.franck_fap
+         COMMAND ftd-track --source "replay:${FTD_DATA_DIR}/franck.mp4?realtime=0" --max-frames 72
+                 --out-fap ${CMAKE_CURRENT_BINARY_DIR}/franck72.fap
+                 --out-json ${CMAKE_CURRENT_BINARY_DIR}/franck72.json)
+set_tests_properties(ftd_track.franck_fap PROPERTIES LABELS data FIXTURES_SETUP franck_fap
+  PASS_REGULAR_EXPRESSION "72 frames, face in 72 \\(100.0%\\), FAPs in [1-9][0-9]")
+add_test(NAME ftd_track.franck_fap_valid
+         COMMAND ftd-fap --check ${CMAKE_CURRENT_BINARY_DIR}/franck72.fap)
+set_tests_properties(ftd_track.franck_fap_valid PROPERTIES LABELS data FIXTURES_REQUIRED franck_fap
+  PASS_REGULAR_EXPRESSION "valid .fap 2.1, 72 frames")
+add_test(NAME ftd_track.franck_fap_summary
+         COMMAND ftd-fap ${CMAKE_CURRENT_BINARY_DIR}/franck72.fap)
+set_tests_properties(ftd_track.franck_fap_summary PROPERTIES LABELS data FIXTURES_REQUIRED franck_fap
+  PASS_REGULAR_EXPRESSION "50 +head_roll")

@@ -28,6 +28,19 @@ struct DetectOptions {
     // square and finds faces down to 80 px / scale wide (above 1 for small faces). Boxes come
     // back in full-image coordinates.
     double scale = 1.0;
+    // Boxes scoring at least this come back. dlib's own decision threshold is 0; a negative value
+    // also returns weaker candidates, which is how a caller scores a region it already believes
+    // holds a face (the live tracker re-checks its tracked box this way).
+    double threshold = 0.0;
+};
+
+struct FitOptions {
+    // dlib returns landmarks rounded to whole pixels of the image it fits, which on a face 150 px
+    // wide is a visible jitter (an eyelid FAP moves by 1/IRISD per pixel). When the box is
+    // narrower than this (px), the fit runs on a crop around it resampled (bilinear) so that the
+    // box is this wide, and the landmarks come back with that sub-pixel resolution. 0 fits the
+    // image as it is.
+    double minBoxSide = 0.0;
 };
 
 class FaceLandmarker {
@@ -47,10 +60,17 @@ public:
     // The 68 landmarks of the face in `box` (image coordinates). The predictor depends on the box:
     // give it a stable one (see FINDINGS.md, pitfall 9).
     mpeg4::IbugLandmarks fit(const cv::Mat &image, const cv::Rect2d &box) const;
+    mpeg4::IbugLandmarks fit(const cv::Mat &image, const cv::Rect2d &box,
+                             const FitOptions &options) const;
 
     // A box for fit() derived from landmarks of a previous frame, in the shape the HOG detector
     // would give for that face (used to track without detecting again).
     static cv::Rect2d boxFromLandmarks(const mpeg4::IbugLandmarks &landmarks);
+
+    // The predictor's initial shape: the mean face of its training set, in the coordinates of a
+    // unit detection box (0..1 across and down the box). It is where every fit starts, so the
+    // reference for judging whether a fitted shape looks like a face at all.
+    const mpeg4::IbugLandmarks &meanShape() const;
 
 private:
     struct Impl;
