@@ -1,1 +1,31 @@
-# The device daemon (ftd-puppet) is built here; it links ftd_drivers and ftd_core.
+# The device daemon ftd-puppet and its library (config, pipeline, state machine, HTTP server,
+# FAP outputs). firmware -> drivers -> core.
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+
+add_library(ftd_firmware STATIC
+  config.cpp
+  device_state.cpp
+  metrics.cpp
+  log.cpp
+  http_server.cpp
+  status_page.cpp
+  fap_outputs.cpp
+  daemon.cpp
+)
+target_include_directories(ftd_firmware PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ftd_firmware PUBLIC ftd_drivers ftd_core nlohmann_json::nlohmann_json
+                      opencv_imgcodecs opencv_imgproc Threads::Threads PRIVATE ftd_warnings)
+
+# The synthesis (core/synth) renders the avatar; ftd-puppet exists once it is in the tree.
+if(EXISTS "${PROJECT_SOURCE_DIR}/core/synth/synthesizer.hpp")
+  set(FTD_HAVE_SYNTH ON PARENT_SCOPE)
+  set(FTD_HAVE_SYNTH ON)
+  add_library(ftd_firmware_renderer STATIC renderer.cpp)
+  target_link_libraries(ftd_firmware_renderer PUBLIC ftd_firmware PRIVATE ftd_warnings)
+  add_executable(ftd-puppet main.cpp)
+  target_link_libraries(ftd-puppet PRIVATE ftd_firmware_renderer ftd_firmware ftd_cli
+                        PkgConfig::SYSTEMD ftd_warnings)
+  install(TARGETS ftd-puppet RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+else()
+  message(WARNING "core/synth is not in the tree yet: ftd-puppet is not built")
+endif()

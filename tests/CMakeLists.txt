@@ -170,3 +170,19 @@ add_test(NAME ftd_track.franck_fap_summary
          COMMAND ftd-fap ${CMAKE_CURRENT_BINARY_DIR}/franck72.fap)
 set_tests_properties(ftd_track.franck_fap_summary PROPERTIES LABELS data FIXTURES_REQUIRED franck_fap
   PASS_REGULAR_EXPRESSION "50 +head_roll")
+
+# The firmware (ftd-puppet's library): config table, queue, state machine, metrics, FAP outputs,
+# the HTTP server on 127.0.0.1, and the pipeline on small generated clips with a Renderer test
+# double (label unit, also under ASan+UBSan).
+add_executable(ftd_firmware_tests
+  firmware/test_config.cpp
+  firmware/test_pipeline_parts.cpp
+  firmware/test_http_server.cpp
+  firmware/test_daemon.cpp
+)
+target_link_libraries(ftd_firmware_tests PRIVATE ftd_firmware opencv_videoio GTest::gtest_main
+                      ftd_warnings)
+target_compile_definitions(ftd_firmware_tests PRIVATE FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}"
+                           FTD_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+gtest_discover_tests(ftd_firmware_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS unit ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")

@@ -1,0 +1,247 @@
+#include "firmware/config.hpp"
+
+#include <sys/stat.h>
+
+#include <cmath>
+#include <algorithm>
+#include <functional>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "drivers/files/file_io.hpp"
+
+namespace ftd::firmware {
+namespace {
+
+using nlohmann::json;
+
+std::string shown(const json &v) {
+    std::string s = v.dump();
+    if (s.size() > 60) s = s.substr(0, 57) + "...";
+    return s;
+}
+
+Error bad(const std::string &path, const std::string &what) {
+    return makeError(ErrorCode::InvalidArgument, "config: " + path + ": " + what);
+}
+
+// One key: how to read it into the Config, with its checks. Returns an empty string when fine,
+// else what was expected.
+using Binder = std::function<std::string(const json &, Config &)>;
+
+
+template <typename Section>
+Binder intKey(Section Config::*section, int Section::*field, long lo, long hi) {
+    return [=](const json &v, Config &c) -> std::string {
+        std::ostringstream want;
+        if (hi == std::numeric_limits<int>::max()) {
+            want << "expected an integer >= " << lo;
+        } else {
+            want << "expected an integer in [" << lo << ", " << hi << "]";
+        }
+        if (!v.is_number_integer()) return want.str() + ", got " + shown(v);
+        const auto x = v.get<long long>();
+        if (x < lo || x > hi) return want.str() + ", got " + shown(v);
+        (c.*section).*field = static_cast<int>(x);
+        return {};
+    };
+}
+
+template <typename Section>
+Binder numberKey(Section Config::*section, double Section::*field, double lo, double hi) {
+    return [=](const json &v, Config &c) -> std::string {
+        std::ostringstream want;
+        want << "expected a number in [" << lo << ", " << hi << "]";
+        if (!v.is_number()) return want.str() + ", got " + shown(v);
+        const double x = v.get<double>();
+        if (!std::isfinite(x) || x < lo || x > hi) return want.str() + ", got " + shown(v);
+        (c.*section).*field = x;
+        return {};
+    };
+}
+
+template <typename Section>
+Binder boolKey(Section Config::*section, bool Section::*field) {
+    return [=](const json &v, Config &c) -> std::string {
+        if (!v.is_boolean()) return "expected true or false, got " + shown(v);
+        (c.*section).*field = v.get<bool>();
+        return {};
+    };
+}
+
+template <typename Section>
+Binder stringKey(Section Config::*section, std::string Section::*field,
+                 std::vector<std::string> choices = {}) {
+    return [=](const json &v, Config &c) -> std::string {
+        std::string want = "expected a string";
+        if (!choices.empty()) {
+            want = "expected one of";
+            for (std::size_t i = 0; i < choices.size(); ++i) {
+                want += (i ? ", " : " ") + choices[i];
+            }
+        }
+        if (!v.is_string()) return want + ", got " + shown(v);
+        const auto s = v.get<std::string>();
+        if (!choices.empty() && std::find(choices.begin(), choices.end(), s) == choices.end()) {
+            return want + ", got " + shown(v);
+        }
+        (c.*section).*field = s;
+        return {};
+    };
+}
+
+const std::map<std::string, std::map<std::string, Binder>> &schema() {
+    static const std::map<std::string, std::map<std::string, Binder>> s = {
+        {"source",
+         {{"uri", stringKey(&Config::source, &SourceSettings::uri)},
+          {"frame_timeout_ms", intKey(&Config::source, &SourceSettings::frameTimeoutMs, 10, 60000)},
+          {"retry_initial_ms", intKey(&Config::source, &SourceSettings::retryInitialMs, 10, 60000)},
+          {"retry_max_ms", intKey(&Config::source, &SourceSettings::retryMaxMs, 10, 600000)}}},
+        {"tracker",
+         {{"landmarks", stringKey(&Config::tracker, &TrackerSettings::landmarks)},
+          {"redetect_every", intKey(&Config::tracker, &TrackerSettings::redetectEvery, 1,
+                                    std::numeric_limits<int>::max())},
+          {"lost_after", intKey(&Config::tracker, &TrackerSettings::lostAfter, 1, 1000)},
+          {"search_width", numberKey(&Config::tracker, &TrackerSettings::searchWidth, 80, 10000)},
+          {"pick", stringKey(&Config::tracker, &TrackerSettings::pick, {"largest", "central"})},
+          {"smoothing", boolKey(&Config::tracker, &TrackerSettings::smoothing)}}},
+        {"avatar",
+         {{"model", stringKey(&Config::avatar, &AvatarSettings::model)},
+          {"target", stringKey(&Config::avatar, &AvatarSettings::target)},
+          {"method", stringKey(&Config::avatar, &AvatarSettings::method, {"ftd", "geometry"})},
+          {"ease_seconds", numberKey(&Config::avatar, &AvatarSettings::easeSeconds, 0, 10)},
+          {"max_width", intKey(&Config::avatar, &AvatarSettings::maxWidth, 64, 4096)}}},
+        {"http",
+         {{"enabled", boolKey(&Config::http, &HttpSettings::enabled)},
+          {"bind", stringKey(&Config::http, &HttpSettings::bind)},
+          {"port", intKey(&Config::http, &HttpSettings::port, 0, 65535)},
+          {"max_clients", intKey(&Config::http, &HttpSettings::maxClients, 1, 256)},
+          {"max_request_bytes",
+           intKey(&Config::http, &HttpSettings::maxRequestBytes, 256, 1 << 20)},
+          {"jpeg_quality", intKey(&Config::http, &HttpSettings::jpegQuality, 10, 100)},
+          {"preview", boolKey(&Config::http, &HttpSettings::preview)}}},
+        {"output",
+         {{"video", stringKey(&Config::output, &OutputSettings::video)},
+          {"fap", stringKey(&Config::output, &OutputSettings::fap)},
+          {"udp", stringKey(&Config::output, &OutputSettings::udp)},
+          {"video_fps", numberKey(&Config::output, &OutputSettings::videoFps, 1, 120)}}},
+        {"pipeline",
+         {{"queue_depth", intKey(&Config::pipeline, &PipelineSettings::queueDepth, 1, 16)},
+          {"stop_after_seconds",
+           numberKey(&Config::pipeline, &PipelineSettings::stopAfterSeconds, 0, 1e6)}}},
+    };
+    return s;
+}
+
+std::string resolve(const std::string &path, const std::string &baseDir) {
+    if (path.empty() || path[0] == '/' || baseDir.empty()) return path;
+    return baseDir + "/" + path;
+}
+
+bool isFile(const std::string &path) {
+    struct stat st {};
+    return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
+
+}  // namespace
+
+Result<Config> parseConfig(std::string_view text, const std::vector<std::string> &overrides,
+                           const std::string &baseDir, const std::string &name) {
+    json root;
+    try {
+        root = json::parse(text.begin(), text.end());
+    } catch (const json::parse_error &e) {
+        // nlohmann's message is one line: "[json.exception.parse_error.101] parse error at ...".
+        std::string what = e.what();
+        if (const auto p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
+        return makeError(ErrorCode::ParseError, "config: " + name + ": " + what);
+    }
+    if (!root.is_object()) return bad(name, "expected a JSON object at the top, got " + shown(root));
+
+    // Overrides go into the tree first, so they are checked exactly like the file's keys.
+    for (const std::string &o : overrides) {
+        const auto eq = o.find('=');
+        const auto dot = o.find('.');
+        if (eq == std::string::npos || dot == std::string::npos || dot > eq) {
+            return bad(o, "an override is SECTION.KEY=VALUE");
+        }
+        const std::string section = o.substr(0, dot), key = o.substr(dot + 1, eq - dot - 1);
+        const std::string value = o.substr(eq + 1);
+        json v;
+        try {
+            v = json::parse(value);
+        } catch (const json::parse_error &) {
+            v = value;  // a bare word is a string
+        }
+        if (!root.contains(section)) root[section] = json::object();
+        if (!root[section].is_object()) return bad(section, "expected an object, got " + shown(root[section]));
+        root[section][key] = v;
+    }
+
+    Config c;
+    for (const auto &[section, value] : root.items()) {
+        if (section == "log_level") {
+            if (!value.is_string()) return bad(section, "expected one of debug, info, warn, error, got " + shown(value));
+            const auto s = value.get<std::string>();
+            if (s != "debug" && s != "info" && s != "warn" && s != "error") {
+                return bad(section, "expected one of debug, info, warn, error, got " + shown(value));
+            }
+            c.logLevel = s;
+            continue;
+        }
+        const auto it = schema().find(section);
+        if (it == schema().end()) return bad(section, "unknown key");
+        if (!value.is_object()) return bad(section, "expected an object, got " + shown(value));
+        for (const auto &[key, v] : value.items()) {
+            const auto k = it->second.find(key);
+            if (k == it->second.end()) return bad(section + "." + key, "unknown key");
+            if (const std::string why = k->second(v, c); !why.empty()) {
+                return bad(section + "." + key, why);
+            }
+        }
+    }
+
+    // Cross-key checks and files.
+    if (c.source.retryMaxMs < c.source.retryInitialMs) {
+        return bad("source.retry_max_ms", "expected at least source.retry_initial_ms (" +
+                                              std::to_string(c.source.retryInitialMs) + "), got " +
+                                              std::to_string(c.source.retryMaxMs));
+    }
+    if (c.source.uri.empty()) return bad("source.uri", "expected a source URI, got \"\"");
+    c.avatar.model = resolve(c.avatar.model, baseDir);
+    c.avatar.target = resolve(c.avatar.target, baseDir);
+    c.tracker.landmarks = resolve(c.tracker.landmarks, baseDir);
+    const std::pair<const char *, const std::string *> files[] = {
+        {"avatar.model", &c.avatar.model},
+        {"avatar.target", &c.avatar.target},
+        {"tracker.landmarks", &c.tracker.landmarks}};
+    for (const auto &[key, path] : files) {
+        if (path->empty()) return bad(key, "required (a file path)");
+        if (!isFile(*path)) return bad(key, "no such file: " + *path);
+    }
+    if (!c.output.udp.empty()) {
+        const auto colon = c.output.udp.rfind(':');
+        bool ok = colon != std::string::npos && colon > 0 && colon + 1 < c.output.udp.size();
+        if (ok) {
+            const std::string port = c.output.udp.substr(colon + 1);
+            ok = port.find_first_not_of("0123456789") == std::string::npos && port.size() <= 5 &&
+                 std::stoi(port) >= 1 && std::stoi(port) <= 65535;
+        }
+        if (!ok) return bad("output.udp", "expected HOST:PORT, got " + shown(json(c.output.udp)));
+    }
+    return c;
+}
+
+Result<Config> loadConfig(const std::string &path, const std::vector<std::string> &overrides) {
+    auto text = drivers::readFile(path);
+    if (!text) return makeError(ErrorCode::NotFound, "config: " + path + ": cannot read: " + text.error().message);
+    std::string dir;
+    if (const auto slash = path.find_last_of('/'); slash != std::string::npos) dir = path.substr(0, slash);
+    if (dir.empty() && !path.empty() && path[0] == '/') dir = "/";
+    return parseConfig(*text, overrides, dir, path);
+}
+
+}  // namespace ftd::firmware

@@ -1,0 +1,85 @@
+#pragma once
+// Config: the daemon's whole configuration, one validated, immutable value. It is read from one
+// JSON file (config/ftd-puppet.json holds the defaults; config/README.md documents every key),
+// then command-line overrides "section.key=value" are applied, then everything is checked before
+// any thread or device starts: an unknown key, a wrong type, a value out of range or a missing
+// file is an Error whose message is one line naming the key path, e.g.
+//   config: tracker.redetect_every: expected an integer >= 1, got -3
+// Thread-safety: a plain value; share it read-only or copy it.
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/common/result.hpp"
+
+namespace ftd::firmware {
+
+struct SourceSettings {
+    std::string uri = "auto";        // a source URI (drivers/camera/source_uri.hpp)
+    int frameTimeoutMs = 1000;       // a frame later than this is a stall
+    int retryInitialMs = 200;        // first reconnect delay after the source is lost
+    int retryMaxMs = 5000;           // the delay doubles up to this
+};
+
+struct TrackerSettings {
+    std::string landmarks = "/usr/share/dlib/shape_predictor_68_face_landmarks.dat";
+    int redetectEvery = 5;           // TrackingConfig::verifyEvery
+    int lostAfter = 5;               // QualityConfig::lostAfter
+    double searchWidth = 320.0;
+    std::string pick = "largest";    // largest | central
+    bool smoothing = true;
+};
+
+struct AvatarSettings {
+    std::string model;               // the .ftd model (required)
+    std::string target;              // the portrait image (required)
+    std::string method = "ftd";      // ftd | geometry
+    double easeSeconds = 0.5;        // face lost: back to neutral over this long
+    int maxWidth = 640;              // the portrait is scaled down to at most this width
+};
+
+struct HttpSettings {
+    bool enabled = true;
+    std::string bind = "127.0.0.1";
+    int port = 8080;                 // 0: any free port (tests)
+    int maxClients = 8;
+    int maxRequestBytes = 8192;
+    int jpegQuality = 80;
+    bool preview = true;             // the camera preview with the 32 FPs on the page
+};
+
+struct OutputSettings {
+    std::string video;               // a video file of the avatar ("" = none)
+    std::string fap;                 // a .fap recording ("" = none)
+    std::string udp;                 // HOST:PORT for the UDP FAP stream ("" = none)
+    double videoFps = 25.0;
+};
+
+struct PipelineSettings {
+    int queueDepth = 2;              // frames each queue holds before the oldest is dropped
+    double stopAfterSeconds = 0.0;   // > 0: stop after this long (tests, demos)
+};
+
+struct Config {
+    SourceSettings source;
+    TrackerSettings tracker;
+    AvatarSettings avatar;
+    HttpSettings http;
+    OutputSettings output;
+    PipelineSettings pipeline;
+    std::string logLevel = "info";   // debug | info | warn | error
+};
+
+// Parses and validates. `text` is the file's JSON; `overrides` are "path=value" strings whose
+// value is JSON when it parses as JSON and a string otherwise; `name` names the file in errors.
+// Relative file paths are taken relative to `baseDir` (the config file's folder; "" = as given).
+// Checks that the model, target and landmark files exist. All errors: InvalidArgument (or
+// ParseError for malformed JSON), message starting with "config: ".
+Result<Config> parseConfig(std::string_view text, const std::vector<std::string> &overrides,
+                           const std::string &baseDir, const std::string &name = "config");
+
+// Reads FILE, then parseConfig(); a missing file is "config: FILE: cannot read ...".
+Result<Config> loadConfig(const std::string &path, const std::vector<std::string> &overrides);
+
+}  // namespace ftd::firmware

@@ -1,0 +1,437 @@
+#include "firmware/daemon.hpp"
+
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "firmware/log.hpp"
+
+namespace ftd::firmware {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr auto kSlice = std::chrono::milliseconds(100);
+// While the source is lost the avatar keeps being rendered at this period (eases to rest).
+constexpr double kIdlePeriod = 0.1;
+// /healthz fails when the processing thread has not looped for this long.
+constexpr double kStaleSeconds = 5.0;
+
+track::TrackerConfig trackerConfig(const TrackerSettings &s) {
+    track::TrackerConfig c;
+    c.tracking.verifyEvery = s.redetectEvery;
+    c.quality.lostAfter = s.lostAfter;
+    c.search.searchWidth = s.searchWidth;
+    c.search.pick = s.pick == "central" ? track::FacePick::MostCentral : track::FacePick::Largest;
+    c.smoothing.enabled = s.smoothing;
+    return c;
+}
+
+std::string jpeg(const cv::Mat &image, int quality) {
+    std::vector<unsigned char> buf;
+    try {
+        cv::imencode(".jpg", image, buf, {cv::IMWRITE_JPEG_QUALITY, quality});
+    } catch (const cv::Exception &) {
+        return {};
+    }
+    return std::string(buf.begin(), buf.end());
+}
+
+// Sleeps up to `d`, waking early when `stop` turns true.
+void sleepUnless(const std::atomic<bool> &stop, std::chrono::milliseconds d) {
+    const auto end = Clock::now() + d;
+    while (!stop && Clock::now() < end) {
+        std::this_thread::sleep_for(std::min<Clock::duration>(kSlice, end - Clock::now()));
+    }
+}
+
+}  // namespace
+
+Result<Setup> loadSetup(const Config &config, const RendererFactory &factory) {
+    Setup s;
+    std::ifstream in(config.tracker.landmarks, std::ios::binary);
+    if (!in) {
+        return makeError(ErrorCode::NotFound,
+                         "tracker.landmarks: cannot read " + config.tracker.landmarks);
+    }
+    auto landmarker = face::FaceLandmarker::create(in, config.tracker.landmarks);
+    if (!landmarker) return landmarker.error();
+    s.landmarker = std::make_unique<face::FaceLandmarker>(std::move(*landmarker));
+    auto renderer = factory(config.avatar, *s.landmarker);
+    if (!renderer) return renderer.error();
+    s.renderer = std::move(*renderer);
+    s.tracker = std::make_unique<track::FaceTracker>(*s.landmarker, trackerConfig(config.tracker));
+    return s;
+}
+
+Daemon::Daemon(const Config &config, RendererFactory factory, drivers::SourceEnvironment env)
+    : config_(config),
+      factory_(std::move(factory)),
+      env_(std::move(env)),
+      machine_(config.avatar.easeSeconds),
+      captureQueue_(static_cast<std::size_t>(config.pipeline.queueDepth)),
+      outputQueue_(static_cast<std::size_t>(config.pipeline.queueDepth)) {}
+
+Daemon::~Daemon() { (void)stop(); }
+
+Result<std::unique_ptr<Daemon>> Daemon::create(const Config &config, RendererFactory factory,
+                                               drivers::SourceEnvironment env) {
+    std::unique_ptr<Daemon> d(new Daemon(config, std::move(factory), std::move(env)));
+    auto setup = loadSetup(config, d->factory_);
+    if (!setup) return setup.error();
+    d->setup_ = std::move(*setup);
+    d->avatarSize_ = d->setup_.renderer->size();
+
+    auto source = drivers::openSource(config.source.uri, d->env_);
+    if (!source) {
+        // An unplugged camera at boot is retried; a wrong URI or a missing clip is a setup error.
+        const ErrorCode c = source.error().code;
+        if (c != ErrorCode::Disconnected && c != ErrorCode::Busy) return source.error();
+        return makeError(c, source.error().message + " (not retried at start: check the camera)");
+    }
+    d->source_ = std::move(*source);
+
+    if (!config.output.video.empty()) {
+        auto sink = drivers::makeSink(config.output.video);
+        if (!sink) return makeError(sink.error().code, "output.video: " + sink.error().message);
+        drivers::SinkFormat f;
+        const cv::Size size = d->avatarSize_;
+        f.width = size.width;
+        f.height = size.height;
+        f.fps = config.output.videoFps;
+        if (auto opened = (*sink)->open(f); !opened) {
+            return makeError(opened.error().code, "output.video: " + opened.error().message);
+        }
+        d->video_ = std::move(*sink);
+    }
+    if (!config.output.fap.empty()) d->fapRecorder_.emplace(config.output.fap, config.output.videoFps);
+    if (!config.output.udp.empty()) {
+        auto udp = UdpFapSender::open(config.output.udp);
+        if (!udp) return makeError(udp.error().code, "output.udp: " + udp.error().message);
+        d->udp_.emplace(std::move(*udp));
+    }
+    if (config.http.enabled) {
+        HttpContent content;
+        Daemon *self = d.get();
+        content.statusJson = [self] { return self->metrics_.statusJson(); };
+        content.health = [self] { return self->health(); };
+        content.avatar = &d->avatarJpeg_;
+        content.preview = config.http.preview ? &d->previewJpeg_ : nullptr;
+        auto http = HttpServer::start(config.http, std::move(content), d->metrics_);
+        if (!http) return http.error();
+        d->http_ = std::move(*http);
+    }
+    return d;
+}
+
+double Daemon::now() const {
+    return std::chrono::duration<double>(Clock::now() - t0_).count();
+}
+
+void Daemon::setState(DeviceState s) {
+    const DeviceState before = metrics_.state();
+    if (before == s) return;
+    metrics_.setState(s);
+    log::info(std::string("state: ") + toString(before) + " -> " + toString(s));
+}
+
+void Daemon::guarded(const char *name, void (Daemon::*body)()) {
+    try {
+        (this->*body)();
+    } catch (const std::exception &e) {
+        std::lock_guard<std::mutex> lock(failureMutex_);
+        failure_ = std::string(name) + " thread failed: " + e.what();
+        log::error(failure_);
+    } catch (...) {
+        std::lock_guard<std::mutex> lock(failureMutex_);
+        failure_ = std::string(name) + " thread failed";
+        log::error(failure_);
+    }
+    bool failed = false;
+    {
+        std::lock_guard<std::mutex> lock(failureMutex_);
+        failed = !failure_.empty();
+    }
+    if (failed) {
+        // A dead stage ends the pipeline (systemd restarts the service: Restart=on-failure).
+        captureQueue_.close();
+        outputQueue_.close();
+        finished_ = true;
+    }
+}
+
+void Daemon::start() {
+    if (started_) return;
+    started_ = true;
+    t0_ = Clock::now();
+    heartbeatNs_ = Clock::now().time_since_epoch().count();
+    // The target at rest before the first frame, so viewers see something at once.
+    emitOutput({}, nullptr, nullptr, Clock::now(), false);
+    capture_ = std::thread([this] { guarded("capture", &Daemon::captureLoop); });
+    process_ = std::thread([this] { guarded("processing", &Daemon::processLoop); });
+    output_ = std::thread([this] { guarded("output", &Daemon::outputLoop); });
+}
+
+void Daemon::captureLoop() {
+    bool running = false;
+    bool lost = false;
+    auto backoff = std::chrono::milliseconds(config_.source.retryInitialMs);
+    const auto maxBackoff = std::chrono::milliseconds(config_.source.retryMaxMs);
+    const auto stallAfter = std::chrono::milliseconds(config_.source.frameTimeoutMs);
+    auto waited = std::chrono::milliseconds(0);
+    auto markLost = [&](const std::string &why) {
+        if (!lost) {
+            lost = true;
+            ++metrics_.sourceLosses;
+            sourceLost_ = true;
+            log::warn("source: " + source_->name() + ": " + why + "; reconnecting");
+        }
+    };
+    while (!stopping_) {
+        if (!running) {
+            if (auto started = source_->start(); !started) {
+                markLost(started.error().message);
+                log::debug("source: retry in " + std::to_string(backoff.count()) + " ms");
+                sleepUnless(stopping_, backoff);
+                backoff = std::min(backoff * 2, maxBackoff);
+                continue;
+            }
+            running = true;
+            waited = std::chrono::milliseconds(0);
+        }
+        auto next = source_->nextFrame(std::min(stallAfter, std::chrono::milliseconds(200)));
+        if (!next) {
+            if (source_->endOfStream()) {
+                log::info("source: " + source_->name() + ": end of the clip");
+                break;
+            }
+            if (next.error().code == ErrorCode::Timeout) {
+                waited += std::chrono::milliseconds(200);
+                if (waited >= stallAfter) markLost("no frame for " + std::to_string(waited.count()) + " ms");
+                continue;
+            }
+            // Disconnected or a device error: close it and reopen with backoff.
+            markLost(next.error().message);
+            source_->stop();
+            running = false;
+            sleepUnless(stopping_, backoff);
+            backoff = std::min(backoff * 2, maxBackoff);
+            continue;
+        }
+        waited = std::chrono::milliseconds(0);
+        if (lost) {
+            lost = false;
+            sourceLost_ = false;
+            ++metrics_.reconnects;
+            backoff = std::chrono::milliseconds(config_.source.retryInitialMs);
+            log::info("source: " + source_->name() + ": frames again");
+        }
+        ++metrics_.framesCaptured;
+        metrics_.framesSourceDropped += next->dropped();
+        if (captureQueue_.push(Captured{std::move(*next), Clock::now()})) {
+            ++metrics_.framesQueueDropped;
+        }
+    }
+    source_->stop();
+    captureDone_ = true;
+    captureQueue_.close();
+}
+
+void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
+                        const track::TrackResult *result, Clock::time_point arrival,
+                        bool fromFrame) {
+    Output out;
+    const auto t = Clock::now();
+    if (auto r = setup_.renderer->render(faps, renderScratch_); !r) {
+        log::warn("render: " + r.error().message);
+        return;
+    }
+    metrics_.addTiming(Stage::Render, std::chrono::duration<double>(Clock::now() - t).count());
+    out.avatar = renderScratch_.clone();  // the renderer reuses its frame
+    if (camera && config_.http.preview && http_) {
+        cv::Mat p = camera->clone();
+        if (result && (result->hasFace() || result->state == track::TrackState::Lost)) {
+            const cv::Scalar colour = result->hasFaps ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 200, 255);
+            const int radius = std::max(1, p.cols / 200);
+            for (const Point &q : result->fps.points()) {
+                cv::circle(p, cv::Point2d(q.x, q.y), radius, colour, cv::FILLED, cv::LINE_AA);
+            }
+        }
+        out.preview = std::move(p);
+    }
+    out.faps = faps;
+    out.state = machine_.state();
+    out.sequence = outputSequence_++;
+    out.time = now();
+    out.arrival = arrival;
+    out.fromFrame = fromFrame;
+    if (outputQueue_.push(std::move(out))) ++metrics_.framesQueueDropped;
+}
+
+void Daemon::processLoop() {
+    double lastIdle = -1.0;
+    while (true) {
+        heartbeatNs_ = Clock::now().time_since_epoch().count();
+        {
+            std::lock_guard<std::mutex> lock(pendingMutex_);
+            if (pending_) {
+                std::swap(setup_, *pending_);
+                retired_.push_back(std::move(*pending_));
+                pending_.reset();
+                machine_.reset();
+                renderScratch_.release();
+                log::info("reload: new tracker, model and target in use");
+            }
+        }
+        auto item = captureQueue_.pop(kSlice);
+        if (!item) {
+            if (captureQueue_.closed()) break;
+            if (sourceLost_ && now() - lastIdle >= kIdlePeriod) {
+                lastIdle = now();
+                const auto faps = machine_.onSourceLost(now());
+                setState(machine_.state());
+                metrics_.setFaps(faps);
+                emitOutput(faps, nullptr, nullptr, Clock::now(), false);
+            }
+            continue;
+        }
+        auto bgr = item->frame.bgr();
+        if (!bgr) {
+            ++metrics_.badFrames;
+            log::debug("frame " + std::to_string(item->frame.sequence()) + ": " + bgr.error().message);
+            continue;
+        }
+        const cv::Mat image = *bgr;
+        metrics_.addTiming(Stage::Capture, std::chrono::duration<double>(Clock::now() - item->arrival).count());
+        // The tracker's filters need increasing times; a restarted source may restart its clock.
+        double t = std::chrono::duration<double>(item->frame.timestamp()).count();
+        if (t <= lastTrackTime_) t = lastTrackTime_ + 1e-3;
+        lastTrackTime_ = t;
+        const auto t1 = Clock::now();
+        auto result = setup_.tracker->process(image, t);
+        metrics_.addTiming(Stage::Track, std::chrono::duration<double>(Clock::now() - t1).count());
+        item->frame.release();  // the buffer goes back to the camera now
+        if (!result) {
+            ++metrics_.badFrames;
+            log::debug("track: " + result.error().message);
+            continue;
+        }
+        const auto faps = machine_.onFrame(*result, now());
+        setState(machine_.state());
+        metrics_.setFaps(faps);
+        ++metrics_.framesProcessed;
+        emitOutput(faps, &image, &*result, item->arrival, true);
+    }
+    outputQueue_.close();
+}
+
+void Daemon::outputLoop() {
+    while (true) {
+        auto item = outputQueue_.pop(kSlice);
+        if (!item) {
+            if (outputQueue_.closed()) break;
+            continue;
+        }
+        const auto t = Clock::now();
+        if (video_) {
+            if (auto w = video_->write(item->avatar, std::chrono::nanoseconds(0)); !w) {
+                log::warn("output.video: " + w.error().message);
+            }
+        }
+        if (fapRecorder_) fapRecorder_->add(&item->faps);
+        if (udp_) {
+            FapPacket p;
+            p.sequence = item->sequence;
+            p.time = item->time;
+            p.state = toString(item->state);
+            p.faps = item->faps;
+            udp_->send(p);
+        }
+        if (http_) {
+            std::string a = jpeg(item->avatar, config_.http.jpegQuality);
+            if (!a.empty()) avatarJpeg_.publish(std::move(a));
+            if (!item->preview.empty()) {
+                std::string p = jpeg(item->preview, config_.http.jpegQuality);
+                if (!p.empty()) previewJpeg_.publish(std::move(p));
+            }
+        }
+        const auto done = Clock::now();
+        metrics_.addTiming(Stage::Output, std::chrono::duration<double>(done - t).count());
+        if (item->fromFrame) {
+            metrics_.addTiming(Stage::EndToEnd, std::chrono::duration<double>(done - item->arrival).count());
+        }
+        ++metrics_.framesOutput;
+        metrics_.tickOutput(std::chrono::duration<double>(done - t0_).count());
+    }
+    if (captureDone_ && !stopping_) finished_ = true;
+}
+
+Result<void> Daemon::stop() {
+    if (!started_) return {};
+    started_ = false;
+    stopping_ = true;
+    setState(DeviceState::Stopping);
+    if (capture_.joinable()) capture_.join();
+    captureQueue_.close();
+    if (process_.joinable()) process_.join();
+    outputQueue_.close();
+    if (output_.joinable()) output_.join();
+    if (http_) http_->stop();
+    Result<void> first;
+    if (video_) {
+        if (auto c = video_->close(); !c) first = makeError(c.error().code, "output.video: " + c.error().message);
+    }
+    if (fapRecorder_) {
+        if (auto c = fapRecorder_->close(); !c && first) {
+            first = makeError(c.error().code, "output.fap: " + c.error().message);
+        }
+    }
+    retired_.clear();
+    return first;
+}
+
+Result<void> Daemon::reload(const Config &config) {
+    auto setup = loadSetup(config, factory_);
+    if (!setup) return setup.error();
+    if (setup->renderer->size() != avatarSize_ && video_) {
+        return makeError(ErrorCode::InvalidArgument,
+                         "avatar.target: the new portrait's size differs from the video being "
+                         "written; restart to change it");
+    }
+    auto describe = [](const auto &a, const auto &b, const char *what) {
+        if (a != b) log::warn(std::string("reload: ") + what + " changed: applied at the next restart");
+    };
+    describe(config.source.uri, config_.source.uri, "source.uri");
+    describe(config.http.port, config_.http.port, "http.port");
+    describe(config.output.video, config_.output.video, "output.video");
+    {
+        // Setups the processing thread retired are no longer used: destroyed here, off the frame
+        // path. A pending one never taken is simply replaced.
+        std::lock_guard<std::mutex> lock(pendingMutex_);
+        retired_.clear();
+        pending_ = std::move(*setup);
+    }
+    config_.tracker = config.tracker;
+    config_.avatar = config.avatar;
+    ++metrics_.reloads;
+    return {};
+}
+
+std::pair<bool, std::string> Daemon::health() const {
+    {
+        std::lock_guard<std::mutex> lock(failureMutex_);
+        if (!failure_.empty()) return {false, failure_};
+    }
+    const double age =
+        std::chrono::duration<double>(Clock::now().time_since_epoch() -
+                                      Clock::duration(heartbeatNs_.load()))
+            .count();
+    if (started_ && age > kStaleSeconds) {
+        return {false, "processing stalled for " + std::to_string(static_cast<int>(age)) + " s"};
+    }
+    return {true, toString(metrics_.state())};
+}
+
+}  // namespace ftd::firmware

@@ -1,0 +1,149 @@
+#pragma once
+// Daemon: the device pipeline of ftd-puppet, from the camera to the outputs.
+//
+//   capture thread     source->nextFrame() -> captureQueue          (only enqueues)
+//   processing thread  captureQueue -> tracker -> StateMachine -> renderer -> outputQueue
+//   output thread      outputQueue -> video file, .fap recorder, UDP FAPs, JPEG for the HTTP
+//                      channels (/stream.mjpg, /preview.mjpg)
+//   HTTP threads       HttpServer (accept + one per connection)
+//
+// Both queues hold PipelineSettings::queueDepth items and drop the oldest, so the avatar shown
+// is always from the newest frame the processing could take: the live path never falls behind
+// the camera; drops are counted (Metrics). The capture thread owns the source: on a stall or a
+// disconnect it reports SourceLost, stops the source and restarts it with a backoff that doubles
+// from source.retry_initial_ms to source.retry_max_ms. While no frames come, the processing
+// thread keeps rendering a few frames a second so the avatar eases to rest and viewers see it.
+//
+// Life cycle: create() (setup; may fail with a one-line Error), start(), then any of
+// requestReload() / finished() / health(), and stop() (within about a second: every wait is
+// sliced at 100-200 ms; the video and .fap files are finished). Exceptions never leave a thread:
+// each thread body catches everything, logs it and ends the pipeline (health() then says why).
+// Thread-safety: create/start/stop/reload from one control thread (main); metrics(),
+// finished() and health() from any.
+
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "core/common/result.hpp"
+#include "core/face/face_landmarker.hpp"
+#include "core/track/face_tracker.hpp"
+#include "drivers/camera/open_source.hpp"
+#include "drivers/sinks/frame_sink.hpp"
+#include "firmware/bounded_queue.hpp"
+#include "firmware/config.hpp"
+#include "firmware/device_state.hpp"
+#include "firmware/fap_outputs.hpp"
+#include "firmware/http_server.hpp"
+#include "firmware/metrics.hpp"
+#include "firmware/renderer.hpp"
+
+namespace ftd::firmware {
+
+// What a reload can swap between two frames: the tracker (with its landmarker) and the renderer
+// (model and target).
+struct Setup {
+    std::unique_ptr<face::FaceLandmarker> landmarker;
+    std::unique_ptr<track::FaceTracker> tracker;
+    std::unique_ptr<Renderer> renderer;
+};
+// Makes the renderer for avatar.*; makeRenderer (renderer.hpp) on the device, a test double in
+// the tests of the pipeline.
+using RendererFactory = std::function<Result<std::unique_ptr<Renderer>>(const AvatarSettings &,
+                                                                        face::FaceLandmarker &)>;
+// Loads tracker.* and avatar.* of `config` (reads the dlib model, then `factory`).
+Result<Setup> loadSetup(const Config &config, const RendererFactory &factory);
+
+class Daemon {
+  public:
+    // Loads the setup, opens the source (a source that is absent now is retried once started,
+    // except for a bad URI or a missing clip), the outputs and the HTTP server.
+    static Result<std::unique_ptr<Daemon>> create(const Config &config, RendererFactory factory,
+                                                  drivers::SourceEnvironment env = {});
+    ~Daemon();
+    Daemon(const Daemon &) = delete;
+    Daemon &operator=(const Daemon &) = delete;
+
+    void start();
+    // Stops the threads, finishes the files; returns the first error closing them.
+    Result<void> stop();
+    // Applies a new config's tracker.* and avatar.* between two frames; on failure the running
+    // setup stays and the Error says why. Other sections need a restart (logged when changed).
+    Result<void> reload(const Config &config);
+
+    bool finished() const { return finished_; }  // a clip ended (or a thread failed)
+    std::pair<bool, std::string> health() const;
+    Metrics &metrics() { return metrics_; }
+    int httpPort() const { return http_ ? http_->port() : 0; }
+    const Config &config() const { return config_; }
+
+  private:
+    struct Captured {
+        drivers::Frame frame;
+        std::chrono::steady_clock::time_point arrival;
+    };
+    struct Output {
+        cv::Mat avatar, preview;
+        mpeg4::FapVector faps{};
+        DeviceState state = DeviceState::Starting;
+        std::uint64_t sequence = 0;
+        double time = 0.0;  // seconds since start
+        std::chrono::steady_clock::time_point arrival;
+        bool fromFrame = false;  // false: an idle render while the source is lost
+    };
+
+    Daemon(const Config &config, RendererFactory factory, drivers::SourceEnvironment env);
+    void captureLoop();
+    void processLoop();
+    void outputLoop();
+    void guarded(const char *name, void (Daemon::*body)());
+    void setState(DeviceState s);
+    void emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
+                    const track::TrackResult *result, std::chrono::steady_clock::time_point arrival,
+                    bool fromFrame);
+    double now() const;
+
+    Config config_;
+    RendererFactory factory_;
+    drivers::SourceEnvironment env_;
+    std::unique_ptr<drivers::FrameSource> source_;
+    Setup setup_;
+    std::mutex pendingMutex_;
+    std::optional<Setup> pending_;  // a reloaded setup, taken by the processing thread
+    std::vector<Setup> retired_;    // setups replaced, destroyed by the control thread
+
+    Metrics metrics_;
+    StateMachine machine_;
+    BoundedQueue<Captured> captureQueue_;
+    BoundedQueue<Output> outputQueue_;
+    JpegChannel avatarJpeg_, previewJpeg_;
+    std::unique_ptr<HttpServer> http_;
+    std::unique_ptr<drivers::FrameSink> video_;
+    std::optional<FapRecorder> fapRecorder_;
+    std::optional<UdpFapSender> udp_;
+    Result<void> outputError_;
+
+    std::atomic<bool> stopping_{false};
+    std::atomic<bool> finished_{false};
+    std::atomic<bool> sourceLost_{false};
+    std::atomic<bool> captureDone_{false};
+    std::atomic<std::int64_t> heartbeatNs_{0};
+    mutable std::mutex failureMutex_;
+    std::string failure_;
+    std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+    std::thread capture_, process_, output_;
+    cv::Mat renderScratch_;
+    cv::Size avatarSize_;
+    std::uint64_t outputSequence_ = 0;
+    double lastTrackTime_ = -1.0;
+    bool started_ = false;
+};
+
+}  // namespace ftd::firmware

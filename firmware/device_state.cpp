@@ -1,0 +1,94 @@
+#include "firmware/device_state.hpp"
+
+#include <algorithm>
+
+namespace ftd::firmware {
+
+const char *toString(DeviceState state) {
+    switch (state) {
+    case DeviceState::Starting: return "starting";
+    case DeviceState::Waiting: return "waiting";
+    case DeviceState::Calibrating: return "calibrating";
+    case DeviceState::Driving: return "driving";
+    case DeviceState::FaceLost: return "face_lost";
+    case DeviceState::SourceLost: return "source_lost";
+    case DeviceState::Stopping: return "stopping";
+    }
+    return "?";
+}
+
+void FapEaser::start(const mpeg4::FapVector &from, double now) {
+    from_ = from;
+    start_ = now;
+}
+
+mpeg4::FapVector FapEaser::at(double now) const {
+    double u = seconds_ > 0 ? (now - start_) / seconds_ : 1.0;
+    u = std::clamp(u, 0.0, 1.0);
+    const double w = 1.0 - u * u * (3.0 - 2.0 * u);  // smoothstep down from 1 to 0
+    mpeg4::FapVector out{};
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = from_[i] * w;
+    return out;
+}
+
+bool FapEaser::done(double now) const { return now - start_ >= seconds_; }
+
+void StateMachine::startEase(double now) {
+    if (!easing_) {
+        easer_.start(last_, now);
+        easing_ = true;
+    }
+}
+
+mpeg4::FapVector StateMachine::onFrame(const track::TrackResult &r, double now) {
+    if (r.hasFaps) {
+        state_ = DeviceState::Driving;
+        easing_ = false;
+        last_ = r.faps;
+        return last_;
+    }
+    const bool calibrating = r.calibration == track::CalibrationPhase::Identifying ||
+                             r.calibration == track::CalibrationPhase::Collecting;
+    if (r.hasFace() && !calibrating && state_ == DeviceState::Driving) {
+        return last_;  // a poor frame while driving: hold the last expression
+    }
+    if (r.hasFace()) {
+        // A face held but no FAPs yet (a new or returning visitor being measured). Any easing
+        // from a loss continues: the target settles to rest while the neutral is collected.
+        if (state_ == DeviceState::Driving) startEase(now);
+        state_ = DeviceState::Calibrating;
+    } else if (state_ == DeviceState::Driving || (easing_ && !easer_.done(now))) {
+        startEase(now);
+        state_ = DeviceState::FaceLost;
+    } else {
+        state_ = DeviceState::Waiting;
+    }
+    if (easing_) {
+        last_ = easer_.at(now);
+        if (easer_.done(now)) {
+            easing_ = false;
+            if (state_ == DeviceState::FaceLost) state_ = DeviceState::Waiting;
+        }
+        return last_;
+    }
+    last_ = {};
+    return last_;
+}
+
+mpeg4::FapVector StateMachine::onSourceLost(double now) {
+    if (state_ == DeviceState::Driving) startEase(now);
+    state_ = DeviceState::SourceLost;
+    return idle(now);
+}
+
+mpeg4::FapVector StateMachine::idle(double now) const {
+    return easing_ ? easer_.at(now) : mpeg4::FapVector{};
+}
+
+void StateMachine::reset() {
+    state_ = DeviceState::Waiting;
+    easing_ = false;
+    last_ = {};
+}
+
+}  // namespace ftd::firmware

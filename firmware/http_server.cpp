@@ -1,0 +1,266 @@
+#include "firmware/http_server.hpp"
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <sstream>
+
+#include "firmware/status_page.hpp"
+
+namespace ftd::firmware {
+namespace {
+
+constexpr auto kStreamWait = std::chrono::milliseconds(500);
+constexpr int kIoTimeoutMs = 3000;
+constexpr const char *kBoundary = "ftdframe";
+
+void setTimeouts(int fd) {
+    timeval tv{kIoTimeoutMs / 1000, (kIoTimeoutMs % 1000) * 1000};
+    ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    ::setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
+}
+
+bool sendAll(int fd, const char *data, std::size_t size) {
+    while (size > 0) {
+        const ssize_t n = ::send(fd, data, size, MSG_NOSIGNAL);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return false;
+        data += n;
+        size -= static_cast<std::size_t>(n);
+    }
+    return true;
+}
+bool sendAll(int fd, const std::string &s) { return sendAll(fd, s.data(), s.size()); }
+
+std::string response(int code, const char *reason, const std::string &type,
+                     const std::string &body, bool head) {
+    std::ostringstream o;
+    o << "HTTP/1.1 " << code << " " << reason << "\r\nContent-Type: " << type
+      << "\r\nContent-Length: " << body.size()
+      << "\r\nCache-Control: no-store\r\nConnection: close\r\nX-Content-Type-Options: nosniff\r\n\r\n";
+    if (!head) o << body;
+    return o.str();
+}
+
+}  // namespace
+
+void JpegChannel::publish(std::string jpeg) {
+    auto p = std::make_shared<const std::string>(std::move(jpeg));
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        jpeg_ = std::move(p);
+        ++sequence_;
+    }
+    changed_.notify_all();
+}
+
+std::shared_ptr<const std::string> JpegChannel::next(std::uint64_t &seen,
+                                                     std::chrono::milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait_for(lock, timeout, [&] { return closed_ || (jpeg_ && sequence_ != seen); });
+    if (closed_ || !jpeg_ || sequence_ == seen) return nullptr;
+    seen = sequence_;
+    return jpeg_;
+}
+
+std::shared_ptr<const std::string> JpegChannel::latest() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return jpeg_;
+}
+
+void JpegChannel::close() {
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        closed_ = true;
+    }
+    changed_.notify_all();
+}
+
+Result<std::unique_ptr<HttpServer>> HttpServer::start(const HttpSettings &settings,
+                                                      HttpContent content, Metrics &metrics) {
+    std::unique_ptr<HttpServer> s(new HttpServer(settings, std::move(content), metrics));
+    const std::string where = settings.bind + ":" + std::to_string(settings.port);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_port = htons(static_cast<std::uint16_t>(settings.port));
+    if (::inet_pton(AF_INET, settings.bind.c_str(), &addr.sin_addr) != 1) {
+        return makeError(ErrorCode::InvalidArgument,
+                         "http: " + settings.bind + ": not an IPv4 address");
+    }
+    s->listenFd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (s->listenFd_ < 0) return makeError(ErrorCode::IoError, "http: socket", errno);
+    const int one = 1;
+    ::setsockopt(s->listenFd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    if (::bind(s->listenFd_, reinterpret_cast<sockaddr *>(&addr), sizeof addr) != 0 ||
+        ::listen(s->listenFd_, 16) != 0) {
+        const int e = errno;
+        return makeError(ErrorCode::IoError, "http: cannot listen on " + where, e);
+    }
+    socklen_t len = sizeof addr;
+    ::getsockname(s->listenFd_, reinterpret_cast<sockaddr *>(&addr), &len);
+    s->port_ = ntohs(addr.sin_port);
+    if (::pipe2(s->wakeFd_, O_CLOEXEC) != 0) return makeError(ErrorCode::IoError, "http: pipe", errno);
+    s->acceptThread_ = std::thread([p = s.get()] { p->acceptLoop(); });
+    return s;
+}
+
+HttpServer::~HttpServer() {
+    stop();
+    for (int fd : {listenFd_, wakeFd_[0], wakeFd_[1]}) {
+        if (fd >= 0) ::close(fd);
+    }
+}
+
+void HttpServer::stop() {
+    if (stopping_.exchange(true)) return;
+    if (wakeFd_[1] >= 0) {
+        const char c = 'x';
+        [[maybe_unused]] const ssize_t n = ::write(wakeFd_[1], &c, 1);
+    }
+    if (content_.avatar) content_.avatar->close();
+    if (content_.preview) content_.preview->close();
+    if (acceptThread_.joinable()) acceptThread_.join();
+    std::lock_guard<std::mutex> lock(connectionsMutex_);
+    for (Connection &c : connections_) ::shutdown(c.fd, SHUT_RDWR);
+    for (Connection &c : connections_) {
+        if (c.thread.joinable()) c.thread.join();
+    }
+    connections_.clear();
+}
+
+void HttpServer::reapFinished() {
+    std::lock_guard<std::mutex> lock(connectionsMutex_);
+    for (auto it = connections_.begin(); it != connections_.end();) {
+        if (it->done) {
+            it->thread.join();
+            it = connections_.erase(it);
+        } else {
+            ++it;
+        }
+    }
+}
+
+void HttpServer::acceptLoop() {
+    while (!stopping_) {
+        pollfd fds[2] = {{listenFd_, POLLIN, 0}, {wakeFd_[0], POLLIN, 0}};
+        const int n = ::poll(fds, 2, 1000);
+        reapFinished();
+        if (n <= 0 || stopping_) continue;
+        if (!(fds[0].revents & POLLIN)) continue;
+        const int fd = ::accept4(listenFd_, nullptr, nullptr, SOCK_CLOEXEC);
+        if (fd < 0) continue;
+        setTimeouts(fd);
+        if (active_ >= settings_.maxClients) {
+            ++metrics_.httpRejected;
+            sendAll(fd, response(503, "Service Unavailable", "text/plain",
+                                 "too many connections\n", false));
+            ::close(fd);
+            continue;
+        }
+        ++active_;
+        std::lock_guard<std::mutex> lock(connectionsMutex_);
+        connections_.emplace_back();
+        Connection &c = connections_.back();
+        c.fd = fd;
+        c.thread = std::thread([this, &c] {
+            serve(c.fd);
+            ::close(c.fd);
+            --active_;
+            c.done = true;
+        });
+    }
+}
+
+void HttpServer::serve(int fd) {
+    // The request head: up to maxRequestBytes, ending at the blank line. Bodies are not read
+    // (no route takes one).
+    std::string request;
+    char buf[1024];
+    while (request.find("\r\n\r\n") == std::string::npos) {
+        if (request.size() > static_cast<std::size_t>(settings_.maxRequestBytes)) {
+            ++metrics_.httpRejected;
+            sendAll(fd, response(431, "Request Header Fields Too Large", "text/plain",
+                                 "request too large\n", false));
+            return;
+        }
+        const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return;  // closed, timed out, or shut down by stop()
+        request.append(buf, static_cast<std::size_t>(n));
+    }
+    if (request.size() > static_cast<std::size_t>(settings_.maxRequestBytes)) {
+        ++metrics_.httpRejected;
+        sendAll(fd, response(431, "Request Header Fields Too Large", "text/plain",
+                             "request too large\n", false));
+        return;
+    }
+    std::istringstream line(request.substr(0, request.find("\r\n")));
+    std::string method, target, version;
+    line >> method >> target >> version;
+    if (version.rfind("HTTP/1.", 0) != 0) {
+        ++metrics_.httpRejected;
+        sendAll(fd, response(400, "Bad Request", "text/plain", "bad request\n", false));
+        return;
+    }
+    ++metrics_.httpRequests;
+    const bool head = method == "HEAD";
+    if (method != "GET" && !head) {
+        sendAll(fd, response(405, "Method Not Allowed", "text/plain", "GET or HEAD only\n", false));
+        return;
+    }
+    const std::string path = target.substr(0, target.find('?'));
+    if (path == "/") {
+        sendAll(fd, response(200, "OK", "text/html; charset=utf-8", statusPageHtml(), head));
+    } else if (path == "/status.json") {
+        sendAll(fd, response(200, "OK", "application/json", content_.statusJson(), head));
+    } else if (path == "/metrics") {
+        sendAll(fd, response(200, "OK", "text/plain; version=0.0.4", metrics_.prometheus(), head));
+    } else if (path == "/healthz") {
+        const auto [alive, why] = content_.health();
+        sendAll(fd, alive ? response(200, "OK", "text/plain", "ok " + why + "\n", head)
+                          : response(503, "Service Unavailable", "text/plain", why + "\n", head));
+    } else if (path == "/stream.mjpg" && content_.avatar) {
+        if (head) {
+            sendAll(fd, response(200, "OK", "multipart/x-mixed-replace", "", true));
+        } else {
+            stream(fd, *content_.avatar);
+        }
+    } else if (path == "/preview.mjpg" && content_.preview) {
+        if (head) {
+            sendAll(fd, response(200, "OK", "multipart/x-mixed-replace", "", true));
+        } else {
+            stream(fd, *content_.preview);
+        }
+    } else {
+        sendAll(fd, response(404, "Not Found", "text/plain", "not found\n", head));
+    }
+}
+
+void HttpServer::stream(int fd, JpegChannel &channel) {
+    ++metrics_.streamClients;
+    std::string headers = std::string("HTTP/1.1 200 OK\r\nContent-Type: multipart/x-mixed-replace; "
+                                      "boundary=") +
+                          kBoundary + "\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n";
+    bool ok = sendAll(fd, headers);
+    std::uint64_t seen = 0;
+    // A viewer joining while the pipeline is idle (source lost) gets the last picture at once.
+    auto jpeg = channel.latest();
+    while (ok && !stopping_) {
+        if (jpeg) {
+            std::ostringstream part;
+            part << "--" << kBoundary << "\r\nContent-Type: image/jpeg\r\nContent-Length: "
+                 << jpeg->size() << "\r\n\r\n";
+            ok = sendAll(fd, part.str()) && sendAll(fd, *jpeg) && sendAll(fd, "\r\n", 2);
+        }
+        jpeg = channel.next(seen, kStreamWait);
+    }
+    --metrics_.streamClients;
+}
+
+}  // namespace ftd::firmware

@@ -1,0 +1,99 @@
+#pragma once
+// HttpServer: the device's small web server, for the kiosk's operators on the local network.
+// Routes (GET and HEAD only; everything else is 404, or 405 for another method):
+//   /             the status page (status_page.hpp): live avatar, camera preview, state, FAP bars
+//   /stream.mjpg  the avatar as MJPEG (multipart/x-mixed-replace), several viewers at once
+//   /preview.mjpg the camera with the 32 FPs as MJPEG (404 when the preview is off)
+//   /status.json  state, fps, latency, counters and FAPs (what the page polls)
+//   /healthz      200 "ok" while the pipeline is alive, 503 with the reason otherwise
+//   /metrics      Prometheus text format
+// It binds HttpSettings::bind (127.0.0.1 by default), refuses connections beyond maxClients
+// (503) and requests longer than maxRequestBytes (431), and times out slow clients.
+// One accept thread, one thread per connection (at most maxClients).
+// Thread-safety: start()/stop() from one thread; the content callbacks are called from the
+// connection threads and must be thread-safe. Nothing throws across threads.
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <list>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <utility>
+
+#include "core/common/result.hpp"
+#include "firmware/config.hpp"
+#include "firmware/metrics.hpp"
+
+namespace ftd::firmware {
+
+// The latest JPEG of one stream, handed from the output thread to any number of viewers.
+// Thread-safety: all calls from any thread.
+class JpegChannel {
+  public:
+    void publish(std::string jpeg);
+    // Waits until a JPEG newer than `seen` is there (then updates `seen`), up to `timeout`, or
+    // until close(). Null when none came.
+    std::shared_ptr<const std::string> next(std::uint64_t &seen, std::chrono::milliseconds timeout);
+    std::shared_ptr<const std::string> latest() const;
+    void close();
+
+  private:
+    mutable std::mutex mutex_;
+    std::condition_variable changed_;
+    std::shared_ptr<const std::string> jpeg_;
+    std::uint64_t sequence_ = 0;
+    bool closed_ = false;
+};
+
+struct HttpContent {
+    std::function<std::string()> statusJson;
+    std::function<std::pair<bool, std::string>()> health;  // (alive, reason)
+    JpegChannel *avatar = nullptr;   // required
+    JpegChannel *preview = nullptr;  // null: /preview.mjpg is 404
+};
+
+class HttpServer {
+  public:
+    // Binds and starts accepting. IoError naming the address when it cannot bind.
+    static Result<std::unique_ptr<HttpServer>> start(const HttpSettings &settings,
+                                                     HttpContent content, Metrics &metrics);
+    ~HttpServer();  // stop()
+    HttpServer(const HttpServer &) = delete;
+    HttpServer &operator=(const HttpServer &) = delete;
+
+    int port() const { return port_; }  // the bound port (useful with port 0)
+    // Stops accepting, ends every connection (streams included) and joins the threads.
+    void stop();
+
+  private:
+    HttpServer(const HttpSettings &settings, HttpContent content, Metrics &metrics)
+        : settings_(settings), content_(std::move(content)), metrics_(metrics) {}
+    void acceptLoop();
+    void serve(int fd);
+    void stream(int fd, JpegChannel &channel);
+    void reapFinished();
+
+    HttpSettings settings_;
+    HttpContent content_;
+    Metrics &metrics_;
+    int listenFd_ = -1;
+    int wakeFd_[2] = {-1, -1};  // a pipe that wakes the accept loop on stop()
+    int port_ = 0;
+    std::atomic<bool> stopping_{false};
+    std::thread acceptThread_;
+
+    struct Connection {
+        int fd = -1;
+        std::thread thread;
+        std::atomic<bool> done{false};
+    };
+    std::mutex connectionsMutex_;
+    std::list<Connection> connections_;
+    std::atomic<int> active_{0};
+};
+
+}  // namespace ftd::firmware

@@ -1,0 +1,197 @@
+// ftd-puppet: the kiosk's daemon. Camera -> face tracker -> FAPs -> FTD synthesis of the stored
+// target -> MJPEG/HTTP status page, video file, .fap recording, UDP FAP stream.
+//
+//   ftd-puppet --config FILE [--set SECTION.KEY=VALUE]... [--source URI] [--port N] ...
+//
+// Signals: SIGINT/SIGTERM stop cleanly (files finished), SIGHUP reloads the config file, the
+// model and the target without dropping the stream (a bad reload keeps the running setup).
+// Under systemd: sd_notify READY=1, RELOADING=1, STOPPING=1, STATUS=, and WATCHDOG=1 pings
+// while the pipeline is alive.
+#include <signal.h>
+#include <systemd/sd-daemon.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "firmware/config.hpp"
+#include "firmware/daemon.hpp"
+#include "firmware/log.hpp"
+#include "firmware/renderer.hpp"
+#include "tools/common/cli.hpp"
+
+using namespace ftd;
+using namespace ftd::firmware;
+
+namespace {
+
+std::vector<std::string> overridesFrom(const cli::Parser &args) {
+    std::vector<std::string> o = args.all("set");
+    const std::pair<const char *, const char *> shortcuts[] = {
+        {"source", "source.uri"},          {"model", "avatar.model"},
+        {"target", "avatar.target"},       {"port", "http.port"},
+        {"bind", "http.bind"},             {"video", "output.video"},
+        {"fap", "output.fap"},             {"udp", "output.udp"},
+        {"stop-after", "pipeline.stop_after_seconds"}};
+    for (const auto &[flag, key] : shortcuts) {
+        if (!args.has(flag)) continue;
+        const std::string v = args.get(flag);
+        const bool number = !v.empty() && v.find_first_not_of("0123456789.") == std::string::npos;
+        // Paths and URIs are strings even when they look like JSON (e.g. "null").
+        o.push_back(std::string(key) + "=" + (number ? v : "\"" + v + "\""));
+    }
+    return o;
+}
+
+int run(int argc, char **argv) {
+    cli::Parser args("ftd-puppet", "--config FILE [options]",
+                     "The FTD kiosk daemon: camera -> tracker -> FAPs -> FTD synthesis -> outputs.\n"
+                     "Keys: config/README.md. SIGHUP reloads; SIGINT/SIGTERM stop.");
+    args.option("config", "FILE", "the JSON configuration (e.g. /etc/ftd-puppet/ftd-puppet.json)");
+    args.option("set", "SECTION.KEY=VALUE", "override one key (repeatable; VALUE is JSON or a word)");
+    args.option("source", "URI", "shortcut for --set source.uri=URI");
+    args.option("model", "F.ftd", "shortcut for --set avatar.model=...");
+    args.option("target", "IMAGE", "shortcut for --set avatar.target=...");
+    args.option("port", "N", "shortcut for --set http.port=N");
+    args.option("bind", "ADDR", "shortcut for --set http.bind=ADDR");
+    args.option("video", "OUT.mp4", "shortcut for --set output.video=...");
+    args.option("fap", "OUT.fap", "shortcut for --set output.fap=...");
+    args.option("udp", "HOST:PORT", "shortcut for --set output.udp=...");
+    args.option("stop-after", "S", "shortcut for --set pipeline.stop_after_seconds=S");
+    args.flag("check", "validate the configuration and exit");
+    int code = 0;
+    if (!args.parse(argc, argv, code)) return code;
+    if (!args.has("config")) {
+        std::cerr << "ftd-puppet: --config FILE is required (see --help)\n";
+        return 2;
+    }
+    const std::string path = args.get("config");
+    const auto overrides = overridesFrom(args);
+    auto config = loadConfig(path, overrides);
+    if (!config) {
+        std::cerr << config.error().message << "\n";
+        return 2;
+    }
+    if (args.isSet("check")) {
+        std::cout << "config: " << path << ": ok\n";
+        return 0;
+    }
+    log::setLevel(config->logLevel);
+
+    // Signals are taken synchronously by this thread (sigtimedwait): every thread started from
+    // here on inherits the blocked mask, so no handler runs inside the pipeline.
+    sigset_t signals;
+    sigemptyset(&signals);
+    for (int s : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&signals, s);
+    pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+    signal(SIGPIPE, SIG_IGN);
+
+    log::info("starting: source " + config->source.uri + ", model " + config->avatar.model +
+              ", target " + config->avatar.target);
+    auto daemon = Daemon::create(*config, makeRenderer);
+    if (!daemon) {
+        log::error(daemon.error().message);
+        return 1;
+    }
+    Daemon &d = **daemon;
+    d.start();
+    if (d.httpPort() > 0) {
+        log::info("status page: http://" + config->http.bind + ":" + std::to_string(d.httpPort()) + "/");
+    }
+    sd_notify(0, "READY=1\nSTATUS=running");
+    std::uint64_t watchdogUsec = 0;
+    const bool watchdog = sd_watchdog_enabled(0, &watchdogUsec) > 0;
+    const auto started = std::chrono::steady_clock::now();
+    auto lastPing = started, lastLog = started;
+    const double stopAfter = config->pipeline.stopAfterSeconds;
+    int exitCode = 0;
+    while (true) {
+        timespec slice{0, 100'000'000};
+        const int sig = sigtimedwait(&signals, nullptr, &slice);
+        const auto now = std::chrono::steady_clock::now();
+        if (sig == SIGINT || sig == SIGTERM) {
+            log::info(std::string("stopping: ") + (sig == SIGINT ? "SIGINT" : "SIGTERM"));
+            break;
+        }
+        if (sig == SIGHUP) {
+            sd_notify(0, "RELOADING=1");
+            log::info("reload: reading " + path);
+            auto fresh = loadConfig(path, overrides);
+            Result<void> applied = fresh ? d.reload(*fresh) : Result<void>(fresh.error());
+            if (applied) {
+                log::setLevel(fresh->logLevel);
+                log::info("reload: applied");
+            } else {
+                ++d.metrics().reloadFailures;
+                log::error("reload: kept the running setup: " + applied.error().message);
+            }
+            sd_notify(0, "READY=1\nSTATUS=running");
+        }
+        if (d.finished()) {
+            const auto [alive, why] = d.health();
+            if (!alive) {
+                log::error(why);
+                exitCode = 1;
+            }
+            log::info("stopping: the source ended");
+            break;
+        }
+        if (stopAfter > 0 && std::chrono::duration<double>(now - started).count() >= stopAfter) {
+            log::info("stopping: pipeline.stop_after_seconds reached");
+            break;
+        }
+        if (watchdog && now - lastPing >= std::chrono::microseconds(watchdogUsec / 2)) {
+            // Pinged only while the pipeline is alive, so a wedged pipeline gets restarted.
+            if (d.health().first) sd_notify(0, "WATCHDOG=1");
+            lastPing = now;
+        }
+        if (now - lastLog >= std::chrono::seconds(10)) {
+            lastLog = now;
+            Metrics &m = d.metrics();
+            char line[256];
+            std::snprintf(line, sizeof line,
+                          "%s: %.1f fps, latency %.1f ms, captured %llu, output %llu, dropped %llu",
+                          toString(m.state()), m.outputFps(), m.stage(Stage::EndToEnd).ewma * 1e3,
+                          static_cast<unsigned long long>(m.framesCaptured.load()),
+                          static_cast<unsigned long long>(m.framesOutput.load()),
+                          static_cast<unsigned long long>(m.framesQueueDropped.load() +
+                                                          m.framesSourceDropped.load()));
+            log::info(line);
+            sd_notify(0, (std::string("STATUS=") + line).c_str());
+        }
+    }
+    sd_notify(0, "STOPPING=1");
+    const auto stopStart = std::chrono::steady_clock::now();
+    if (auto stopped = d.stop(); !stopped) {
+        log::error(stopped.error().message);
+        exitCode = 1;
+    }
+    Metrics &m = d.metrics();
+    char line[320];
+    std::snprintf(line, sizeof line,
+                  "stopped in %.0f ms: captured %llu, processed %llu, output %llu, queue drops %llu, "
+                  "source drops %llu, source losses %llu, reconnects %llu",
+                  std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - stopStart).count(),
+                  static_cast<unsigned long long>(m.framesCaptured.load()),
+                  static_cast<unsigned long long>(m.framesProcessed.load()),
+                  static_cast<unsigned long long>(m.framesOutput.load()),
+                  static_cast<unsigned long long>(m.framesQueueDropped.load()),
+                  static_cast<unsigned long long>(m.framesSourceDropped.load()),
+                  static_cast<unsigned long long>(m.sourceLosses.load()),
+                  static_cast<unsigned long long>(m.reconnects.load()));
+    log::info(line);
+    return exitCode;
+}
+
+}  // namespace
+
+int main(int argc, char **argv) {
+    try {
+        return run(argc, argv);
+    } catch (const std::exception &e) {
+        std::cerr << "ftd-puppet: " << e.what() << "\n";
+        return 1;
+    }
+}

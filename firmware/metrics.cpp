@@ -1,0 +1,143 @@
+#include "firmware/metrics.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "core/mpeg4/fap_table.hpp"
+
+namespace ftd::firmware {
+
+const char *toString(Stage stage) {
+    switch (stage) {
+    case Stage::Capture: return "capture";
+    case Stage::Track: return "track";
+    case Stage::Render: return "render";
+    case Stage::Output: return "output";
+    case Stage::EndToEnd: return "end_to_end";
+    case Stage::kCount: break;
+    }
+    return "?";
+}
+
+void Metrics::setState(DeviceState state) {
+    if (state_.exchange(state) != state) ++stateChanges_;
+}
+
+void Metrics::addTiming(Stage stage, double seconds) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    StageStats &s = stages_[static_cast<std::size_t>(stage)];
+    s.ewma = s.count == 0 ? seconds : 0.95 * s.ewma + 0.05 * seconds;
+    ++s.count;
+    s.sum += seconds;
+    s.last = seconds;
+    s.max = std::max(s.max, seconds);
+}
+
+void Metrics::setFaps(const mpeg4::FapVector &faps) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    faps_ = faps;
+}
+
+void Metrics::tickOutput(double now) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (lastTick_ >= 0 && now > lastTick_) {
+        const double inst = 1.0 / (now - lastTick_);
+        fps_ = fps_ == 0.0 ? inst : 0.9 * fps_ + 0.1 * inst;
+    }
+    lastTick_ = now;
+}
+
+Metrics::StageStats Metrics::stage(Stage stage) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return stages_[static_cast<std::size_t>(stage)];
+}
+
+double Metrics::outputFps() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return fps_;
+}
+
+mpeg4::FapVector Metrics::faps() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return faps_;
+}
+
+std::string Metrics::prometheus() const {
+    std::ostringstream o;
+    auto counter = [&](const char *name, const char *help, std::uint64_t v) {
+        o << "# HELP ftd_" << name << " " << help << "\n# TYPE ftd_" << name << " counter\nftd_"
+          << name << " " << v << "\n";
+    };
+    counter("frames_captured_total", "Frames delivered by the source.", framesCaptured);
+    counter("frames_source_dropped_total", "Frames the source lost (sequence gaps).",
+            framesSourceDropped);
+    counter("frames_queue_dropped_total", "Frames dropped by a full queue (oldest first).",
+            framesQueueDropped);
+    counter("frames_processed_total", "Frames tracked and rendered.", framesProcessed);
+    counter("frames_output_total", "Avatar frames sent to the outputs.", framesOutput);
+    counter("bad_frames_total", "Frames that could not be decoded.", badFrames);
+    counter("source_losses_total", "Times the source stalled or went away.", sourceLosses);
+    counter("source_reconnects_total", "Successful reconnections of the source.", reconnects);
+    counter("config_reloads_total", "Successful SIGHUP reloads.", reloads);
+    counter("config_reload_failures_total", "Rejected SIGHUP reloads.", reloadFailures);
+    counter("http_requests_total", "HTTP requests served.", httpRequests);
+    counter("http_rejected_total", "HTTP requests or connections refused.", httpRejected);
+    counter("state_changes_total", "Device state changes.", stateChanges());
+    o << "# HELP ftd_stream_clients MJPEG viewers connected.\n# TYPE ftd_stream_clients gauge\n"
+      << "ftd_stream_clients " << streamClients.load() << "\n";
+    o << "# HELP ftd_output_fps Avatar frames per second.\n# TYPE ftd_output_fps gauge\n"
+      << "ftd_output_fps " << outputFps() << "\n";
+    o << "# HELP ftd_state The device state (1 for the current one).\n# TYPE ftd_state gauge\n";
+    const DeviceState now = state();
+    for (DeviceState s : {DeviceState::Starting, DeviceState::Waiting, DeviceState::Calibrating,
+                          DeviceState::Driving, DeviceState::FaceLost, DeviceState::SourceLost,
+                          DeviceState::Stopping}) {
+        o << "ftd_state{state=\"" << toString(s) << "\"} " << (s == now ? 1 : 0) << "\n";
+    }
+    o << "# HELP ftd_stage_seconds Time per frame in each stage (end_to_end: capture time "
+         "stamp to output).\n# TYPE ftd_stage_seconds summary\n";
+    for (std::size_t i = 0; i < static_cast<std::size_t>(Stage::kCount); ++i) {
+        const StageStats s = stage(static_cast<Stage>(i));
+        const char *n = toString(static_cast<Stage>(i));
+        o << "ftd_stage_seconds_sum{stage=\"" << n << "\"} " << s.sum << "\n"
+          << "ftd_stage_seconds_count{stage=\"" << n << "\"} " << s.count << "\n";
+    }
+    o << "# HELP ftd_stage_seconds_max Slowest frame in each stage.\n"
+         "# TYPE ftd_stage_seconds_max gauge\n";
+    for (std::size_t i = 0; i < static_cast<std::size_t>(Stage::kCount); ++i) {
+        o << "ftd_stage_seconds_max{stage=\"" << toString(static_cast<Stage>(i)) << "\"} "
+          << stage(static_cast<Stage>(i)).max << "\n";
+    }
+    return o.str();
+}
+
+std::string Metrics::statusJson() const {
+    nlohmann::json j;
+    j["state"] = toString(state());
+    j["fps"] = outputFps();
+    j["latency_ms"] = stage(Stage::EndToEnd).ewma * 1e3;
+    j["frames"] = {{"captured", framesCaptured.load()},
+                   {"processed", framesProcessed.load()},
+                   {"output", framesOutput.load()},
+                   {"dropped", framesQueueDropped.load() + framesSourceDropped.load()}};
+    nlohmann::json timings;
+    for (std::size_t i = 0; i < static_cast<std::size_t>(Stage::kCount); ++i) {
+        timings[toString(static_cast<Stage>(i))] = stage(static_cast<Stage>(i)).ewma * 1e3;
+    }
+    j["stage_ms"] = timings;
+    j["viewers"] = streamClients.load();
+    nlohmann::json faps = nlohmann::json::array();
+    const mpeg4::FapVector f = this->faps();
+    for (std::size_t i = 0; i < f.size(); ++i) {
+        faps.push_back({{"id", mpeg4::kProductFaps[i]},
+                        {"name", std::string(mpeg4::fapInfo(mpeg4::kProductFaps[i]).name)},
+                        {"value", f[i]}});
+    }
+    j["faps"] = faps;
+    return j.dump();
+}
+
+}  // namespace ftd::firmware

@@ -1,0 +1,68 @@
+#pragma once
+// Metrics: the daemon's counters, per-stage timings and current state, written by the pipeline
+// threads and read by the HTTP server (/metrics in Prometheus text format, /status.json for the
+// page) and the periodic log line.
+// Thread-safety: every member function may be called from any thread (atomics and one mutex).
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <mutex>
+#include <string>
+
+#include "core/mpeg4/faps.hpp"
+#include "firmware/device_state.hpp"
+
+namespace ftd::firmware {
+
+enum class Stage { Capture, Track, Render, Output, EndToEnd, kCount };
+const char *toString(Stage stage);
+
+class Metrics {
+  public:
+    // Counters.
+    std::atomic<std::uint64_t> framesCaptured{0};    // frames the source delivered
+    std::atomic<std::uint64_t> framesSourceDropped{0};  // sequence gaps reported by the source
+    std::atomic<std::uint64_t> framesQueueDropped{0};   // dropped by a full queue (oldest first)
+    std::atomic<std::uint64_t> framesProcessed{0};
+    std::atomic<std::uint64_t> framesOutput{0};
+    std::atomic<std::uint64_t> badFrames{0};          // frames that could not be converted
+    std::atomic<std::uint64_t> sourceLosses{0};       // times the source stalled or went away
+    std::atomic<std::uint64_t> reconnects{0};
+    std::atomic<std::uint64_t> reloads{0};
+    std::atomic<std::uint64_t> reloadFailures{0};
+    std::atomic<std::uint64_t> httpRequests{0};
+    std::atomic<std::uint64_t> httpRejected{0};       // refused: too many clients, bad request
+    std::atomic<int> streamClients{0};
+
+    void setState(DeviceState state);
+    DeviceState state() const { return state_.load(); }
+    std::uint64_t stateChanges() const { return stateChanges_.load(); }
+
+    // Adds one sample (seconds) to a stage's running statistics.
+    void addTiming(Stage stage, double seconds);
+    void setFaps(const mpeg4::FapVector &faps);
+    // Output frames per second, as an exponential average over about a second.
+    void tickOutput(double now);
+
+    struct StageStats {
+        std::uint64_t count = 0;
+        double sum = 0.0, last = 0.0, max = 0.0, ewma = 0.0;
+    };
+    StageStats stage(Stage stage) const;
+    double outputFps() const;
+    mpeg4::FapVector faps() const;
+
+    std::string prometheus() const;  // the /metrics body
+    std::string statusJson() const;  // the /status.json body for the page
+
+  private:
+    std::atomic<DeviceState> state_{DeviceState::Starting};
+    std::atomic<std::uint64_t> stateChanges_{0};
+    mutable std::mutex mutex_;
+    std::array<StageStats, static_cast<std::size_t>(Stage::kCount)> stages_{};
+    mpeg4::FapVector faps_{};
+    double fps_ = 0.0, lastTick_ = -1.0;
+};
+
+}  // namespace ftd::firmware

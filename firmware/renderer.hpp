@@ -1,0 +1,35 @@
+#pragma once
+// Renderer: FAPs in, the avatar frame out — the seam between the pipeline and the synthesis
+// (core/synth). makeRenderer() builds the real one (FTD synthesis of the stored target) from a
+// validated config; the pipeline only sees this interface, so a reload swaps the whole renderer
+// (model and target) between two frames.
+// Ownership: a renderer owns its model reference, its target and its scratch.
+// Thread-safety: not thread-safe; the processing thread owns the renderer in use.
+
+#include <memory>
+
+#include <opencv2/core.hpp>
+
+#include "core/common/result.hpp"
+#include "core/face/face_landmarker.hpp"
+#include "core/mpeg4/faps.hpp"
+#include "firmware/config.hpp"
+
+namespace ftd::firmware {
+
+class Renderer {
+  public:
+    virtual ~Renderer() = default;
+    // The target showing `faps` (all zero: the target at rest) into `frame`, which is empty or
+    // an earlier frame of this renderer (it is reused). Fails without throwing.
+    virtual Result<void> render(const mpeg4::FapVector &faps, cv::Mat &frame) = 0;
+    virtual cv::Size size() const = 0;  // every frame's size
+};
+
+// Reads the model (avatar.model) and the target (avatar.target), enrols the target with
+// `landmarker` (borrowed for the call only) and makes the synthesizer. Setup: errors name the
+// file and the reason.
+Result<std::unique_ptr<Renderer>> makeRenderer(const AvatarSettings &settings,
+                                               face::FaceLandmarker &landmarker);
+
+}  // namespace ftd::firmware

@@ -1,0 +1,141 @@
+// The config: defaults, overrides, and a table of bad configs, each with the one line it gives.
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "firmware/config.hpp"
+
+using namespace ftd;
+using namespace ftd::firmware;
+
+namespace {
+
+// A folder with the three files a config must name.
+class ConfigTest : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        dir_ = ::testing::TempDir() + "ftd_config_test";
+        std::string cmd = "mkdir -p " + dir_;
+        ASSERT_EQ(std::system(cmd.c_str()), 0);
+        for (const char *f : {"m.ftd", "t.jpg", "lm.dat"}) std::ofstream(dir_ + "/" + f) << "x";
+    }
+    std::string base() const {
+        return R"({"avatar": {"model": "m.ftd", "target": "t.jpg"},
+                   "tracker": {"landmarks": "lm.dat"}})";
+    }
+    Result<Config> parse(const std::string &text, std::vector<std::string> o = {}) {
+        return parseConfig(text, o, dir_, "test.json");
+    }
+    std::string dir_;
+};
+
+TEST_F(ConfigTest, DefaultsAndRelativePaths) {
+    auto c = parse(base());
+    ASSERT_TRUE(c) << c.error().message;
+    EXPECT_EQ(c->source.uri, "auto");
+    EXPECT_EQ(c->tracker.redetectEvery, 5);
+    EXPECT_EQ(c->http.bind, "127.0.0.1");
+    EXPECT_EQ(c->http.port, 8080);
+    EXPECT_EQ(c->pipeline.queueDepth, 2);
+    EXPECT_DOUBLE_EQ(c->avatar.easeSeconds, 0.5);
+    EXPECT_EQ(c->avatar.model, dir_ + "/m.ftd");
+}
+
+TEST_F(ConfigTest, OverridesWinAndAreChecked) {
+    auto c = parse(base(), {"tracker.redetect_every=9", "source.uri=replay:x.mp4", "http.preview=false"});
+    ASSERT_TRUE(c) << c.error().message;
+    EXPECT_EQ(c->tracker.redetectEvery, 9);
+    EXPECT_EQ(c->source.uri, "replay:x.mp4");
+    EXPECT_FALSE(c->http.preview);
+    auto bad = parse(base(), {"tracker.redetect_every=-3"});
+    ASSERT_FALSE(bad);
+    EXPECT_EQ(bad.error().message, "config: tracker.redetect_every: expected an integer >= 1, got -3");
+}
+
+struct BadCase {
+    const char *name;
+    std::string json;   // merged over the base
+    std::string message;
+};
+
+TEST_F(ConfigTest, EachBadConfigGivesItsLine) {
+    const std::string files = R"("avatar": {"model": "m.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat")";
+    const BadCase cases[] = {
+        {"unknown section", "{" + files + "}, \"camera\": {}}",
+         "config: camera: unknown key"},
+        {"unknown key", R"({"avatar": {"model": "m.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat", "redetect": 3}})",
+         "config: tracker.redetect: unknown key"},
+        {"negative", R"({"avatar": {"model": "m.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat", "redetect_every": -3}})",
+         "config: tracker.redetect_every: expected an integer >= 1, got -3"},
+        {"wrong type", "{" + files + R"(}, "http": {"port": "8080"}})",
+         "config: http.port: expected an integer in [0, 65535], got \"8080\""},
+        {"float for int", "{" + files + R"(}, "pipeline": {"queue_depth": 2.5}})",
+         "config: pipeline.queue_depth: expected an integer in [1, 16], got 2.5"},
+        {"out of range", "{" + files + R"(}, "http": {"port": 70000}})",
+         "config: http.port: expected an integer in [0, 65535], got 70000"},
+        {"bool", "{" + files + R"(}, "http": {"enabled": "yes"}})",
+         "config: http.enabled: expected true or false, got \"yes\""},
+        {"choice", "{" + files + R"(, "pick": "left"}})",
+         "config: tracker.pick: expected one of largest, central, got \"left\""},
+        {"number range", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "ease_seconds": -1}, "tracker": {"landmarks": "lm.dat"}})",
+         "config: avatar.ease_seconds: expected a number in [0, 10], got -1"},
+        {"missing model file", R"({"avatar": {"model": "nope.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat"}})",
+         "config: avatar.model: no such file: " + dir_ + "/nope.ftd"},
+        {"model not given", R"({"avatar": {"target": "t.jpg"}, "tracker": {"landmarks": "lm.dat"}})",
+         "config: avatar.model: required (a file path)"},
+        {"section not an object", "{" + files + R"(}, "http": 3})",
+         "config: http: expected an object, got 3"},
+        {"retry order", "{" + files + R"(}, "source": {"retry_initial_ms": 500, "retry_max_ms": 100}})",
+         "config: source.retry_max_ms: expected at least source.retry_initial_ms (500), got 100"},
+        {"udp", "{" + files + R"(}, "output": {"udp": "localhost"}})",
+         "config: output.udp: expected HOST:PORT, got \"localhost\""},
+        {"log level", "{" + files + R"(}, "log_level": "loud"})",
+         "config: log_level: expected one of debug, info, warn, error, got \"loud\""},
+        {"top level", "[1, 2]", "config: test.json: expected a JSON object at the top, got [1,2]"},
+    };
+    for (const BadCase &c : cases) {
+        SCOPED_TRACE(c.name);
+        auto r = parse(c.json);
+        ASSERT_FALSE(r) << c.json;
+        EXPECT_EQ(r.error().message, c.message);
+        EXPECT_EQ(r.error().message.find('\n'), std::string::npos);
+    }
+}
+
+TEST_F(ConfigTest, MalformedJsonNamesTheFile) {
+    auto r = parse("{\"http\": {\"port\": 80,}}");
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::ParseError);
+    EXPECT_EQ(r.error().message.rfind("config: test.json: parse error at line 1", 0), 0u)
+        << r.error().message;
+}
+
+TEST_F(ConfigTest, BadOverrideSyntax) {
+    auto r = parse(base(), {"redetect_every=3"});
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().message, "config: redetect_every=3: an override is SECTION.KEY=VALUE");
+}
+
+TEST(ConfigFile, MissingFile) {
+    auto r = loadConfig("/nonexistent/ftd.json", {});
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().message.rfind("config: /nonexistent/ftd.json: cannot read", 0), 0u);
+}
+
+TEST(ConfigFile, TheShippedDefaultsAreValidApartFromTheirFiles) {
+    // config/ftd-puppet.json names the installed paths; with the files swapped for test ones
+    // (the overrides), it parses: every key in it is known and in range.
+    auto text = std::ifstream(FTD_CONFIG_DIR "/ftd-puppet.json");
+    ASSERT_TRUE(text);
+    std::string s((std::istreambuf_iterator<char>(text)), std::istreambuf_iterator<char>());
+    const std::string dir = ::testing::TempDir();
+    std::ofstream(dir + "/a.ftd") << "x";
+    std::ofstream(dir + "/a.jpg") << "x";
+    auto r = parseConfig(s, {"avatar.model=" + dir + "/a.ftd", "avatar.target=" + dir + "/a.jpg",
+                             "tracker.landmarks=" + dir + "/a.ftd"},
+                         "", "ftd-puppet.json");
+    ASSERT_TRUE(r) << r.error().message;
+}
+
+}  // namespace

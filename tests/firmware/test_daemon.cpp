@@ -1,0 +1,165 @@
+// The pipeline end to end on small generated clips through the fake camera (replay, realtime),
+// with the fault injector, and a Renderer test double (the synthesis has its own tests): frames
+// in, out and dropped; the camera unplugged and back; a slow stage that must not make the live
+// path fall behind; the outputs finished on stop; a prompt stop.
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "firmware/daemon.hpp"
+#include "tests/drivers/clip_helpers.hpp"
+#include "tests/firmware/fake_renderer.hpp"
+#include "tests/firmware/http_client.hpp"
+
+using namespace ftd;
+using namespace ftd::firmware;
+using namespace std::chrono_literals;
+
+namespace {
+
+Config baseConfig(const std::string &clipUri) {
+    Config c;
+    c.source.uri = clipUri;
+    c.source.frameTimeoutMs = 300;
+    c.source.retryInitialMs = 50;
+    c.source.retryMaxMs = 200;
+    c.tracker.landmarks = FTD_DLIB_LANDMARKS;
+    c.http.port = 0;
+    return c;
+}
+
+// Runs until the clip ends (or `limit`), recording every state seen.
+std::set<DeviceState> runToEnd(Daemon &d, std::chrono::seconds limit) {
+    std::set<DeviceState> seen;
+    const auto end = std::chrono::steady_clock::now() + limit;
+    while (!d.finished() && std::chrono::steady_clock::now() < end) {
+        seen.insert(d.metrics().state());
+        std::this_thread::sleep_for(5ms);
+    }
+    return seen;
+}
+
+TEST(Daemon, ReplayWithAnUnplugAndReturn) {
+    ftd::test::TempDir dir;
+    ASSERT_TRUE(ftd::test::writeVideo(dir / "clip.avi", 50, 25.0, {64, 48}));
+    Config c = baseConfig("replay:" + (dir / "clip.avi") + "?realtime=1&faults=disconnect=20+600ms");
+    c.output.video = dir / "avatar.avi";
+    c.output.fap = dir / "avatar.fap";
+    auto d = Daemon::create(c, ftd::testing::fakeRendererFactory());
+    ASSERT_TRUE(d) << d.error().message;
+    (*d)->start();
+    const int port = (*d)->httpPort();
+    ASSERT_GT(port, 0);
+    const auto seen = runToEnd(**d, 20s);
+    ASSERT_TRUE((*d)->finished());
+    Metrics &m = (*d)->metrics();
+    EXPECT_TRUE(seen.count(DeviceState::SourceLost));
+    EXPECT_TRUE(seen.count(DeviceState::Waiting));  // no face in the clip
+    // A realtime replay is a live camera: the frames due while it was unplugged (600 ms, 15 at
+    // 25 fps, plus the retry backoff) never come: 50 - 15 = 35 at most (33 measured).
+    EXPECT_LE(m.framesCaptured.load(), 35u);
+    EXPECT_GE(m.framesCaptured.load(), 28u);
+    EXPECT_EQ(m.sourceLosses.load(), 1u);
+    EXPECT_EQ(m.reconnects.load(), 1u);
+    EXPECT_EQ(m.framesProcessed.load() + m.framesQueueDropped.load() + m.badFrames.load(),
+              m.framesCaptured.load());
+    // While the camera was away the avatar kept being rendered (idle frames), so more frames
+    // went out than were processed.
+    EXPECT_GT(m.framesOutput.load(), m.framesProcessed.load());
+    EXPECT_NE(ftd::testing::httpGet(port, "/metrics").find("ftd_source_reconnects_total 1"),
+              std::string::npos);
+    ASSERT_TRUE((*d)->stop());
+    // The files were finished: the video has every output frame, the .fap one line pair each.
+    cv::VideoCapture v(dir / "avatar.avi");
+    ASSERT_TRUE(v.isOpened());
+    EXPECT_EQ(static_cast<std::uint64_t>(v.get(cv::CAP_PROP_FRAME_COUNT)), m.framesOutput.load());
+    std::ifstream fap(dir / "avatar.fap");
+    auto seq = mpeg4::readFap(fap, "avatar.fap");
+    ASSERT_TRUE(seq) << seq.error().message;
+    EXPECT_EQ(seq->frames.size(), m.framesOutput.load());
+}
+
+TEST(Daemon, ASlowStageDropsOldFramesInsteadOfFallingBehind) {
+    ftd::test::TempDir dir;
+    ASSERT_TRUE(ftd::test::writeVideo(dir / "clip.avi", 75, 25.0, {64, 48}));
+    Config c = baseConfig("replay:" + (dir / "clip.avi") + "?realtime=1");
+    c.http.enabled = false;
+    // Rendering takes 80 ms for frames 40 ms apart: half the frames must go.
+    auto d = Daemon::create(c, ftd::testing::fakeRendererFactory(80ms));
+    ASSERT_TRUE(d) << d.error().message;
+    (*d)->start();
+    runToEnd(**d, 20s);
+    ASSERT_TRUE((*d)->finished());
+    Metrics &m = (*d)->metrics();
+    EXPECT_EQ(m.framesCaptured.load(), 75u);
+    EXPECT_GT(m.framesQueueDropped.load(), 20u);
+    EXPECT_LT(m.framesProcessed.load(), 50u);
+    // Latency stays bounded by the queue (2 frames) and one render, not by the clip's length.
+    const auto e2e = m.stage(Stage::EndToEnd);
+    EXPECT_LT(e2e.max, 0.4) << "end-to-end latency grew: the live path fell behind";
+    ASSERT_TRUE((*d)->stop());
+}
+
+TEST(Daemon, StopsPromptlyWhileTheCameraIsAway) {
+    ftd::test::TempDir dir;
+    ASSERT_TRUE(ftd::test::writeVideo(dir / "clip.avi", 30, 25.0, {64, 48}));
+    Config c = baseConfig("replay:" + (dir / "clip.avi") + "?realtime=1&faults=disconnect=5+30s");
+    c.http.enabled = false;
+    auto d = Daemon::create(c, ftd::testing::fakeRendererFactory());
+    ASSERT_TRUE(d) << d.error().message;
+    (*d)->start();
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while ((*d)->metrics().state() != DeviceState::SourceLost &&
+           std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(10ms);
+    }
+    ASSERT_EQ((*d)->metrics().state(), DeviceState::SourceLost);
+    EXPECT_TRUE((*d)->health().first);  // a lost camera is not a dead daemon
+    const auto t = std::chrono::steady_clock::now();
+    ASSERT_TRUE((*d)->stop());
+    EXPECT_LT(std::chrono::steady_clock::now() - t, 1s);
+}
+
+TEST(Daemon, SetupErrorsAreOneLine) {
+    Config c = baseConfig("replay:/nonexistent/clip.mp4");
+    auto d = Daemon::create(c, ftd::testing::fakeRendererFactory());
+    ASSERT_FALSE(d);
+    EXPECT_NE(d.error().message.find("/nonexistent/clip.mp4"), std::string::npos) << d.error().message;
+    EXPECT_EQ(d.error().message.find('\n'), std::string::npos);
+}
+
+TEST(Daemon, AFailedReloadKeepsTheRunningSetup) {
+    ftd::test::TempDir dir;
+    ASSERT_TRUE(ftd::test::writeVideo(dir / "clip.avi", 40, 25.0, {64, 48}));
+    Config c = baseConfig("replay:" + (dir / "clip.avi") + "?realtime=1");
+    c.http.enabled = false;
+    int made = 0;
+    auto factory = [&made](const AvatarSettings &s, face::FaceLandmarker &l)
+        -> Result<std::unique_ptr<Renderer>> {
+        if (s.target == "broken.jpg") return makeError(ErrorCode::NotFound, "avatar.target: no face in broken.jpg");
+        ++made;
+        return ftd::testing::fakeRendererFactory()(s, l);
+    };
+    auto d = Daemon::create(c, factory);
+    ASSERT_TRUE(d) << d.error().message;
+    (*d)->start();
+    Config bad = c;
+    bad.avatar.target = "broken.jpg";
+    auto r = (*d)->reload(bad);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().message, "avatar.target: no face in broken.jpg");
+    auto ok = (*d)->reload(c);
+    EXPECT_TRUE(ok);
+    EXPECT_EQ(made, 2);
+    runToEnd(**d, 20s);
+    Metrics &m = (*d)->metrics();
+    // The stream never stopped: every frame was processed across the reload.
+    EXPECT_EQ(m.framesProcessed.load() + m.framesQueueDropped.load(), 40u);
+    EXPECT_EQ(m.reloads.load(), 1u);
+    ASSERT_TRUE((*d)->stop());
+}
+
+}  // namespace

@@ -1,0 +1,131 @@
+// The HTTP server on 127.0.0.1 with a port of its choosing: routes, MJPEG to several viewers,
+// the limits (request size, connection count), and a prompt stop.
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "firmware/http_server.hpp"
+#include "tests/firmware/http_client.hpp"
+
+using namespace ftd;
+using namespace ftd::firmware;
+using ftd::testing::countOf;
+using ftd::testing::httpExchange;
+using ftd::testing::httpGet;
+
+namespace {
+
+class HttpTest : public ::testing::Test {
+  protected:
+    void start(int maxClients = 4, bool preview = false) {
+        HttpSettings s;
+        s.port = 0;
+        s.maxClients = maxClients;
+        s.maxRequestBytes = 1024;
+        HttpContent c;
+        c.statusJson = [this] { return metrics_.statusJson(); };
+        c.health = [this] { return std::make_pair(alive_.load(), std::string("driving")); };
+        c.avatar = &avatar_;
+        c.preview = preview ? &preview_ : nullptr;
+        auto server = HttpServer::start(s, std::move(c), metrics_);
+        ASSERT_TRUE(server) << server.error().message;
+        server_ = std::move(*server);
+        port_ = server_->port();
+        ASSERT_GT(port_, 0);
+    }
+    Metrics metrics_;
+    JpegChannel avatar_, preview_;
+    std::atomic<bool> alive_{true};
+    std::unique_ptr<HttpServer> server_;
+    int port_ = 0;
+};
+
+TEST_F(HttpTest, ServesItsRoutesOnly) {
+    start();
+    const std::string page = httpGet(port_, "/");
+    EXPECT_EQ(page.rfind("HTTP/1.1 200 OK", 0), 0u);
+    EXPECT_NE(page.find("<img id=\"avatar\" src=\"/stream.mjpg\""), std::string::npos);
+    EXPECT_NE(httpGet(port_, "/healthz").find("200 OK"), std::string::npos);
+    alive_ = false;
+    EXPECT_NE(httpGet(port_, "/healthz").find("503"), std::string::npos);
+    const std::string metrics = httpGet(port_, "/metrics");
+    EXPECT_NE(metrics.find("text/plain; version=0.0.4"), std::string::npos);
+    EXPECT_NE(metrics.find("ftd_frames_captured_total 0"), std::string::npos);
+    EXPECT_NE(httpGet(port_, "/status.json").find("\"state\":\"starting\""), std::string::npos);
+    EXPECT_EQ(httpGet(port_, "/etc/passwd").rfind("HTTP/1.1 404", 0), 0u);
+    EXPECT_EQ(httpGet(port_, "/../metrics").rfind("HTTP/1.1 404", 0), 0u);
+    EXPECT_EQ(httpGet(port_, "/preview.mjpg").rfind("HTTP/1.1 404", 0), 0u);  // preview off
+    EXPECT_EQ(httpExchange(port_, "POST / HTTP/1.1\r\n\r\n").rfind("HTTP/1.1 405", 0), 0u);
+    EXPECT_EQ(httpExchange(port_, "garbage\r\n\r\n").rfind("HTTP/1.1 400", 0), 0u);
+    const std::string head = httpExchange(port_, "HEAD / HTTP/1.1\r\n\r\n");
+    EXPECT_EQ(head.rfind("HTTP/1.1 200", 0), 0u);
+    EXPECT_EQ(head.find("<html"), std::string::npos);
+}
+
+TEST_F(HttpTest, RefusesLongRequests) {
+    start();
+    const std::string big = "GET / HTTP/1.1\r\nX: " + std::string(4000, 'a') + "\r\n\r\n";
+    EXPECT_EQ(httpExchange(port_, big).rfind("HTTP/1.1 431", 0), 0u);
+    EXPECT_GE(metrics_.httpRejected.load(), 1u);
+}
+
+TEST_F(HttpTest, StreamsToSeveralViewers) {
+    start(4);
+    std::atomic<bool> run{true};
+    std::thread publisher([&] {
+        int i = 0;
+        while (run) {
+            avatar_.publish("JPEG" + std::to_string(i++));
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+    });
+    std::string a, b;
+    std::thread va([&] { a = httpExchange(port_, "GET /stream.mjpg HTTP/1.1\r\n\r\n", 3000); });
+    std::thread vb([&] { b = httpExchange(port_, "GET /stream.mjpg HTTP/1.1\r\n\r\n", 3000); });
+    va.join();
+    vb.join();
+    run = false;
+    publisher.join();
+    for (const std::string *s : {&a, &b}) {
+        EXPECT_NE(s->find("multipart/x-mixed-replace; boundary=ftdframe"), std::string::npos);
+        EXPECT_GE(countOf(*s, "--ftdframe\r\nContent-Type: image/jpeg"), 5);
+    }
+}
+
+TEST_F(HttpTest, LimitsConnectionsAndStopsPromptly) {
+    start(2);
+    avatar_.publish("JPEG");
+    // Two endless streams fill the server; the third connection gets 503.
+    const int s1 = ftd::testing::connectLocal(port_), s2 = ftd::testing::connectLocal(port_);
+    ASSERT_GE(s1, 0);
+    ASSERT_GE(s2, 0);
+    const std::string req = "GET /stream.mjpg HTTP/1.1\r\n\r\n";
+    ::send(s1, req.data(), req.size(), MSG_NOSIGNAL);
+    ::send(s2, req.data(), req.size(), MSG_NOSIGNAL);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+    while (metrics_.streamClients < 2 && std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_EQ(metrics_.streamClients.load(), 2);
+    EXPECT_EQ(httpGet(port_, "/healthz").rfind("HTTP/1.1 503", 0), 0u);
+    const auto t = std::chrono::steady_clock::now();
+    server_->stop();
+    EXPECT_LT(std::chrono::steady_clock::now() - t, std::chrono::seconds(1));
+    EXPECT_EQ(metrics_.streamClients.load(), 0);
+    ::close(s1);
+    ::close(s2);
+}
+
+TEST(HttpBind, RefusesABadAddress) {
+    Metrics m;
+    JpegChannel c;
+    HttpSettings s;
+    s.bind = "not-an-address";
+    HttpContent content;
+    content.avatar = &c;
+    auto r = HttpServer::start(s, content, m);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().message, "http: not-an-address: not an IPv4 address");
+}
+
+}  // namespace

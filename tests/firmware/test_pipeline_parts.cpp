@@ -1,0 +1,213 @@
+// The pipeline's parts without a camera: the drop-oldest queue, the state machine and its
+// easing, the metrics text, and the FAP packet format.
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "firmware/bounded_queue.hpp"
+#include "firmware/device_state.hpp"
+#include "firmware/fap_outputs.hpp"
+#include "firmware/metrics.hpp"
+
+using namespace ftd;
+using namespace ftd::firmware;
+
+namespace {
+
+TEST(BoundedQueue, DropsTheOldestWhenFull) {
+    BoundedQueue<int> q(2);
+    EXPECT_FALSE(q.push(1));
+    EXPECT_FALSE(q.push(2));
+    EXPECT_TRUE(q.push(3));  // 1 goes
+    EXPECT_EQ(q.drops(), 1u);
+    EXPECT_EQ(q.pop(std::chrono::milliseconds(0)), 2);
+    EXPECT_EQ(q.pop(std::chrono::milliseconds(0)), 3);
+    EXPECT_EQ(q.pop(std::chrono::milliseconds(10)), std::nullopt);
+}
+
+TEST(BoundedQueue, CloseWakesTheConsumerAndDrains) {
+    BoundedQueue<int> q(4);
+    q.push(7);
+    std::thread closer([&] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        q.close();
+    });
+    EXPECT_EQ(q.pop(std::chrono::seconds(5)), 7);
+    const auto t = std::chrono::steady_clock::now();
+    EXPECT_EQ(q.pop(std::chrono::seconds(5)), std::nullopt);
+    EXPECT_LT(std::chrono::steady_clock::now() - t, std::chrono::seconds(2));
+    closer.join();
+    EXPECT_FALSE(q.push(8));
+    EXPECT_TRUE(q.closed());
+}
+
+TEST(BoundedQueue, ASlowConsumerSeesTheNewest) {
+    BoundedQueue<int> q(2);
+    for (int i = 0; i < 100; ++i) q.push(i);
+    EXPECT_EQ(q.drops(), 98u);
+    EXPECT_EQ(q.pop(std::chrono::milliseconds(0)), 98);
+}
+
+track::TrackResult faceWith(bool faps, track::CalibrationPhase phase, double value = 0) {
+    track::TrackResult r;
+    r.state = track::TrackState::Tracking;
+    r.calibration = phase;
+    r.hasFaps = faps;
+    r.faps.fill(value);
+    return r;
+}
+track::TrackResult noFace() {
+    track::TrackResult r;
+    r.state = track::TrackState::Searching;
+    return r;
+}
+
+TEST(StateMachine, WaitingCalibratingDrivingLostWaiting) {
+    StateMachine m(0.5);
+    EXPECT_EQ(m.state(), DeviceState::Starting);
+    auto f = m.onFrame(noFace(), 0.0);
+    EXPECT_EQ(m.state(), DeviceState::Waiting);
+    EXPECT_EQ(f[0], 0.0);
+    m.onFrame(faceWith(false, track::CalibrationPhase::Collecting), 0.1);
+    EXPECT_EQ(m.state(), DeviceState::Calibrating);
+    f = m.onFrame(faceWith(true, track::CalibrationPhase::Provisional, 200), 1.0);
+    EXPECT_EQ(m.state(), DeviceState::Driving);
+    EXPECT_EQ(f[3], 200.0);
+    // A poor frame while driving holds the expression.
+    track::TrackResult poor = faceWith(false, track::CalibrationPhase::Final);
+    poor.state = track::TrackState::Uncertain;
+    f = m.onFrame(poor, 1.04);
+    EXPECT_EQ(m.state(), DeviceState::Driving);
+    EXPECT_EQ(f[3], 200.0);
+    // Lost: eases over 0.5 s, monotonically, without a snap.
+    f = m.onFrame(noFace(), 2.0);
+    EXPECT_EQ(m.state(), DeviceState::FaceLost);
+    EXPECT_NEAR(f[3], 200.0, 1e-9);
+    double previous = f[3];
+    for (double t = 2.04; t < 2.5; t += 0.04) {
+        f = m.onFrame(noFace(), t);
+        EXPECT_LE(f[3], previous);
+        EXPECT_GT(previous - f[3], 0.0);
+        EXPECT_LT(previous - f[3], 200.0 * 0.04 / 0.5 * 1.6);  // smoothstep's slope is at most 1.5
+        previous = f[3];
+    }
+    f = m.onFrame(noFace(), 2.6);
+    EXPECT_EQ(m.state(), DeviceState::Waiting);
+    EXPECT_EQ(f[3], 0.0);
+}
+
+TEST(StateMachine, HalfwayIsHalf) {
+    FapEaser e(0.5);
+    mpeg4::FapVector from{};
+    from.fill(100.0);
+    e.start(from, 10.0);
+    EXPECT_DOUBLE_EQ(e.at(10.0)[0], 100.0);
+    EXPECT_NEAR(e.at(10.25)[0], 50.0, 1e-9);
+    EXPECT_DOUBLE_EQ(e.at(10.5)[0], 0.0);
+    EXPECT_TRUE(e.done(10.5));
+    EXPECT_FALSE(e.done(10.4));
+}
+
+TEST(StateMachine, SourceLostEasesAndDrivingResumes) {
+    StateMachine m(0.5);
+    m.onFrame(faceWith(true, track::CalibrationPhase::Final, 300), 0.0);
+    auto f = m.onSourceLost(1.0);
+    EXPECT_EQ(m.state(), DeviceState::SourceLost);
+    EXPECT_NEAR(f[0], 300.0, 1e-9);
+    EXPECT_NEAR(m.idle(1.25)[0], 150.0, 1e-9);
+    EXPECT_EQ(m.idle(2.0)[0], 0.0);
+    f = m.onFrame(faceWith(true, track::CalibrationPhase::Final, 120), 3.0);
+    EXPECT_EQ(m.state(), DeviceState::Driving);
+    EXPECT_EQ(f[0], 120.0);
+}
+
+TEST(StateMachine, ReturningVisitorIsCalibratingWhileTheLossEases) {
+    StateMachine m(0.5);
+    m.onFrame(faceWith(true, track::CalibrationPhase::Final, 100), 0.0);
+    m.onFrame(noFace(), 1.0);
+    EXPECT_EQ(m.state(), DeviceState::FaceLost);
+    auto f = m.onFrame(faceWith(false, track::CalibrationPhase::Identifying), 1.25);
+    EXPECT_EQ(m.state(), DeviceState::Calibrating);
+    EXPECT_NEAR(f[0], 50.0, 1e-9);  // still easing: no snap
+}
+
+TEST(Metrics, PrometheusTextHasTheCountersAndTheState) {
+    Metrics m;
+    m.framesCaptured = 12;
+    m.setState(DeviceState::Driving);
+    m.addTiming(Stage::Track, 0.004);
+    m.addTiming(Stage::Track, 0.006);
+    const std::string t = m.prometheus();
+    EXPECT_NE(t.find("# TYPE ftd_frames_captured_total counter\nftd_frames_captured_total 12\n"),
+              std::string::npos);
+    EXPECT_NE(t.find("ftd_state{state=\"driving\"} 1\n"), std::string::npos);
+    EXPECT_NE(t.find("ftd_state{state=\"waiting\"} 0\n"), std::string::npos);
+    EXPECT_NE(t.find("ftd_stage_seconds_count{stage=\"track\"} 2\n"), std::string::npos);
+    EXPECT_NE(t.find("ftd_stage_seconds_max{stage=\"track\"} 0.006\n"), std::string::npos);
+    // Every sample line is "name[{labels}] value".
+    std::istringstream lines(t);
+    for (std::string line; std::getline(lines, line);) {
+        if (line.empty() || line[0] == '#') continue;
+        EXPECT_EQ(line.rfind("ftd_", 0), 0u) << line;
+        EXPECT_NE(line.find(' '), std::string::npos) << line;
+    }
+    const std::string j = m.statusJson();
+    EXPECT_NE(j.find("\"state\":\"driving\""), std::string::npos);
+    EXPECT_NE(j.find("\"open_jaw\""), std::string::npos);
+}
+
+TEST(FapPacket, RoundTripsAndRejectsGarbage) {
+    FapPacket p;
+    p.sequence = 41;
+    p.time = 3.25;
+    p.state = "driving";
+    for (std::size_t i = 0; i < p.faps.size(); ++i) p.faps[i] = static_cast<double>(i) * 10 - 100;
+    const std::string d = encodeFapPacket(p);
+    EXPECT_LT(d.size(), 400u);
+    auto back = decodeFapPacket(d);
+    ASSERT_TRUE(back);
+    EXPECT_EQ(back->sequence, 41u);
+    EXPECT_DOUBLE_EQ(back->time, 3.25);
+    EXPECT_EQ(back->state, "driving");
+    EXPECT_EQ(back->faps, p.faps);
+    EXPECT_FALSE(decodeFapPacket("hello"));
+    EXPECT_FALSE(decodeFapPacket(d.substr(0, d.size() - 3) + " x"));
+    EXPECT_FALSE(decodeFapPacket(d + " 5"));
+}
+
+TEST(FapPacket, UdpOnLoopback) {
+    auto rx = UdpFapReceiver::open(0);
+    ASSERT_TRUE(rx) << rx.error().message;
+    auto tx = UdpFapSender::open("127.0.0.1:" + std::to_string(rx->port()));
+    ASSERT_TRUE(tx) << tx.error().message;
+    FapPacket p;
+    p.sequence = 7;
+    p.state = "waiting";
+    p.faps[2] = 250;
+    ASSERT_TRUE(tx->send(p));
+    auto got = rx->receive(2000);
+    ASSERT_TRUE(got);
+    EXPECT_EQ(got->sequence, 7u);
+    EXPECT_EQ(got->faps[2], 250.0);
+}
+
+TEST(FapRecorder, WritesAParsableFileOnClose) {
+    const std::string path = ::testing::TempDir() + "rec.fap";
+    std::remove(path.c_str());
+    FapRecorder r(path, 25);
+    mpeg4::FapVector f{};
+    f[0] = 120;
+    r.add(&f);
+    r.add(nullptr);
+    ASSERT_TRUE(r.close());
+    std::ifstream in(path);
+    auto seq = mpeg4::readFap(in, path);
+    ASSERT_TRUE(seq) << seq.error().message;
+    ASSERT_EQ(seq->frames.size(), 2u);
+    EXPECT_EQ(mpeg4::toFapVector(seq->frames[0])[0], 120.0);
+}
+
+}  // namespace
