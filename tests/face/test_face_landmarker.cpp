@@ -10,24 +10,14 @@
 #include <opencv2/videoio.hpp>
 
 #include "core/face/face_landmarker.hpp"
+#include "tests/support/landmarker.hpp"
 #include "core/mpeg4/fapu.hpp"
 #include "core/mpeg4/ibug68.hpp"
 
 using namespace ftd;
 
 namespace {
-face::FaceLandmarker &landmarker() {
-    static face::FaceLandmarker *lm = [] {
-        std::ifstream in(FTD_DLIB_LANDMARKS, std::ios::binary);
-        auto r = face::FaceLandmarker::create(in, FTD_DLIB_LANDMARKS);
-        if (!r) {
-            ADD_FAILURE() << r.error().message;
-            std::abort();
-        }
-        return new face::FaceLandmarker(std::move(*r));
-    }();
-    return *lm;
-}
+face::FaceLandmarker &landmarker() { return test::sharedLandmarker(); }
 }  // namespace
 
 TEST(FaceLandmarker, RejectsAStreamThatIsNotAModel) {

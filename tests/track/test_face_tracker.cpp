@@ -14,6 +14,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "core/face/face_landmarker.hpp"
+#include "tests/support/landmarker.hpp"
 #include "core/mpeg4/ibug68.hpp"
 #include "core/track/face_tracker.hpp"
 #include "tests/support/hand_occluder.hpp"
@@ -23,18 +24,7 @@ using track::TrackState;
 
 namespace {
 
-face::FaceLandmarker &landmarker() {
-    static face::FaceLandmarker *lm = [] {
-        std::ifstream in(FTD_DLIB_LANDMARKS, std::ios::binary);
-        auto r = face::FaceLandmarker::create(in, FTD_DLIB_LANDMARKS);
-        if (!r) {
-            ADD_FAILURE() << r.error().message;
-            std::abort();
-        }
-        return new face::FaceLandmarker(std::move(*r));
-    }();
-    return *lm;
-}
+face::FaceLandmarker &landmarker() { return test::sharedLandmarker(); }
 
 std::string data(const std::string &name) { return std::string(FTD_DATA_DIR) + "/" + name; }
 
