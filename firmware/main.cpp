@@ -11,6 +11,7 @@
 #include <systemd/sd-daemon.h>
 
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -35,9 +36,16 @@ std::vector<std::string> overridesFrom(const cli::Parser &args) {
         {"bind", "http.bind"},             {"video", "output.video"},
         {"fap", "output.fap"},             {"udp", "output.udp"},
         {"stop-after", "pipeline.stop_after_seconds"}};
+    const std::string cwd = std::filesystem::current_path().string();
     for (const auto &[flag, key] : shortcuts) {
         if (!args.has(flag)) continue;
-        const std::string v = args.get(flag);
+        std::string v = args.get(flag);
+        // Paths typed on the command line are relative to where the command runs (paths in the
+        // file are relative to the file).
+        const std::string k = flag;
+        if ((k == "model" || k == "target" || k == "fap") && !v.empty() && v[0] != '/') {
+            v = cwd + "/" + v;
+        }
         const bool number = !v.empty() && v.find_first_not_of("0123456789.") == std::string::npos;
         // Paths and URIs are strings even when they look like JSON (e.g. "null").
         o.push_back(std::string(key) + "=" + (number ? v : "\"" + v + "\""));

@@ -1,34 +1,43 @@
 #!/usr/bin/env bash
-# The README's main command: installs what is needed, fetches the real data, builds, and runs the
-# main job. Usage: scripts/demo.sh
+# The README's first command: sets everything up (packages, the clips, the build), trains (or
+# reuses a cached) FTD model from franck.mp4, and runs the device daemon ftd-puppet on a
+# real-time replay of cap13 (a different person from the model's performer) driving the Mona
+# Lisa. While it runs the status page is at the printed URL; it ends when the clip ends and
+# leaves out/demo/avatar.mp4, avatar.fap and contact.png (every 25th avatar frame).
+# Usage: scripts/demo.sh [--live]     (--live loops the clip until Ctrl-C)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+live=0
+[ "${1:-}" = "--live" ] && live=1
 "$root/scripts/install-deps.sh"
 "$root/scripts/fetch-data.sh"
 "$root/scripts/build.sh" dev
 bin="$root/build/dev"
+data="${FTD_DATA_DIR:-$root/.cache/data}"
 cd "$root"
-out="$root/out"
+out="$root/out/demo"
 mkdir -p "$out" "$root/.cache/models"
-model="$root/.cache/models/franck.ftd"
+model="$root/.cache/models/franck-demo.ftd"
 
-echo
-echo "== ftd-probe: the cameras of this machine"
-"$bin/tools/ftd-probe"
-echo
-echo "== ftd-probe: 120 frames of franck.mp4 through the fake camera, with faults"
-"$bin/tools/ftd-probe" --no-libcamera --frames 120 \
-    --capture "replay:${FTD_DATA_DIR:-$root/.cache/data}/franck.mp4?faults=drop=0.05,dup@30,stall=300@60,seed=2"
-echo
 if [ -f "$model" ] && [ "$model" -nt "$bin/tools/ftd-train" ]; then
     echo "== ftd-train: reusing $model"
 else
-    echo "== ftd-train: learning the FTD model from franck.mp4"
-    "$bin/tools/ftd-train" --clip .cache/data/franck.mp4 --out "$model"
+    echo "== ftd-train: learning the FTD model from franck.mp4 (first 600 frames)"
+    "$bin/tools/ftd-train" --clip "$data/franck.mp4" --out "$model" --max-frames 600
 fi
 
+uri="replay:$data/cap13_edit2.mp4?realtime=1"
+[ "$live" = 1 ] && uri="$uri&loop=1"
+port=${FTD_DEMO_PORT:-8080}
 echo
-echo "== ftd-eval: held-out evaluation on franck.mp4 (block protocol)"
-"$bin/tools/ftd-eval" --clip .cache/data/franck.mp4 --max-frames 600 --report "$out/eval-franck"
+echo "== ftd-puppet: cap13 drives the Mona Lisa"
+echo "   status page: http://127.0.0.1:$port/   (the daemon logs its state changes below)"
+"$bin/firmware/ftd-puppet" --config "$root/config/ftd-puppet.json" \
+    --source "$uri" --model "$model" --target "$data/joconde.jpg" --port "$port" \
+    --video "$out/avatar.mp4" --fap "$out/avatar.fap"
+
 echo
-echo "Look at $out/eval-franck/contact.png (real | geometry-only | FTD | oracle) and fig5.png."
+echo "== contact sheet of the avatar video"
+ffmpeg -v error -y -i "$out/avatar.mp4" \
+    -vf "select=not(mod(n\,25)),scale=160:-2,tile=8x4:padding=2" -frames:v 1 "$out/contact.png"
+echo "Look at $out/contact.png and $out/avatar.mp4 (FAPs in $out/avatar.fap)."

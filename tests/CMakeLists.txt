@@ -186,3 +186,22 @@ target_compile_definitions(ftd_firmware_tests PRIVATE FTD_DLIB_LANDMARKS="${FTD_
                            FTD_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 gtest_discover_tests(ftd_firmware_tests DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS unit ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+
+# The daemon with the real synthesis on the real clips (label data): the state sequence on cap13
+# with the camera covered, and ftd-puppet as a user and systemd run it (bad configs, routes,
+# SIGHUP, SIGTERM), and the status page in headless Chromium.
+if(FTD_HAVE_SYNTH AND EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
+  add_executable(ftd_firmware_data_tests firmware/test_daemon_clip.cpp)
+  target_link_libraries(ftd_firmware_data_tests PRIVATE ftd_firmware_renderer ftd_firmware
+                        opencv_videoio GTest::gtest_main ftd_warnings)
+  target_compile_definitions(ftd_firmware_data_tests PRIVATE FTD_DATA_DIR="${FTD_DATA_DIR}"
+                             FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}" FTD_TEST_MODEL="${FTD_TEST_MODEL}")
+  gtest_discover_tests(ftd_firmware_data_tests DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS data FIXTURES_REQUIRED franck_model ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+
+  add_test(NAME cli.ftd_puppet
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/ftd_puppet.sh $<TARGET_FILE_DIR:ftd-puppet>
+                   ${FTD_DATA_DIR} ${FTD_TEST_MODEL} ${CMAKE_BINARY_DIR}/test-work/ftd_puppet)
+  set_tests_properties(cli.ftd_puppet PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
+                       TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+endif()

@@ -1,0 +1,138 @@
+// The daemon on a real clip with the real synthesis: cap13 (not the model's performer) replayed
+// in real time through the fake camera, with the camera covered for 1.6 s in the middle (black
+// frames: in cap12 the real hand never fully covers the face). The UDP FAP stream records what
+// the avatar showed, frame by frame: the state sequence, the FAPs while driving, and the ease
+// back to neutral when the face is lost.
+#include <filesystem>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "firmware/daemon.hpp"
+#include "firmware/renderer.hpp"
+#include "tests/drivers/clip_helpers.hpp"
+#include "tests/firmware/http_client.hpp"
+
+using namespace ftd;
+using namespace ftd::firmware;
+using namespace std::chrono_literals;
+
+namespace {
+
+constexpr int kBefore = 175, kCovered = 40, kAfter = 125;  // frames at 25 fps
+
+double norm(const mpeg4::FapVector &f) {
+    double s = 0;
+    for (double v : f) s += v * v;
+    return std::sqrt(s);
+}
+
+TEST(DaemonClip, WaitingCalibratingDrivingLostDrivingOnCap13) {
+    ftd::test::TempDir dir;
+    const std::string clip = dir / "cap13_covered.avi";
+    {
+        cv::VideoCapture in(FTD_DATA_DIR "/cap13_edit2.mp4");
+        ASSERT_TRUE(in.isOpened());
+        cv::VideoWriter out(clip, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25.0,
+                            cv::Size(400, 300));
+        ASSERT_TRUE(out.isOpened());
+        cv::Mat f;
+        for (int k = 0; k < kBefore + kAfter && in.read(f); ++k) {
+            if (k == kBefore) {
+                for (int j = 0; j < kCovered; ++j) out.write(cv::Mat::zeros(f.size(), f.type()));
+            }
+            out.write(f);
+        }
+    }
+    auto rx = UdpFapReceiver::open(0);
+    ASSERT_TRUE(rx) << rx.error().message;
+    Config c;
+    c.source.uri = "replay:" + clip + "?realtime=1";
+    c.tracker.landmarks = FTD_DLIB_LANDMARKS;
+    c.avatar.model = FTD_TEST_MODEL;
+    c.avatar.target = FTD_DATA_DIR "/joconde.jpg";
+    c.http.port = 0;
+    c.output.udp = "127.0.0.1:" + std::to_string(rx->port());
+    c.output.video = dir / "avatar.mp4";
+    auto d = Daemon::create(c, makeRenderer);
+    ASSERT_TRUE(d) << d.error().message;
+
+    std::vector<FapPacket> packets;
+    std::atomic<bool> listening{true};
+    std::thread listener([&] {
+        while (listening) {
+            if (auto p = rx->receive(50)) packets.push_back(*p);
+        }
+    });
+    (*d)->start();
+    const int port = (*d)->httpPort();
+    std::string page, status;
+    const auto end = std::chrono::steady_clock::now() + 60s;
+    while (!(*d)->finished() && std::chrono::steady_clock::now() < end) {
+        std::this_thread::sleep_for(50ms);
+        if (status.empty() && (*d)->metrics().state() == DeviceState::Driving) {
+            status = ftd::testing::httpGet(port, "/status.json");
+        }
+    }
+    ASSERT_TRUE((*d)->finished());
+    const Metrics &m = (*d)->metrics();
+    ASSERT_TRUE((*d)->stop());
+    std::this_thread::sleep_for(100ms);
+    listening = false;
+    listener.join();
+
+    // Frames in, out, dropped.
+    const std::uint64_t total = kBefore + kCovered + kAfter;
+    EXPECT_EQ(m.framesCaptured.load(), total);
+    EXPECT_EQ(m.framesProcessed.load() + m.framesQueueDropped.load() + m.badFrames.load(), total);
+    EXPECT_LT(m.framesQueueDropped.load(), total / 10) << "this machine keeps up with 25 fps";
+    EXPECT_EQ(m.framesOutput.load(), packets.size());
+    EXPECT_NE(status.find("\"state\":\"driving\""), std::string::npos) << status;
+
+    // The state sequence, each run of equal states once.
+    std::vector<std::string> runs;
+    for (const FapPacket &p : packets) {
+        if (runs.empty() || runs.back() != p.state) runs.push_back(p.state);
+    }
+    std::string joined;
+    for (const auto &s : runs) joined += s + " ";
+    SCOPED_TRACE("states: " + joined);
+    const std::vector<std::string> wanted = {"waiting", "calibrating", "driving", "face_lost",
+                                             "calibrating", "driving"};
+    std::size_t at = 0;
+    for (const auto &s : runs) {
+        if (at < wanted.size() && s == wanted[at]) ++at;
+    }
+    EXPECT_EQ(at, wanted.size());
+
+    // The ease: the first face_lost packet still shows (about) the last driven expression, the
+    // FAPs then fall without a snap and reach zero after about ease_seconds.
+    std::size_t lost = 0;
+    while (lost < packets.size() && packets[lost].state != "face_lost") ++lost;
+    ASSERT_LT(lost, packets.size());
+    ASSERT_GT(lost, 0u);
+    const double before = norm(packets[lost - 1].faps);
+    ASSERT_GT(before, 20.0) << "the visitor's face should not be at rest when covered";
+    double previous = before, biggestStep = 0;
+    std::size_t k = lost;
+    for (; k < packets.size() && norm(packets[k].faps) > 0.5; ++k) {
+        biggestStep = std::max(biggestStep, previous - norm(packets[k].faps));
+        EXPECT_LE(norm(packets[k].faps), previous + 1.0);
+        previous = norm(packets[k].faps);
+    }
+    ASSERT_LT(k, packets.size());
+    const double easeTime = packets[k].time - packets[lost].time;
+    EXPECT_GT(easeTime, 0.35);
+    EXPECT_LT(easeTime, 0.8);
+    // smoothstep's steepest slope is 1.5x the linear one: 1.5 * 40 ms / 500 ms of the start.
+    EXPECT_LT(biggestStep, before * 1.5 * 0.04 / 0.5 * 1.5 + 2.0);
+
+    // The video has every output frame.
+    cv::VideoCapture v(dir / "avatar.mp4");
+    ASSERT_TRUE(v.isOpened());
+    EXPECT_NEAR(v.get(cv::CAP_PROP_FRAME_COUNT), static_cast<double>(m.framesOutput.load()), 1.0);
+}
+
+}  // namespace
