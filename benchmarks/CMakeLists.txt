@@ -25,3 +25,13 @@ target_include_directories(ftd_bench_track PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(ftd_bench_track PRIVATE
   FTD_DATA_DIR="${FTD_DATA_DIR}" FTD_SHARED_DATA_DIR="${FTD_SHARED_DATA_DIR}"
   FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}")
+
+# The whole ftd-puppet pipeline on a 640x480 replay: per-frame cost, latency, CPU share, peak RSS
+# (a program printing figures). Needs the synthesis (core/synth).
+if(FTD_HAVE_SYNTH)
+  add_executable(ftd_bench_firmware bench_firmware.cpp)
+  target_link_libraries(ftd_bench_firmware PRIVATE ftd_firmware_renderer ftd_firmware ftd_cli
+                        opencv_videoio ftd_warnings)
+  target_compile_definitions(ftd_bench_firmware PRIVATE
+    FTD_DATA_DIR="${FTD_DATA_DIR}" FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}")
+endif()

@@ -257,6 +257,7 @@ void HttpServer::stream(int fd, JpegChannel &channel) {
             part << "--" << kBoundary << "\r\nContent-Type: image/jpeg\r\nContent-Length: "
                  << jpeg->size() << "\r\n\r\n";
             ok = sendAll(fd, part.str()) && sendAll(fd, *jpeg) && sendAll(fd, "\r\n", 2);
+            if (ok) ++metrics_.streamFramesSent;
         }
         jpeg = channel.next(seen, kStreamWait);
     }

@@ -85,6 +85,7 @@ std::string Metrics::prometheus() const {
     counter("config_reload_failures_total", "Rejected SIGHUP reloads.", reloadFailures);
     counter("http_requests_total", "HTTP requests served.", httpRequests);
     counter("http_rejected_total", "HTTP requests or connections refused.", httpRejected);
+    counter("stream_frames_sent_total", "JPEG parts sent to MJPEG viewers.", streamFramesSent);
     counter("state_changes_total", "Device state changes.", stateChanges());
     o << "# HELP ftd_stream_clients MJPEG viewers connected.\n# TYPE ftd_stream_clients gauge\n"
       << "ftd_stream_clients " << streamClients.load() << "\n";

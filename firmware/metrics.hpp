@@ -34,6 +34,7 @@ class Metrics {
     std::atomic<std::uint64_t> httpRequests{0};
     std::atomic<std::uint64_t> httpRejected{0};       // refused: too many clients, bad request
     std::atomic<int> streamClients{0};
+    std::atomic<std::uint64_t> streamFramesSent{0};  // JPEG parts sent to MJPEG viewers
 
     void setState(DeviceState state);
     DeviceState state() const { return state_.load(); }

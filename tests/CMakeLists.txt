@@ -205,3 +205,11 @@ if(FTD_HAVE_SYNTH AND EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
   set_tests_properties(cli.ftd_puppet PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
                        TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 endif()
+
+if(FTD_HAVE_SYNTH AND EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
+  add_test(NAME cli.status_page
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/status_page.sh $<TARGET_FILE_DIR:ftd-puppet>
+                   ${FTD_DATA_DIR} ${FTD_TEST_MODEL} ${CMAKE_BINARY_DIR}/test-work/status_page)
+  set_tests_properties(cli.status_page PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
+                       TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+endif()

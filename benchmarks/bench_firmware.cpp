@@ -1,0 +1,131 @@
+// ftd_bench_firmware: the whole daemon pipeline (replay -> tracker -> FTD synthesis of the Mona
+// Lisa -> JPEG for the page, video sink off) on a 640x480 replay of cap13 (upscaled), in two runs:
+//  1. as fast as it goes (realtime=0): per-frame cost of each stage and in total;
+//  2. live at 30 fps (realtime=1): latency from the frame's arrival to the end of the output
+//     stage, frames dropped, the share of one core the process used, and the peak RSS.
+// A program printing figures (each a whole-run measurement), like ftd_bench_track.
+// Usage: ftd_bench_firmware --model M.ftd [--target IMAGE] [--frames N]
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <thread>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "firmware/daemon.hpp"
+#include "firmware/renderer.hpp"
+#include "tools/common/cli.hpp"
+
+using namespace ftd;
+using namespace ftd::firmware;
+
+namespace {
+
+double cpuSeconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec) * 1e-6;
+}
+
+struct Run {
+    double wall = 0, cpu = 0;
+    Metrics::StageStats track, render, output, e2e;
+    std::uint64_t captured = 0, processed = 0, dropped = 0;
+};
+
+Result<Run> runOnce(const Config &c) {
+    auto d = Daemon::create(c, makeRenderer);
+    if (!d) return d.error();
+    const double cpu0 = cpuSeconds();
+    const auto t0 = std::chrono::steady_clock::now();
+    (*d)->start();
+    while (!(*d)->finished()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    Run r;
+    r.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    r.cpu = cpuSeconds() - cpu0;
+    Metrics &m = (*d)->metrics();
+    r.track = m.stage(Stage::Track);
+    r.render = m.stage(Stage::Render);
+    r.output = m.stage(Stage::Output);
+    r.e2e = m.stage(Stage::EndToEnd);
+    r.captured = m.framesCaptured;
+    r.processed = m.framesProcessed;
+    r.dropped = m.framesQueueDropped + m.framesSourceDropped;
+    if (auto s = (*d)->stop(); !s) return s.error();
+    return r;
+}
+
+double mean(const Metrics::StageStats &s) { return s.count ? s.sum / static_cast<double>(s.count) : 0; }
+
+}  // namespace
+
+int main(int argc, char **argv) {
+    cli::Parser args("ftd_bench_firmware", "--model M.ftd [options]",
+                     "End-to-end cost, latency, CPU share and peak RSS of the ftd-puppet pipeline.");
+    args.option("model", "M.ftd", "the FTD model");
+    args.option("target", "IMAGE", "the portrait", FTD_DATA_DIR "/joconde.jpg");
+    args.option("frames", "N", "frames of cap13 to replay", "300");
+    int code = 0;
+    if (!args.parse(argc, argv, code)) return code;
+    if (!args.has("model")) {
+        std::cerr << "ftd_bench_firmware: --model is required\n";
+        return 2;
+    }
+    const long frames = args.getInt("frames", 30, 765);
+    const std::string clip = "/tmp/ftd_bench_firmware_640x480.avi";
+    {
+        cv::VideoCapture in(FTD_DATA_DIR "/cap13_edit2.mp4");
+        cv::VideoWriter out(clip, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30.0,
+                            cv::Size(640, 480));
+        cv::Mat f, big;
+        for (long k = 0; k < frames && in.read(f); ++k) {
+            cv::resize(f, big, cv::Size(640, 480), 0, 0, cv::INTER_LINEAR);
+            out.write(big);
+        }
+    }
+    Config c;
+    c.tracker.landmarks = FTD_DLIB_LANDMARKS;
+    c.avatar.model = args.get("model");
+    c.avatar.target = args.get("target");
+    c.http.port = 0;  // JPEG encoding for the page is part of the output stage
+    std::printf("clip: cap13, %ld frames upscaled to 640x480, 30 fps; avatar: %s (max width %d)\n",
+                frames, c.avatar.target.c_str(), c.avatar.maxWidth);
+
+    c.source.uri = "replay:" + clip + "?realtime=0";
+    auto fast = runOnce(c);
+    if (!fast) {
+        std::cerr << fast.error().message << "\n";
+        return 1;
+    }
+    std::printf("as fast as possible: %llu frames processed in %.2f s (%llu dropped by the queues)\n",
+                static_cast<unsigned long long>(fast->processed), fast->wall,
+                static_cast<unsigned long long>(fast->dropped));
+    std::printf("  per frame: track %.2f ms, render (FTD) %.2f ms, output (JPEG) %.2f ms; "
+                "total %.2f ms -> %.0f fps\n",
+                mean(fast->track) * 1e3, mean(fast->render) * 1e3, mean(fast->output) * 1e3,
+                (mean(fast->track) + mean(fast->render) + mean(fast->output)) * 1e3,
+                static_cast<double>(fast->processed) / fast->wall);
+
+    c.source.uri = "replay:" + clip + "?realtime=1";
+    auto live = runOnce(c);
+    if (!live) {
+        std::cerr << live.error().message << "\n";
+        return 1;
+    }
+    std::printf("live at 30 fps: %llu captured, %llu processed, %llu dropped in %.2f s\n",
+                static_cast<unsigned long long>(live->captured),
+                static_cast<unsigned long long>(live->processed),
+                static_cast<unsigned long long>(live->dropped), live->wall);
+    std::printf("  latency (arrival -> output done): mean %.1f ms, max %.1f ms\n",
+                mean(live->e2e) * 1e3, live->e2e.max * 1e3);
+    std::printf("  CPU: %.2f s over %.2f s = %.0f%% of one core\n", live->cpu, live->wall,
+                100.0 * live->cpu / live->wall);
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    std::printf("peak RSS: %.0f MB\n", static_cast<double>(u.ru_maxrss) / 1024.0);
+    return 0;
+}

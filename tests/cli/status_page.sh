@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# The status page in headless Chromium (Debian's chromium) against a running ftd-puppet on a
+# looping replay of cap13: the page loads, its script fills in the state and the counters from
+# /status.json, and the browser's <img src=/stream.mjpg> keeps receiving frames (counted by the
+# server while the browser is on the page). Leaves a screenshot in WORK_DIR/status_page.png.
+# Usage: status_page.sh BIN_DIR DATA_DIR MODEL WORK_DIR
+set -euo pipefail
+bin=$1/ftd-puppet; data=$2; model=$3; work=$4
+rm -rf "$work"; mkdir -p "$work"
+fail() { echo "FAIL: $*"; cat "$work/log.txt" 2>/dev/null | tail -20; exit 1; }
+command -v chromium >/dev/null || fail "chromium is not installed (scripts/debian-packages.txt)"
+
+"$bin" --config "$(dirname "$0")/../../config/ftd-puppet.json" \
+    --set tracker.landmarks=/usr/share/dlib/shape_predictor_68_face_landmarks.dat \
+    --source "replay:$data/cap13_edit2.mp4?loop=1&realtime=1" --model "$model" \
+    --target "$data/joconde.jpg" --port 0 >"$work/log.txt" 2>&1 &
+pid=$!
+trap 'kill $pid 2>/dev/null || true' EXIT
+port=""
+for _ in $(seq 100); do
+    port=$(sed -n 's|.*status page: http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$work/log.txt")
+    [ -n "$port" ] && break; sleep 0.1
+done
+[ -n "$port" ] || fail "no status page URL"
+url=http://127.0.0.1:$port/
+# Let the visitor be calibrated so the page shows a driven avatar.
+for _ in $(seq 80); do grep -q -- "-> driving" "$work/log.txt" && break; sleep 0.1; done
+
+sent() { curl -sf --max-time 5 "${url}metrics" | sed -n 's/^ftd_stream_frames_sent_total //p'; }
+chrome() {
+    local profile; profile=$(mktemp -d)
+    timeout 60 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
+        --disable-background-networking --disable-component-update --disable-sync \
+        --user-data-dir="$profile" --window-size=1200,900 --timeout=4000 "$@" 2>/dev/null
+    rm -rf "$profile"
+}
+before=$(sent)
+dom=$(chrome --dump-dom "$url")
+after=$(sent)
+echo "$dom" | grep -q '<img id="avatar" src="/stream.mjpg"' || fail "the page did not load"
+state=$(echo "$dom" | sed -n 's|.*<span id="state" class="[a-z_]*">\([a-z_]*\)</span>.*|\1|p')
+case "$state" in
+    waiting|calibrating|driving|face_lost) echo "ok: the page shows state '$state'" ;;
+    *) fail "state on the page: '$state'" ;;
+esac
+output=$(echo "$dom" | sed -n 's|.*<td id="output">\([0-9]*\)</td>.*|\1|p')
+[ -n "$output" ] && [ "$output" -gt 0 ] || fail "frames output on the page: '$output'"
+bars=$(echo "$dom" | grep -o 'class="bar"' | wc -l)
+[ "$bars" = 31 ] || fail "$bars FAP bars, wanted 31"
+# About 4 s on the page at 25 fps: ~100 avatar parts (the preview stream counts too).
+frames=$((after - before))
+[ "$frames" -ge 40 ] || fail "the browser received $frames stream frames in 4 s"
+echo "ok: the browser received $frames MJPEG frames while on the page, $output frames output"
+chrome --screenshot="$work/status_page.png" "$url" >/dev/null
+[ -s "$work/status_page.png" ] || fail "no screenshot"
+echo "ok: screenshot $work/status_page.png"
+kill -TERM $pid; wait $pid
+trap - EXIT
