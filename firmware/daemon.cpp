@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "drivers/camera/source_uri.hpp"
 #include "firmware/log.hpp"
 
 namespace ftd::firmware {
@@ -84,14 +85,22 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const Config &config, RendererFac
     d->setup_ = std::move(*setup);
     d->avatarSize_ = d->setup_.renderer->size();
 
+    auto uri = drivers::parseSourceUri(config.source.uri);
+    if (!uri) return makeError(uri.error().code, "source.uri: " + uri.error().message);
     auto source = drivers::openSource(config.source.uri, d->env_);
-    if (!source) {
-        // An unplugged camera at boot is retried; a wrong URI or a missing clip is a setup error.
+    if (source) {
+        d->source_ = std::move(*source);
+    } else {
+        // A camera absent at boot (not plugged in yet, busy) is waited for by the capture
+        // thread, with the same backoff as an unplug; a missing clip is a setup error.
         const ErrorCode c = source.error().code;
-        if (c != ErrorCode::Disconnected && c != ErrorCode::Busy) return source.error();
-        return makeError(c, source.error().message + " (not retried at start: check the camera)");
+        const bool camera = uri->kind != drivers::SourceKind::Replay;
+        if (!camera || (c != ErrorCode::NotFound && c != ErrorCode::Disconnected &&
+                        c != ErrorCode::Busy)) {
+            return source.error();
+        }
+        log::warn(source.error().message + "; waiting for the camera");
     }
-    d->source_ = std::move(*source);
 
     if (!config.output.video.empty()) {
         auto sink = drivers::makeSink(config.output.video);
@@ -190,6 +199,23 @@ void Daemon::captureLoop() {
         }
     };
     while (!stopping_) {
+        if (!source_) {
+            auto opened = drivers::openSource(config_.source.uri, env_);
+            if (!opened) {
+                if (!lost) {
+                    lost = true;
+                    ++metrics_.sourceLosses;
+                    sourceLost_ = true;
+                }
+                log::debug("source: " + opened.error().message + "; retry in " +
+                           std::to_string(backoff.count()) + " ms");
+                sleepUnless(stopping_, backoff);
+                backoff = std::min(backoff * 2, maxBackoff);
+                continue;
+            }
+            source_ = std::move(*opened);
+            log::info("source: " + source_->name() + ": opened");
+        }
         if (!running) {
             if (auto started = source_->start(); !started) {
                 markLost(started.error().message);
@@ -234,7 +260,7 @@ void Daemon::captureLoop() {
             ++metrics_.framesQueueDropped;
         }
     }
-    source_->stop();
+    if (source_) source_->stop();
     captureDone_ = true;
     captureQueue_.close();
 }

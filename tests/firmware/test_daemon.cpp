@@ -163,3 +163,29 @@ TEST(Daemon, AFailedReloadKeepsTheRunningSetup) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Daemon, WaitsForACameraAbsentAtBoot) {
+    Config c = baseConfig("v4l2:/dev/video99");
+    c.http.enabled = false;
+    drivers::SourceEnvironment env;
+    env.useLibcamera = false;
+    auto d = Daemon::create(c, ftd::testing::fakeRendererFactory(), env);
+    ASSERT_TRUE(d) << d.error().message;
+    (*d)->start();
+    const auto deadline = std::chrono::steady_clock::now() + 5s;
+    while ((*d)->metrics().state() != DeviceState::SourceLost &&
+           std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(10ms);
+    }
+    EXPECT_EQ((*d)->metrics().state(), DeviceState::SourceLost);
+    EXPECT_EQ((*d)->metrics().framesCaptured.load(), 0u);
+    // The target at rest is still shown while waiting for the camera.
+    EXPECT_GT((*d)->metrics().framesOutput.load(), 1u);
+    const auto t = std::chrono::steady_clock::now();
+    ASSERT_TRUE((*d)->stop());
+    EXPECT_LT(std::chrono::steady_clock::now() - t, 1s);
+}
+
+}  // namespace
