@@ -69,8 +69,9 @@ std::shared_ptr<const std::string> JpegChannel::next(std::uint64_t &seen,
     return jpeg_;
 }
 
-std::shared_ptr<const std::string> JpegChannel::latest() const {
+std::shared_ptr<const std::string> JpegChannel::latest(std::uint64_t *sequence) const {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (sequence) *sequence = sequence_;
     return jpeg_;
 }
 
@@ -130,6 +131,7 @@ void HttpServer::stop() {
     for (Connection &c : connections_) ::shutdown(c.fd, SHUT_RDWR);
     for (Connection &c : connections_) {
         if (c.thread.joinable()) c.thread.join();
+        ::close(c.fd);
     }
     connections_.clear();
 }
@@ -139,6 +141,7 @@ void HttpServer::reapFinished() {
     for (auto it = connections_.begin(); it != connections_.end();) {
         if (it->done) {
             it->thread.join();
+            ::close(it->fd);  // closed only after the join, so stop() never shuts a reused fd
             it = connections_.erase(it);
         } else {
             ++it;
@@ -170,7 +173,6 @@ void HttpServer::acceptLoop() {
         c.fd = fd;
         c.thread = std::thread([this, &c] {
             serve(c.fd);
-            ::close(c.fd);
             --active_;
             c.done = true;
         });
@@ -250,7 +252,7 @@ void HttpServer::stream(int fd, JpegChannel &channel) {
     bool ok = sendAll(fd, headers);
     std::uint64_t seen = 0;
     // A viewer joining while the pipeline is idle (source lost) gets the last picture at once.
-    auto jpeg = channel.latest();
+    auto jpeg = channel.latest(&seen);
     while (ok && !stopping_) {
         if (jpeg) {
             std::ostringstream part;

@@ -38,7 +38,8 @@ class JpegChannel {
     // Waits until a JPEG newer than `seen` is there (then updates `seen`), up to `timeout`, or
     // until close(). Null when none came.
     std::shared_ptr<const std::string> next(std::uint64_t &seen, std::chrono::milliseconds timeout);
-    std::shared_ptr<const std::string> latest() const;
+    // The newest JPEG (null before the first) and, when asked, its sequence number for next().
+    std::shared_ptr<const std::string> latest(std::uint64_t *sequence = nullptr) const;
     void close();
 
   private:
