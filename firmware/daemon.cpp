@@ -142,6 +142,8 @@ double Daemon::now() const {
 void Daemon::setState(DeviceState s) {
     const DeviceState before = metrics_.state();
     if (before == s) return;
+    // Frames still in flight while stopping do not take the state back.
+    if (before == DeviceState::Stopping) return;
     metrics_.setState(s);
     log::info(std::string("state: ") + toString(before) + " -> " + toString(s));
 }

@@ -4,7 +4,7 @@
 # logs why), applies a good one, and stops on SIGTERM within a second with its video finished.
 # Usage: ftd_puppet.sh BIN_DIR DATA_DIR MODEL WORK_DIR
 set -euo pipefail
-bin=$1/ftd-puppet; data=$2; model=$3; work=$4
+bin=$(realpath "$1")/ftd-puppet; data=$(realpath "$2"); model=$(realpath "$3"); work=$(realpath -m "$4")
 rm -rf "$work"; mkdir -p "$work"
 fail() { echo "FAIL: $*"; exit 1; }
 lm=/usr/share/dlib/shape_predictor_68_face_landmarks.dat

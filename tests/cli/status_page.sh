@@ -5,7 +5,7 @@
 # server while the browser is on the page). Leaves a screenshot in WORK_DIR/status_page.png.
 # Usage: status_page.sh BIN_DIR DATA_DIR MODEL WORK_DIR
 set -euo pipefail
-bin=$1/ftd-puppet; data=$2; model=$3; work=$4
+bin=$(realpath "$1")/ftd-puppet; data=$(realpath "$2"); model=$(realpath "$3"); work=$(realpath -m "$4")
 rm -rf "$work"; mkdir -p "$work"
 fail() { echo "FAIL: $*"; cat "$work/log.txt" 2>/dev/null | tail -20; exit 1; }
 command -v chromium >/dev/null || fail "chromium is not installed (scripts/debian-packages.txt)"
@@ -31,7 +31,7 @@ chrome() {
     local profile; profile=$(mktemp -d)
     timeout 60 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run \
         --disable-background-networking --disable-component-update --disable-sync \
-        --user-data-dir="$profile" --window-size=1200,900 --timeout=4000 "$@" 2>/dev/null
+        --user-data-dir="$profile" --window-size=1200,900 --virtual-time-budget=4000 "$@" 2>/dev/null
     rm -rf "$profile"
 }
 before=$(sent)
@@ -45,11 +45,12 @@ case "$state" in
 esac
 output=$(echo "$dom" | sed -n 's|.*<td id="output">\([0-9]*\)</td>.*|\1|p')
 [ -n "$output" ] && [ "$output" -gt 0 ] || fail "frames output on the page: '$output'"
-bars=$(echo "$dom" | grep -o 'class="bar"' | wc -l)
+bars=$(echo "$dom" | grep -o '</td><td><div class="bar">' | wc -l)
 [ "$bars" = 31 ] || fail "$bars FAP bars, wanted 31"
-# About 4 s on the page at 25 fps: ~100 avatar parts (the preview stream counts too).
+# A few seconds on the page at 25 fps (two streams): 34 to 63 parts measured (fewer on a busy
+# machine); a stalled stream sends one part or none.
 frames=$((after - before))
-[ "$frames" -ge 40 ] || fail "the browser received $frames stream frames in 4 s"
+[ "$frames" -ge 10 ] || fail "the browser received $frames stream frames in 4 s"
 echo "ok: the browser received $frames MJPEG frames while on the page, $output frames output"
 chrome --screenshot="$work/status_page.png" "$url" >/dev/null
 [ -s "$work/status_page.png" ] || fail "no screenshot"

@@ -1,6 +1,6 @@
 // The daemon on a real clip with the real synthesis: cap13 (not the model's performer) replayed
 // in real time through the fake camera, with the camera covered for 1.6 s in the middle (black
-// frames: in cap12 the real hand never fully covers the face). The UDP FAP stream records what
+// frames: in cap12 the real hand never fully covers the face), after a second of an empty camera. The UDP FAP stream records what
 // the avatar showed, frame by frame: the state sequence, the FAPs while driving, and the ease
 // back to neutral when the face is lost.
 #include <filesystem>
@@ -21,7 +21,9 @@ using namespace std::chrono_literals;
 
 namespace {
 
-constexpr int kBefore = 175, kCovered = 40, kAfter = 125;  // frames at 25 fps
+// Frames at 25 fps: an empty camera first (cap13's face is there from its first frame), then
+// the visitor, covered, and back.
+constexpr int kLead = 25, kBefore = 175, kCovered = 40, kAfter = 125;
 
 double norm(const mpeg4::FapVector &f) {
     double s = 0;
@@ -39,6 +41,7 @@ TEST(DaemonClip, WaitingCalibratingDrivingLostDrivingOnCap13) {
                             cv::Size(400, 300));
         ASSERT_TRUE(out.isOpened());
         cv::Mat f;
+        for (int j = 0; j < kLead; ++j) out.write(cv::Mat::zeros(cv::Size(400, 300), CV_8UC3));
         for (int k = 0; k < kBefore + kAfter && in.read(f); ++k) {
             if (k == kBefore) {
                 for (int j = 0; j < kCovered; ++j) out.write(cv::Mat::zeros(f.size(), f.type()));
@@ -84,7 +87,7 @@ TEST(DaemonClip, WaitingCalibratingDrivingLostDrivingOnCap13) {
     listener.join();
 
     // Frames in, out, dropped.
-    const std::uint64_t total = kBefore + kCovered + kAfter;
+    const std::uint64_t total = kLead + kBefore + kCovered + kAfter;
     EXPECT_EQ(m.framesCaptured.load(), total);
     EXPECT_EQ(m.framesProcessed.load() + m.framesQueueDropped.load() + m.badFrames.load(), total);
     EXPECT_LT(m.framesQueueDropped.load(), total / 10) << "this machine keeps up with 25 fps";
@@ -99,13 +102,9 @@ TEST(DaemonClip, WaitingCalibratingDrivingLostDrivingOnCap13) {
     std::string joined;
     for (const auto &s : runs) joined += s + " ";
     SCOPED_TRACE("states: " + joined);
-    const std::vector<std::string> wanted = {"waiting", "calibrating", "driving", "face_lost",
-                                             "calibrating", "driving"};
-    std::size_t at = 0;
-    for (const auto &s : runs) {
-        if (at < wanted.size() && s == wanted[at]) ++at;
-    }
-    EXPECT_EQ(at, wanted.size());
+    const std::vector<std::string> wanted = {"starting",  "waiting", "calibrating", "driving",
+                                             "face_lost", "waiting", "calibrating", "driving"};
+    EXPECT_EQ(runs, wanted);
 
     // The ease: the first face_lost packet still shows (about) the last driven expression, the
     // FAPs then fall without a snap and reach zero after about ease_seconds.
