@@ -1,8 +1,9 @@
 // ftd_bench_firmware: the whole daemon pipeline (replay -> tracker -> FTD synthesis of the Mona
-// Lisa -> JPEG for the page, video sink off) on a 640x480 replay of cap13 (upscaled), in two runs:
-//  1. as fast as it goes (realtime=0): per-frame cost of each stage and in total;
-//  2. live at 30 fps (realtime=1): latency from the frame's arrival to the end of the output
-//     stage, frames dropped, the share of one core the process used, and the peak RSS.
+// Lisa -> JPEG for the page, video sink off) on a 640x480 replay of cap13 (upscaled), live at
+// 30 fps (realtime=1): per-frame cost of each stage, latency from the frame's arrival to the end
+// of the output stage, frames dropped, the share of one core the process used, the peak RSS.
+// (An as-fast-as-possible replay says little here: decoding outruns the pipeline, the queues
+// drop nearly every frame and the tracker mostly searches.)
 // A program printing figures (each a whole-run measurement), like ftd_bench_track.
 // Usage: ftd_bench_firmware --model M.ftd [--target IMAGE] [--frames N]
 #include <sys/resource.h>
@@ -95,21 +96,6 @@ int main(int argc, char **argv) {
     std::printf("clip: cap13, %ld frames upscaled to 640x480, 30 fps; avatar: %s (max width %d)\n",
                 frames, c.avatar.target.c_str(), c.avatar.maxWidth);
 
-    c.source.uri = "replay:" + clip + "?realtime=0";
-    auto fast = runOnce(c);
-    if (!fast) {
-        std::cerr << fast.error().message << "\n";
-        return 1;
-    }
-    std::printf("as fast as possible: %llu frames processed in %.2f s (%llu dropped by the queues)\n",
-                static_cast<unsigned long long>(fast->processed), fast->wall,
-                static_cast<unsigned long long>(fast->dropped));
-    std::printf("  per frame: track %.2f ms, render (FTD) %.2f ms, output (JPEG) %.2f ms; "
-                "total %.2f ms -> %.0f fps\n",
-                mean(fast->track) * 1e3, mean(fast->render) * 1e3, mean(fast->output) * 1e3,
-                (mean(fast->track) + mean(fast->render) + mean(fast->output)) * 1e3,
-                static_cast<double>(fast->processed) / fast->wall);
-
     c.source.uri = "replay:" + clip + "?realtime=1";
     auto live = runOnce(c);
     if (!live) {
@@ -120,6 +106,11 @@ int main(int argc, char **argv) {
                 static_cast<unsigned long long>(live->captured),
                 static_cast<unsigned long long>(live->processed),
                 static_cast<unsigned long long>(live->dropped), live->wall);
+    std::printf("  per frame: track %.2f ms, render (FTD) %.2f ms, output (JPEG) %.2f ms; "
+                "total %.2f ms (max track %.1f, render %.1f)\n",
+                mean(live->track) * 1e3, mean(live->render) * 1e3, mean(live->output) * 1e3,
+                (mean(live->track) + mean(live->render) + mean(live->output)) * 1e3,
+                live->track.max * 1e3, live->render.max * 1e3);
     std::printf("  latency (arrival -> output done): mean %.1f ms, max %.1f ms\n",
                 mean(live->e2e) * 1e3, live->e2e.max * 1e3);
     std::printf("  CPU: %.2f s over %.2f s = %.0f%% of one core\n", live->cpu, live->wall,
