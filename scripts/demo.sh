@@ -3,7 +3,7 @@
 # reuses a cached) FTD model from franck.mp4, and runs the device daemon ftd-puppet on a
 # real-time replay of cap13 (a different person from the model's performer) driving the Mona
 # Lisa. While it runs the status page is at the printed URL; it ends when the clip ends and
-# leaves out/demo/avatar.mp4, avatar.fap and contact.png (every 25th avatar frame).
+# leaves out/demo/avatar.mp4, avatar.fap and contact.png (the face in every 25th avatar frame).
 # Usage: scripts/demo.sh [--live]     (--live loops the clip until Ctrl-C)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -37,7 +37,8 @@ echo "   status page: http://127.0.0.1:$port/   (the daemon logs its state chang
     --video "$out/avatar.mp4" --fap "$out/avatar.fap"
 
 echo
-echo "== contact sheet of the avatar video"
+echo "== contact sheet of the avatar video (the face, once a second)"
 ffmpeg -v error -y -i "$out/avatar.mp4" \
-    -vf "select=not(mod(n\,25)),scale=160:-2,tile=8x4:padding=2" -frames:v 1 "$out/contact.png"
+    -vf "select=not(mod(n\,25)),crop=iw*0.44:ih*0.30:iw*0.28:ih*0.10,scale=160:-2,tile=8x4:padding=2" \
+    -frames:v 1 "$out/contact.png"
 echo "Look at $out/contact.png and $out/avatar.mp4 (FAPs in $out/avatar.fap)."
