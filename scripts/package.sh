@@ -4,7 +4,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
-cmake --preset release -DCMAKE_INSTALL_PREFIX=/usr -DFTD_BUILD_TESTS=OFF -DFTD_BUILD_BENCHMARKS=OFF
+cmake --preset release -DCMAKE_INSTALL_PREFIX=/usr -DCMAKE_INSTALL_SYSCONFDIR=/etc -DFTD_BUILD_TESTS=OFF -DFTD_BUILD_BENCHMARKS=OFF
 cmake --build --preset release -j"$(nproc)"
 (cd build/release && cpack -G DEB)
 ls -l build/release/*.deb
