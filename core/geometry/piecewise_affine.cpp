@@ -79,6 +79,9 @@ PiecewiseAffineWarp::PiecewiseAffineWarp(std::vector<Point> dstPoints,
                                          std::vector<Triangle> triangles, cv::Size size)
     : dst_(std::move(dstPoints)), tris_(std::move(triangles)), size_(size) {
     cv::Mat owner(size_, CV_32SC1, cv::Scalar(-1));
+    // The covered rows and columns, so that the sample pass below skips the empty margin (a warp
+    // over a few moving triangles in a large region is built every frame).
+    int minX = size_.width, maxX = -1, minY = size_.height, maxY = -1;
     for (std::size_t ti = 0; ti < tris_.size(); ++ti) {
         const Point &a = dst_[tris_[ti][0]], &b = dst_[tris_[ti][1]], &c = dst_[tris_[ti][2]];
         const double det = signedArea2(a, b, c);
@@ -87,23 +90,50 @@ PiecewiseAffineWarp::PiecewiseAffineWarp(std::vector<Point> dstPoints,
         const int x1 = std::min(size_.width - 1, static_cast<int>(std::ceil(std::max({a.x, b.x, c.x}))));
         const int y0 = std::max(0, static_cast<int>(std::floor(std::min({a.y, b.y, c.y}))));
         const int y1 = std::min(size_.height - 1, static_cast<int>(std::ceil(std::max({a.y, b.y, c.y}))));
+        if (x0 > x1 || y0 > y1) continue;
+        // Each barycentric weight is affine in x along a row: w = gx x + h(y). Its span where
+        // w >= kEdge bounds the pixels to test; the test itself is the exact one, so the pixels
+        // taken are the same as testing the whole bounding box.
+        constexpr double kEdge = -1e-9;  // pixels on a shared edge belong to one side
+        const double g0 = (b.y - c.y) / det, g1 = (c.y - a.y) / det;
         for (int y = y0; y <= y1; ++y) {
+            const Point left{static_cast<double>(x0), static_cast<double>(y)};
+            const double h0 = signedArea2(left, b, c) / det, h1 = signedArea2(a, left, c) / det;
+            double lo = 0, hi = x1 - x0;  // in offsets from x0
+            auto clip = [&](double w, double g) {  // keeps the offsets t where w + g t >= kEdge
+                if (g > 0) lo = std::max(lo, (kEdge - w) / g);
+                else if (g < 0) hi = std::min(hi, (kEdge - w) / g);
+                else if (w < kEdge) hi = -1;
+            };
+            clip(h0, g0);
+            clip(h1, g1);
+            clip(1.0 - h0 - h1, -g0 - g1);
+            if (!(lo <= hi + 2)) continue;
+            const int xs = std::max(x0, x0 + static_cast<int>(std::floor(lo)) - 1);
+            const int xe = std::min(x1, x0 + static_cast<int>(std::ceil(hi)) + 1);
             int *row = owner.ptr<int>(y);
-            for (int x = x0; x <= x1; ++x) {
+            for (int x = xs; x <= xe; ++x) {
                 const Point p{static_cast<double>(x), static_cast<double>(y)};
                 const double w0 = signedArea2(p, b, c) / det;
                 const double w1 = signedArea2(a, p, c) / det;
                 const double w2 = 1.0 - w0 - w1;
-                constexpr double kEdge = -1e-9;  // pixels on a shared edge belong to one side
-                if (w0 >= kEdge && w1 >= kEdge && w2 >= kEdge) row[x] = static_cast<int>(ti);
+                if (w0 >= kEdge && w1 >= kEdge && w2 >= kEdge) {
+                    row[x] = static_cast<int>(ti);
+                    minX = std::min(minX, x);
+                    maxX = std::max(maxX, x);
+                    minY = std::min(minY, y);
+                    maxY = std::max(maxY, y);
+                }
             }
         }
     }
     coverage_ = cv::Mat(size_, CV_8UC1, cv::Scalar(0));
-    samples_.reserve(static_cast<std::size_t>(size_.area()));
-    for (int y = 0; y < size_.height; ++y) {
+    if (maxX < 0) return;
+    samples_.reserve(static_cast<std::size_t>((maxX - minX + 1) * (maxY - minY + 1)));
+    for (int y = minY; y <= maxY; ++y) {
         const int *row = owner.ptr<int>(y);
-        for (int x = 0; x < size_.width; ++x) {
+        uchar *cov = coverage_.ptr<uchar>(y);
+        for (int x = minX; x <= maxX; ++x) {
             const int ti = row[x];
             if (ti < 0) continue;
             const Point &a = dst_[tris_[ti][0]], &b = dst_[tris_[ti][1]], &c = dst_[tris_[ti][2]];
@@ -113,7 +143,7 @@ PiecewiseAffineWarp::PiecewiseAffineWarp(std::vector<Point> dstPoints,
             const double w1 = signedArea2(a, p, c) / det;
             samples_.push_back(Sample{y * size_.width + x, ti, static_cast<float>(w0),
                                       static_cast<float>(w1), static_cast<float>(1 - w0 - w1)});
-            coverage_.at<uchar>(y, x) = 255;
+            cov[x] = 255;
         }
     }
 }
@@ -124,12 +154,28 @@ void PiecewiseAffineWarp::maps(const std::vector<Point> &srcPoints, cv::Mat &map
     mapY.create(size_, CV_32FC1);
     mapX.setTo(-1e6f);  // far outside: remap's constant border gives `outside`
     mapY.setTo(-1e6f);
-    float *mx = mapX.ptr<float>(), *my = mapY.ptr<float>();
+    mapsInto(srcPoints, mapX, mapY);
+}
+
+void PiecewiseAffineWarp::mapsInto(const std::vector<Point> &srcPoints, cv::Mat &mapX,
+                                   cv::Mat &mapY) const {
+    // Per triangle, the affine map from destination pixel to source: x_src = A (x, y, 1).
+    // Evaluating it from the barycentric weights keeps the values those of maps() exactly.
+    const int w = size_.width;
+    int rowIndex = -1;
+    float *mx = nullptr, *my = nullptr;
     for (const Sample &s : samples_) {
+        const int y = s.offset / w;
+        if (y != rowIndex) {
+            rowIndex = y;
+            mx = mapX.ptr<float>(y);
+            my = mapY.ptr<float>(y);
+        }
+        const int x = s.offset - y * w;
         const Triangle &t = tris_[static_cast<std::size_t>(s.triangle)];
         const Point &a = srcPoints[t[0]], &b = srcPoints[t[1]], &c = srcPoints[t[2]];
-        mx[s.offset] = static_cast<float>(s.w0 * a.x + s.w1 * b.x + s.w2 * c.x);
-        my[s.offset] = static_cast<float>(s.w0 * a.y + s.w1 * b.y + s.w2 * c.y);
+        mx[x] = static_cast<float>(s.w0 * a.x + s.w1 * b.x + s.w2 * c.x);
+        my[x] = static_cast<float>(s.w0 * a.y + s.w1 * b.y + s.w2 * c.y);
     }
 }
 

@@ -40,7 +40,8 @@ class PiecewiseAffineWarp {
 public:
     // Requires valid triangle indices into dstPoints; pixels of `size` outside every triangle
     // are left out (mask 0). Triangles are rasterised in order: a pixel covered twice (folded
-    // triangles) takes the later one.
+    // triangles) takes the later one. Rows are rasterised as spans, so building costs in
+    // proportion to the area the triangles cover, not to `size`.
     PiecewiseAffineWarp(std::vector<Point> dstPoints, std::vector<Triangle> triangles,
                         cv::Size size);
 
@@ -53,6 +54,12 @@ public:
 
     // The sampling maps of apply() (CV_32FC1 x and y), for callers that remap several images.
     void maps(const std::vector<Point> &srcPoints, cv::Mat &mapX, cv::Mat &mapY) const;
+
+    // The same values written for the covered pixels only; the others keep what mapX and mapY
+    // hold. Requires both CV_32FC1 of size() (views into larger maps are fine). This composes a
+    // warp from parts: maps of the triangles that stay put, computed once, overwritten every
+    // frame by a warp over the few triangles that move (rasterised every frame).
+    void mapsInto(const std::vector<Point> &srcPoints, cv::Mat &mapX, cv::Mat &mapY) const;
 
     const cv::Mat &coverage() const { return coverage_; }  // CV_8UC1, 255 inside a triangle
     cv::Size size() const { return size_; }

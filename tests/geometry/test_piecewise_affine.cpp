@@ -1,0 +1,109 @@
+// The piecewise-affine warp: its span rasteriser against a brute-force reference, and maps
+// composed from a fixed part and a moving part.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/geometry/piecewise_affine.hpp"
+
+using namespace ftd;
+using geometry::PiecewiseAffineWarp;
+using geometry::Triangle;
+
+namespace {
+
+// The rule the warp documents, tested on every pixel of the bounding box: the owner of a pixel
+// is the last triangle whose barycentric weights are all >= -1e-9.
+cv::Mat bruteOwner(const std::vector<Point> &p, const std::vector<Triangle> &tris, cv::Size size) {
+    cv::Mat owner(size, CV_32SC1, cv::Scalar(-1));
+    for (std::size_t ti = 0; ti < tris.size(); ++ti) {
+        const Point &a = p[tris[ti][0]], &b = p[tris[ti][1]], &c = p[tris[ti][2]];
+        const double det = geometry::signedArea2(a, b, c);
+        if (std::abs(det) < 1e-12) continue;
+        for (int y = 0; y < size.height; ++y) {
+            for (int x = 0; x < size.width; ++x) {
+                const Point q{double(x), double(y)};
+                const double w0 = geometry::signedArea2(q, b, c) / det;
+                const double w1 = geometry::signedArea2(a, q, c) / det;
+                if (w0 >= -1e-9 && w1 >= -1e-9 && 1 - w0 - w1 >= -1e-9) owner.at<int>(y, x) = int(ti);
+            }
+        }
+    }
+    return owner;
+}
+
+std::vector<Point> randomPoints(std::mt19937 &rng, int n, double w, double h) {
+    std::uniform_real_distribution<double> ux(-0.2 * w, 1.2 * w), uy(-0.2 * h, 1.2 * h);
+    std::vector<Point> p;
+    for (int i = 0; i < n; ++i) p.push_back({ux(rng), uy(rng)});
+    // Some points exactly on pixel centres and grid lines, where edge cases live.
+    p.push_back({10, 10});
+    p.push_back({30, 10});
+    p.push_back({10, 30});
+    p.push_back({30, 30});
+    return p;
+}
+
+}  // namespace
+
+TEST(PiecewiseAffineWarp, SpanRasteriserCoversExactlyTheBruteForcePixels) {
+    std::mt19937 rng(7);
+    for (int trial = 0; trial < 20; ++trial) {
+        const cv::Size size(61 + trial, 47 + 2 * trial);
+        auto pts = randomPoints(rng, 25, size.width, size.height);
+        auto tris = geometry::delaunay(pts);
+        ASSERT_TRUE(tris.ok());
+        // Fold a few triangles on purpose: move points randomly so triangles overlap.
+        std::vector<Point> moved = pts;
+        std::normal_distribution<double> jitter(0, 6);
+        for (auto &q : moved) q += Point{jitter(rng), jitter(rng)};
+        for (const auto *dst : {&pts, &moved}) {
+            const PiecewiseAffineWarp warp(*dst, *tris, size);
+            const cv::Mat owner = bruteOwner(*dst, *tris, size);
+            const cv::Mat expected = owner >= 0;
+            EXPECT_EQ(cv::countNonZero(expected != warp.coverage()), 0) << "trial " << trial;
+            // The maps follow the owner's affine map (a source shifted by a constant here).
+            std::vector<Point> src;
+            for (const Point &q : *dst) src.push_back(q + Point{3.5, -2.25});
+            cv::Mat mx, my;
+            warp.maps(src, mx, my);
+            for (int y = 0; y < size.height; ++y) {
+                for (int x = 0; x < size.width; ++x) {
+                    if (owner.at<int>(y, x) < 0) {
+                        EXPECT_LT(mx.at<float>(y, x), -1e5f);
+                        continue;
+                    }
+                    EXPECT_NEAR(mx.at<float>(y, x), x + 3.5, 1e-3);
+                    EXPECT_NEAR(my.at<float>(y, x), y - 2.25, 1e-3);
+                }
+            }
+        }
+    }
+}
+
+TEST(PiecewiseAffineWarp, MapsIntoWritesOnlyCoveredPixelsOfAView) {
+    const std::vector<Point> dst = {{2, 2}, {12, 2}, {2, 12}};
+    const PiecewiseAffineWarp warp(dst, {Triangle{0, 1, 2}}, cv::Size(16, 16));
+    cv::Mat bigX(40, 40, CV_32FC1, cv::Scalar(7)), bigY(40, 40, CV_32FC1, cv::Scalar(7));
+    cv::Mat vx = bigX(cv::Rect(10, 20, 16, 16)), vy = bigY(cv::Rect(10, 20, 16, 16));
+    const std::vector<Point> src = {{102, 202}, {112, 202}, {102, 212}};
+    warp.mapsInto(src, vx, vy);
+    cv::Mat fullX, fullY;
+    warp.maps(src, fullX, fullY);
+    int written = 0;
+    for (int y = 0; y < 40; ++y) {
+        for (int x = 0; x < 40; ++x) {
+            const bool inView = x >= 10 && x < 26 && y >= 20 && y < 36;
+            const bool covered = inView && warp.coverage().at<uchar>(y - 20, x - 10);
+            if (covered) {
+                ++written;
+                EXPECT_EQ(bigX.at<float>(y, x), fullX.at<float>(y - 20, x - 10));
+                EXPECT_EQ(bigY.at<float>(y, x), fullY.at<float>(y - 20, x - 10));
+            } else {
+                EXPECT_EQ(bigX.at<float>(y, x), 7.0f);
+                EXPECT_EQ(bigY.at<float>(y, x), 7.0f);
+            }
+        }
+    }
+    EXPECT_EQ(written, 66);  // the lattice points of the right triangle with legs of 10 px
+}
