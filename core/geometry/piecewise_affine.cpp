@@ -78,72 +78,69 @@ std::vector<int> flippedTriangles(const std::vector<Triangle> &triangles,
 PiecewiseAffineWarp::PiecewiseAffineWarp(std::vector<Point> dstPoints,
                                          std::vector<Triangle> triangles, cv::Size size)
     : dst_(std::move(dstPoints)), tris_(std::move(triangles)), size_(size) {
-    cv::Mat owner(size_, CV_32SC1, cv::Scalar(-1));
-    // The covered rows and columns, so that the sample pass below skips the empty margin (a warp
-    // over a few moving triangles in a large region is built every frame).
-    int minX = size_.width, maxX = -1, minY = size_.height, maxY = -1;
+    rasterise();
+}
+
+void PiecewiseAffineWarp::rebuild(const std::vector<Point> &dstPoints) {
+    dst_ = dstPoints;
+    rasterise();
+}
+
+PiecewiseAffineWarp::Barycentric::Barycentric(const Point &a, const Point &b, const Point &c)
+    : ax(a.x), ay(a.y) {
+    const double det = signedArea2(a, b, c);
+    ok = std::abs(det) >= 1e-12;
+    const double inv = ok ? 1.0 / det : 0.0;
+    const Point v0 = b - a, v1 = c - a;
+    bx = v1.y * inv, by = -v1.x * inv;
+    cx = -v0.y * inv, cy = v0.x * inv;
+}
+
+void PiecewiseAffineWarp::rasterise() {
+    spans_.clear();
+    bary_.clear();
+    bary_.reserve(tris_.size());
+    if (coverage_.size() != size_) coverage_.create(size_, CV_8UC1);
+    coverage_.setTo(cv::Scalar(0));
+    constexpr double kEdge = -1e-9;  // pixels on a shared edge belong to one side
     for (std::size_t ti = 0; ti < tris_.size(); ++ti) {
         const Point &a = dst_[tris_[ti][0]], &b = dst_[tris_[ti][1]], &c = dst_[tris_[ti][2]];
-        const double det = signedArea2(a, b, c);
-        if (std::abs(det) < 1e-12) continue;
+        bary_.emplace_back(a, b, c);
+        const Barycentric &w = bary_.back();
+        if (!w.ok) continue;
         const int x0 = std::max(0, static_cast<int>(std::floor(std::min({a.x, b.x, c.x}))));
         const int x1 = std::min(size_.width - 1, static_cast<int>(std::ceil(std::max({a.x, b.x, c.x}))));
         const int y0 = std::max(0, static_cast<int>(std::floor(std::min({a.y, b.y, c.y}))));
         const int y1 = std::min(size_.height - 1, static_cast<int>(std::ceil(std::max({a.y, b.y, c.y}))));
         if (x0 > x1 || y0 > y1) continue;
-        // Each barycentric weight is affine in x along a row: w = gx x + h(y). Its span where
-        // w >= kEdge bounds the pixels to test; the test itself is the exact one, so the pixels
-        // taken are the same as testing the whole bounding box.
-        constexpr double kEdge = -1e-9;  // pixels on a shared edge belong to one side
-        const double g0 = (b.y - c.y) / det, g1 = (c.y - a.y) / det;
         for (int y = y0; y <= y1; ++y) {
-            const Point left{static_cast<double>(x0), static_cast<double>(y)};
-            const double h0 = signedArea2(left, b, c) / det, h1 = signedArea2(a, left, c) / det;
-            double lo = 0, hi = x1 - x0;  // in offsets from x0
-            auto clip = [&](double w, double g) {  // keeps the offsets t where w + g t >= kEdge
-                if (g > 0) lo = std::max(lo, (kEdge - w) / g);
-                else if (g < 0) hi = std::min(hi, (kEdge - w) / g);
-                else if (w < kEdge) hi = -1;
+            const double dy = y - w.ay;
+            auto inside = [&](int x) {
+                const double dx = x - w.ax;
+                const double wb = w.bx * dx + w.by * dy, wc = w.cx * dx + w.cy * dy;
+                return wb >= kEdge && wc >= kEdge && 1.0 - wb - wc >= kEdge;
             };
-            clip(h0, g0);
-            clip(h1, g1);
-            clip(1.0 - h0 - h1, -g0 - g1);
+            // Along a row each weight is affine in x, so the pixels inside form one run. Its
+            // ends are bracketed analytically, then settled by the per-pixel test itself.
+            const double dx0 = x0 - w.ax;
+            const double hb = w.bx * dx0 + w.by * dy, hc = w.cx * dx0 + w.cy * dy;
+            double lo = 0, hi = x1 - x0;  // in offsets from x0
+            auto clip = [&](double h, double g) {  // keeps the offsets t where h + g t >= kEdge
+                if (g > 0) lo = std::max(lo, (kEdge - h) / g);
+                else if (g < 0) hi = std::min(hi, (kEdge - h) / g);
+                else if (h < kEdge) hi = -1;
+            };
+            clip(hb, w.bx);
+            clip(hc, w.cx);
+            clip(1.0 - hb - hc, -w.bx - w.cx);
             if (!(lo <= hi + 2)) continue;
-            const int xs = std::max(x0, x0 + static_cast<int>(std::floor(lo)) - 1);
-            const int xe = std::min(x1, x0 + static_cast<int>(std::ceil(hi)) + 1);
-            int *row = owner.ptr<int>(y);
-            for (int x = xs; x <= xe; ++x) {
-                const Point p{static_cast<double>(x), static_cast<double>(y)};
-                const double w0 = signedArea2(p, b, c) / det;
-                const double w1 = signedArea2(a, p, c) / det;
-                const double w2 = 1.0 - w0 - w1;
-                if (w0 >= kEdge && w1 >= kEdge && w2 >= kEdge) {
-                    row[x] = static_cast<int>(ti);
-                    minX = std::min(minX, x);
-                    maxX = std::max(maxX, x);
-                    minY = std::min(minY, y);
-                    maxY = std::max(maxY, y);
-                }
-            }
-        }
-    }
-    coverage_ = cv::Mat(size_, CV_8UC1, cv::Scalar(0));
-    if (maxX < 0) return;
-    samples_.reserve(static_cast<std::size_t>((maxX - minX + 1) * (maxY - minY + 1)));
-    for (int y = minY; y <= maxY; ++y) {
-        const int *row = owner.ptr<int>(y);
-        uchar *cov = coverage_.ptr<uchar>(y);
-        for (int x = minX; x <= maxX; ++x) {
-            const int ti = row[x];
-            if (ti < 0) continue;
-            const Point &a = dst_[tris_[ti][0]], &b = dst_[tris_[ti][1]], &c = dst_[tris_[ti][2]];
-            const Point p{static_cast<double>(x), static_cast<double>(y)};
-            const double det = signedArea2(a, b, c);
-            const double w0 = signedArea2(p, b, c) / det;
-            const double w1 = signedArea2(a, p, c) / det;
-            samples_.push_back(Sample{y * size_.width + x, ti, static_cast<float>(w0),
-                                      static_cast<float>(w1), static_cast<float>(1 - w0 - w1)});
-            cov[x] = 255;
+            int xs = std::max(x0, x0 + static_cast<int>(std::floor(lo)) - 1);
+            int xe = std::min(x1, x0 + static_cast<int>(std::ceil(hi)) + 1);
+            while (xs <= xe && !inside(xs)) ++xs;
+            while (xe >= xs && !inside(xe)) --xe;
+            if (xs > xe) continue;
+            spans_.push_back(Span{y, xs, xe, static_cast<int>(ti)});
+            std::fill(coverage_.ptr<uchar>(y) + xs, coverage_.ptr<uchar>(y) + xe + 1, uchar{255});
         }
     }
 }
@@ -159,23 +156,33 @@ void PiecewiseAffineWarp::maps(const std::vector<Point> &srcPoints, cv::Mat &map
 
 void PiecewiseAffineWarp::mapsInto(const std::vector<Point> &srcPoints, cv::Mat &mapX,
                                    cv::Mat &mapY) const {
-    // Per triangle, the affine map from destination pixel to source: x_src = A (x, y, 1).
-    // Evaluating it from the barycentric weights keeps the values those of maps() exactly.
-    const int w = size_.width;
-    int rowIndex = -1;
-    float *mx = nullptr, *my = nullptr;
-    for (const Sample &s : samples_) {
-        const int y = s.offset / w;
-        if (y != rowIndex) {
-            rowIndex = y;
-            mx = mapX.ptr<float>(y);
-            my = mapY.ptr<float>(y);
+    // Per triangle, the affine map from destination pixel to source, from the barycentric
+    // weights: src = A + (B - A) wb + (C - A) wc = k0 + kx x + ky y.
+    struct Affine {
+        double x0, xx, xy, y0, yx, yy;
+    };
+    std::vector<Affine> aff(tris_.size());
+    for (std::size_t i = 0; i < tris_.size(); ++i) {
+        const Barycentric &w = bary_[i];
+        if (!w.ok) continue;
+        const Point &A = srcPoints[tris_[i][0]], &B = srcPoints[tris_[i][1]], &C = srcPoints[tris_[i][2]];
+        const Point u = B - A, v = C - A;
+        Affine &f = aff[i];
+        f.xx = u.x * w.bx + v.x * w.cx;
+        f.xy = u.x * w.by + v.x * w.cy;
+        f.x0 = A.x - f.xx * w.ax - f.xy * w.ay;
+        f.yx = u.y * w.bx + v.y * w.cx;
+        f.yy = u.y * w.by + v.y * w.cy;
+        f.y0 = A.y - f.yx * w.ax - f.yy * w.ay;
+    }
+    for (const Span &s : spans_) {
+        const Affine &f = aff[static_cast<std::size_t>(s.triangle)];
+        float *mx = mapX.ptr<float>(s.y), *my = mapY.ptr<float>(s.y);
+        const double bx = f.x0 + f.xy * s.y, by = f.y0 + f.yy * s.y;
+        for (int x = s.x0; x <= s.x1; ++x) {
+            mx[x] = static_cast<float>(bx + f.xx * x);
+            my[x] = static_cast<float>(by + f.yx * x);
         }
-        const int x = s.offset - y * w;
-        const Triangle &t = tris_[static_cast<std::size_t>(s.triangle)];
-        const Point &a = srcPoints[t[0]], &b = srcPoints[t[1]], &c = srcPoints[t[2]];
-        mx[x] = static_cast<float>(s.w0 * a.x + s.w1 * b.x + s.w2 * c.x);
-        my[x] = static_cast<float>(s.w0 * a.y + s.w1 * b.y + s.w2 * c.y);
     }
 }
 

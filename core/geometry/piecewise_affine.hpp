@@ -8,7 +8,8 @@
 // on theirs. The barycentric table depends only on the destination, so a warp into a fixed
 // geometry (the model crop) is built once and then costs one remap per frame.
 //
-// Thread-safety: a built PiecewiseAffineWarp is immutable; apply() may run concurrently.
+// Thread-safety: a built PiecewiseAffineWarp is immutable (but for rebuild()); apply() and maps()
+// may run concurrently.
 
 #include <array>
 #include <vector>
@@ -45,6 +46,11 @@ public:
     PiecewiseAffineWarp(std::vector<Point> dstPoints, std::vector<Triangle> triangles,
                         cv::Size size);
 
+    // Rasterises again for moved destination points (same count, triangles and size), reusing
+    // the buffers: a warp whose destination changes every frame is rebuilt, not re-created.
+    // Not to be called while another thread uses this warp.
+    void rebuild(const std::vector<Point> &dstPoints);
+
     // The source image resampled into the destination geometry: `srcPoints` are the control
     // points' positions in `src` (same count and order as dstPoints). Bilinear; source pixels
     // beyond the image repeat its edge, so anchors may lie outside it. Pixels outside every
@@ -70,14 +76,24 @@ private:
     std::vector<Point> dst_;
     std::vector<Triangle> tris_;
     cv::Size size_;
-    // Per covered pixel: its offset, its triangle and its barycentric weights.
-    struct Sample {
-        int offset;
-        int triangle;
-        float w0, w1, w2;
+    // Per triangle: its barycentric weights as affine functions of the destination pixel,
+    // relative to its first vertex (for precision far from the origin):
+    // wb = bx dx + by dy, wc = cx dx + cy dy, wa = 1 - wb - wc, with (dx, dy) = p - a.
+    struct Barycentric {
+        double ax, ay, bx, by, cx, cy;
+        bool ok;  // not degenerate
+        Barycentric(const Point &a, const Point &b, const Point &c);
     };
-    std::vector<Sample> samples_;
+    // A run of pixels x0..x1 of row y inside one triangle. Runs are in triangle order, so a
+    // pixel two triangles cover (a fold, or a shared edge) is written last by the later one.
+    struct Span {
+        int y, x0, x1, triangle;
+    };
+    std::vector<Barycentric> bary_;
+    std::vector<Span> spans_;
     cv::Mat coverage_;
+
+    void rasterise();
 };
 
 }  // namespace ftd::geometry
