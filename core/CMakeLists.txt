@@ -17,6 +17,11 @@ add_library(ftd_core
   ftd/regressor.cpp
   ftd/model.cpp
   ftd/trainer.cpp
+  synth/target.cpp
+  synth/target_warp.cpp
+  synth/ratio_transfer.cpp
+  synth/mouth.cpp
+  synth/synthesizer.cpp
 )
 target_include_directories(ftd_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ftd_core PUBLIC opencv_core opencv_imgproc Eigen3::Eigen

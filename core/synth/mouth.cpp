@@ -1,0 +1,92 @@
+#include "core/synth/mouth.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+namespace ftd::synth {
+
+namespace {
+
+double opening(const mpeg4::FeaturePoints &f, Point down) {
+    const Point d = f.at(2, 3) - f.at(2, 2);
+    return d.x * down.x + d.y * down.y;
+}
+
+// A quadratic curve from a to b through m at its middle, sampled.
+void curve(Point a, Point m, Point b, int n, std::vector<cv::Point> &out, int shift) {
+    const Point c = 2.0 * m - 0.5 * (a + b);
+    const double k = 1 << shift;
+    for (int i = 0; i <= n; ++i) {
+        const double t = static_cast<double>(i) / n;
+        const Point p = (1 - t) * (1 - t) * a + 2 * t * (1 - t) * c + t * t * b;
+        out.emplace_back(cvRound(p.x * k), cvRound(p.y * k));
+    }
+}
+
+}  // namespace
+
+MouthCavity MouthCavity::create(const TargetFace &t) {
+    MouthCavity m;
+    const Point eyeLine = t.fps.at(3, 7) - t.fps.at(3, 8);  // image right along the face
+    const double len = norm(eyeLine);
+    m.down_ = {-eyeLine.y / len, eyeLine.x / len};
+    m.neutralOpening_ = opening(t.fps, m.down_);
+    m.eyeDistance_ = t.eyeDistance;
+    // The lips' mean colour: the outer-lip polygon of the (closed) neutral mouth.
+    std::vector<cv::Point> lips;
+    for (auto id : {mpeg4::FeaturePointId{8, 4}, {8, 6}, {8, 1}, {8, 5}, {8, 3}, {8, 7}, {8, 2}, {8, 8}}) {
+        lips.emplace_back(cvRound(t.fps.at(id).x), cvRound(t.fps.at(id).y));
+    }
+    cv::Mat mask(t.image.size(), CV_8UC1, cv::Scalar(0));
+    cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{lips}, cv::Scalar(255));
+    const cv::Scalar mean = cv::countNonZero(mask) > 0 ? cv::mean(t.image, mask) : cv::Scalar(60, 60, 120);
+    m.lip_ = cv::Vec3f(static_cast<float>(mean[0]), static_cast<float>(mean[1]), static_cast<float>(mean[2]));
+    return m;
+}
+
+double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame) const {
+    const double extra = opening(f, down_) - neutralOpening_;
+    if (extra < 0.5) return 0;
+    // Fades in over the first 4% of the eye distance of opening.
+    const double strength = std::min(1.0, extra / (0.04 * eyeDistance_));
+    constexpr int kShift = 3;
+    std::vector<cv::Point> poly;
+    const Point l = f.at(8, 4), r = f.at(8, 3);
+    curve(l, f.at(2, 2), r, 16, poly, kShift);
+    std::vector<cv::Point> lower;
+    curve(r, f.at(2, 3), l, 16, lower, kShift);
+    poly.insert(poly.end(), lower.begin(), lower.end());
+    cv::Rect box = cv::boundingRect(poly);
+    box = cv::Rect(box.x >> kShift, box.y >> kShift, (box.width >> kShift) + 2, (box.height >> kShift) + 2);
+    const int pad = static_cast<int>(std::ceil(0.05 * eyeDistance_)) + 2;
+    box = cv::Rect(box.x - pad, box.y - pad, box.width + 2 * pad, box.height + 2 * pad) &
+          cv::Rect(cv::Point(0, 0), frame.size());
+    if (box.empty()) return 0;
+    for (auto &p : poly) p -= cv::Point(box.x << kShift, box.y << kShift);
+    cv::Mat m8(box.size(), CV_8UC1, cv::Scalar(0));
+    cv::fillPoly(m8, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(255), cv::LINE_AA, kShift);
+    cv::Mat edge, depth;
+    m8.convertTo(edge, CV_32F, 1.0 / 255);
+    // A soft edge of about a pixel, and a depth cue that is darkest far from the lips.
+    cv::GaussianBlur(edge, edge, cv::Size(), 0.6 + 0.008 * eyeDistance_);
+    cv::GaussianBlur(edge, depth, cv::Size(), std::max(1.0, 0.25 * extra));
+    cv::Mat roi = frame(box);
+    for (int y = 0; y < box.height; ++y) {
+        const float *e = edge.ptr<float>(y), *d = depth.ptr<float>(y);
+        uchar *o = roi.ptr<uchar>(y);
+        for (int x = 0; x < box.width; ++x) {
+            const float a = static_cast<float>(strength) * e[x];
+            if (a <= 0) continue;
+            const float shade = 0.45f - 0.32f * d[x];
+            for (int c = 0; c < 3; ++c) {
+                const float v = o[3 * x + c] + a * (shade * lip_[c] - o[3 * x + c]);
+                o[3 * x + c] = cv::saturate_cast<uchar>(v);
+            }
+        }
+    }
+    return extra;
+}
+
+}  // namespace ftd::synth

@@ -1,0 +1,38 @@
+#pragma once
+// The inside of an opened mouth on a target whose portrait has it closed.
+//
+// Warping a closed mouth open stretches the thin band where the lips meet across the opening,
+// which reads as lip texture pulled over nothing (FINDINGS.md, pitfall 10). The cavity is drawn
+// instead: the area between the inner-lip curves (through the mouth corners 8.3, 8.4 and the
+// inner-lip mid-points 2.2, 2.3) beyond the portrait's own opening, shaded from the target's own
+// lip colour, darker towards its middle, feathered at its edge, fading in over the first few
+// pixels of opening so a barely parted mouth only darkens.
+//
+// Thread-safety: immutable after create(); draw() touches only its output.
+
+#include <opencv2/core.hpp>
+
+#include "core/mpeg4/feature_points.hpp"
+#include "core/synth/target.hpp"
+
+namespace ftd::synth {
+
+class MouthCavity {
+public:
+    static MouthCavity create(const TargetFace &target);
+
+    // Draws the cavity of the moved FPs (image coordinates of `frame`, the target's size) into
+    // `frame`; only the mouth's bounding box is read or written. Returns the opening beyond the
+    // neutral, in px (0: nothing drawn).
+    double draw(const mpeg4::FeaturePoints &moved, cv::Mat &frame) const;
+
+    const cv::Vec3f &lipColour() const { return lip_; }
+
+private:
+    cv::Vec3f lip_;
+    double neutralOpening_ = 0;
+    double eyeDistance_ = 1;
+    Point down_;  // the face's downward unit vector (perpendicular to the eye line)
+};
+
+}  // namespace ftd::synth

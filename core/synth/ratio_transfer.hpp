@@ -1,0 +1,107 @@
+#pragma once
+// How a performer's expression ratio image is applied to another face.
+//
+// Multiplying a performer's ratio straight onto someone else prints the performer's speculars,
+// eye highlights, lip outlines and colour casts onto them (FINDINGS.md, pitfall 6). The ratio is
+// therefore conditioned before use, in this order:
+//   1. one luminance ratio (or a ratio per channel, or the model's ratio untouched: Raw);
+//   2. its deviation from 1 is kept only where the model measured it (the ERI support), then
+//      smoothed by a Gaussian, as the ratio-image literature does against alignment noise;
+//   3. global gain normalisation: divided by its mean over the face (per channel in colour mode),
+//      so that exposure and lighting drift of the performer's clip do not transfer, only local
+//      shading does;
+//   4. faded to 1 by the transfer mask: the model's face mask with wider, feathered holes at the
+//      eyes and the mouth interior;
+//   5. limited to [minRatio, maxRatio].
+// Steps 1-2 are linear in the eigenERI coefficients, so RatioTransfer folds them into the basis
+// once and a frame costs one small matrix-vector product. conditionRatio() does the same on
+// images (Liu's method measures its ratio on images every frame).
+//
+// Thread-safety: a built RatioTransfer is immutable; ratio() may run concurrently with distinct
+// outputs.
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <opencv2/core.hpp>
+
+#include "core/common/result.hpp"
+#include "core/ftd/model.hpp"
+
+namespace ftd::synth {
+
+enum class RatioMode {
+    Raw,     // the model's ratio as is (the performer's own face: self-reenactment)
+    Luma,    // one luminance ratio for all channels
+    Colour,  // a ratio per channel, each gain-normalised (local colour changes transfer)
+};
+
+const char *toString(RatioMode mode);
+Result<RatioMode> parseRatioMode(const std::string &text);
+
+struct TransferOptions {
+    RatioMode mode = RatioMode::Luma;
+    double blurSigma = 2.0;     // px at crop resolution; 0 = no smoothing
+    bool normaliseGain = true;
+    double minRatio = 0.5;      // limits of the applied ratio
+    double maxRatio = 2.0;
+    // The transfer mask's holes, grown beyond the model mask's by these fractions of the eye
+    // distance and feathered: eyelid and lip-edge ratios are mostly the performer's own
+    // highlights and landmark slips.
+    double eyeMargin = 0.10;
+    double mouthMargin = 0.06;
+    double holeFeather = 0.04;
+
+    // The model's ratio untouched (the same face it was learnt on): no smoothing, no gain
+    // normalisation, the model's mask and its training clamp.
+    static TransferOptions raw(const texture::FtdModel &model);
+};
+
+// The transfer mask at crop resolution (CV_32FC1 in [0,1]): the model's mask times the feathered
+// eye and mouth holes of the options (Raw: the model's mask).
+cv::Mat transferMask(const texture::FtdModel &model, const TransferOptions &options);
+
+class RatioTransfer {
+public:
+    // Requires a finalised model. Fails (InvalidArgument) on options out of range.
+    static Result<RatioTransfer> create(const texture::FtdModel &model, const TransferOptions &options);
+
+    int channels() const { return channels_; }
+    cv::Size size() const { return size_; }  // ERI resolution
+
+    // The conditioned ratio (CV_32FC(channels()), size()) from eigenERI coefficients
+    // (components() of them). `out` is (re)allocated when needed; pixels outside the transfer
+    // mask are exactly 1.
+    void ratio(const float *coefficients, cv::Mat &out) const;
+    int components() const { return static_cast<int>(basis_.cols()); }
+
+    const cv::Mat &mask() const { return mask_; }  // transfer mask at ERI resolution
+
+private:
+    RatioTransfer() = default;
+    int channels_ = 1;
+    cv::Size size_;
+    TransferOptions options_;
+    cv::Mat mask_;
+    std::vector<int> pixels_;  // offsets of the transfer mask's support
+    std::vector<float> weight_;  // its mask value per support pixel
+    // Deviation from 1 on the support, after luminance and smoothing: mean_ + basis_ * c,
+    // rows = pixel * channels + channel.
+    Eigen::VectorXf mean_;
+    Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> basis_;
+    // Per channel: the masked mean of the deviation, gainMean_ + gainBasis_ * c.
+    Eigen::VectorXf gainMean_;
+    Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> gainBasis_;
+};
+
+// The same conditioning on images: `raw` is a ratio image (CV_32FC3, or C1), `neutral` the
+// performer's neutral face in the same geometry (CV_32FC3 in [0,1]; luminance weights),
+// `support` where raw was measured and `mask` the transfer mask (CV_32FC1, same size).
+// `sigma` is the smoothing in pixels of these images; epsilon as in the ERI (model.eri.epsilon).
+// Returns CV_32FC1 (Luma) or CV_32FC3.
+cv::Mat conditionRatio(const cv::Mat &raw, const cv::Mat &neutral, const cv::Mat &support,
+                       const cv::Mat &mask, const TransferOptions &options, double sigma,
+                       double epsilon);
+
+}  // namespace ftd::synth

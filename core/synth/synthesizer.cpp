@@ -1,0 +1,254 @@
+#include "core/synth/synthesizer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/ftd/face_geometry.hpp"
+#include "core/geometry/piecewise_affine.hpp"
+
+namespace ftd::synth {
+
+const char *toString(Method method) {
+    switch (method) {
+        case Method::Ftd: return "ftd";
+        case Method::Geometry: return "geometry";
+        case Method::Liu: return "liu";
+    }
+    return "?";
+}
+
+Result<Method> parseMethod(const std::string &text) {
+    if (text == "ftd") return Method::Ftd;
+    if (text == "geometry") return Method::Geometry;
+    if (text == "liu") return Method::Liu;
+    return makeError(ErrorCode::InvalidArgument, "expected ftd, geometry or liu, got '" + text + "'");
+}
+
+namespace {
+
+double eyeDistance(const std::vector<Point> &control) {
+    return distance(control[*mpeg4::productIndex({3, 5})], control[*mpeg4::productIndex({3, 6})]);
+}
+
+// The face hull (FPs, forehead, cheeks) filled, grown by one feather sigma and feathered, so the
+// composite is fully opaque on the hull and fades out beyond it.
+cv::Mat compositeAlpha(const std::vector<Point> &control, cv::Size size, double sigma) {
+    const std::size_t n = mpeg4::kFpCount + texture::kForeheadCount + texture::kCheekCount;
+    std::vector<cv::Point> pts, hull;
+    for (std::size_t i = 0; i < n; ++i) pts.emplace_back(cvRound(control[i].x), cvRound(control[i].y));
+    cv::convexHull(pts, hull);
+    cv::Mat a(size, CV_8UC1, cv::Scalar(0));
+    cv::fillConvexPoly(a, hull, cv::Scalar(255), cv::LINE_AA);
+    if (sigma > 0) {
+        const int g = static_cast<int>(std::ceil(sigma));
+        cv::dilate(a, a, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * g + 1, 2 * g + 1)));
+        cv::GaussianBlur(a, a, cv::Size(), sigma);
+    }
+    return a;
+}
+
+// B' = Btemp * R inside `box` (the rest of `out` already holds Btemp), alpha kept. The ratio is
+// in 8.8 fixed point (R <= 16 fits in 16 bits), so a pixel costs integer work only.
+void multiplyRatio(const cv::Mat &btemp, const cv::Mat &ratio16, const cv::Rect &box, cv::Mat &out) {
+    const int ch = ratio16.channels();
+    for (int y = box.y; y < box.y + box.height; ++y) {
+        const uchar *b = btemp.ptr<uchar>(y);
+        const std::uint16_t *r = ratio16.ptr<std::uint16_t>(y);
+        uchar *o = out.ptr<uchar>(y);
+        for (int x = box.x; x < box.x + box.width; ++x) {
+            for (int c = 0; c < 3; ++c) {
+                const unsigned k = r[ch == 1 ? x : 3 * x + c];
+                const unsigned v = (b[3 * x + c] * k + 128) >> 8;
+                o[4 * x + c] = static_cast<uchar>(v > 255 ? 255 : v);
+            }
+        }
+    }
+}
+
+}  // namespace
+
+Result<Synthesizer> Synthesizer::create(std::shared_ptr<const texture::FtdModel> model, TargetFace target,
+                                        const SynthOptions &o) {
+    if (!model || model->mask.empty() || model->neutralControl.size() != texture::kControlCount) {
+        return makeError(ErrorCode::InvalidArgument, "the synthesizer needs a complete FTD model");
+    }
+    if (target.image.empty() || target.control.size() != texture::kControlCount || target.region.empty()) {
+        return makeError(ErrorCode::InvalidArgument, "the synthesizer needs an enrolled target (see enrolTarget)");
+    }
+    if (!(o.oversample >= 0.25 && o.oversample <= 4)) {
+        return makeError(ErrorCode::InvalidArgument, "oversample must be within 0.25..4");
+    }
+    if (!(o.featherSigma >= 0 && o.featherSigma <= 0.5)) {
+        return makeError(ErrorCode::InvalidArgument, "composite feather must be within 0..0.5 eye distances");
+    }
+    Synthesizer s;
+    s.model_ = std::move(model);
+    s.target_ = std::move(target);
+    s.options_ = o;
+    const texture::FtdModel &m = *s.model_;
+    const cv::Size crop = m.layout.size;
+
+    // Step 1: Btemp, the target in the model's neutral shape, at the target's scale. The shape
+    // is scaled with resize()'s pixel-centre convention so the ratio image, resized to Btemp,
+    // lands on the same pixels.
+    const double scale = o.oversample * s.target_.eyeDistance / eyeDistance(m.neutralControl);
+    const cv::Size size(std::max(8, static_cast<int>(std::lround(crop.width * scale))),
+                        std::max(8, static_cast<int>(std::lround(crop.height * scale))));
+    const double sx = static_cast<double>(size.width) / crop.width, sy = static_cast<double>(size.height) / crop.height;
+    s.scale_ = 0.5 * (sx + sy);
+    std::vector<Point> shape;
+    for (const Point &p : m.neutralControl) shape.push_back({sx * (p.x + 0.5) - 0.5, sy * (p.y + 0.5) - 0.5});
+    {
+        const geometry::PiecewiseAffineWarp toShape(shape, m.triangles, size);
+        cv::Mat mx, my;
+        toShape.maps(s.target_.control, mx, my);
+        // Once per target, so bicubic: the per-frame warp resamples Btemp a second time.
+        cv::remap(s.target_.image, s.btemp_, mx, my, cv::INTER_CUBIC, cv::BORDER_REPLICATE);
+    }
+    const double feather = o.featherSigma * s.target_.eyeDistance;  // target pixels
+    const cv::Mat alpha = compositeAlpha(shape, size, feather * o.oversample);
+    cv::Mat planes[4];
+    cv::split(s.btemp_, planes);
+    planes[3] = alpha;
+    cv::merge(planes, 4, s.btemp4_);
+    s.frame4_ = s.btemp4_.clone();
+
+    // Step 4's warp: from the model's shape in Btemp into the target's region.
+    s.warp_ = std::make_unique<TargetWarp>(s.target_, m.triangles, 4 * feather + 2);
+    s.source_ = s.warp_->cache(shape);
+
+    if (o.method != Method::Geometry) {
+        auto t = RatioTransfer::create(m, o.transfer);
+        if (!t) return t.error();
+        s.transfer_ = std::move(*t);
+        const cv::Mat nz = s.transfer_->mask() > 1e-4f;
+        const cv::Rect eri = cv::boundingRect(nz);
+        const double fx = static_cast<double>(size.width) / s.transfer_->size().width;
+        const double fy = static_cast<double>(size.height) / s.transfer_->size().height;
+        const cv::Rect box(cv::Point(static_cast<int>(std::floor(eri.x * fx)) - 2, static_cast<int>(std::floor(eri.y * fy)) - 2),
+                           cv::Point(static_cast<int>(std::ceil(eri.br().x * fx)) + 2, static_cast<int>(std::ceil(eri.br().y * fy)) + 2));
+        s.ratioBox_ = box & cv::Rect(cv::Point(0, 0), size);
+        s.frame4roi_ = s.frame4_(s.ratioBox_);
+        s.coefficients_.resize(static_cast<std::size_t>(m.pca.components()));
+    }
+    if (o.method == Method::Liu) {
+        // The ERI support, the transfer mask and the composite alpha in Btemp's geometry.
+        cv::Mat support, mask;
+        cv::Mat sup8 = m.mask > 0.02f;
+        cv::resize(sup8, support, size, 0, 0, cv::INTER_LINEAR);
+        cv::Mat tm;
+        transferMask(m, o.transfer).convertTo(tm, CV_8U, 255);
+        cv::resize(tm, mask, size, 0, 0, cv::INTER_LINEAR);
+        cv::Mat ch3[3] = {support, mask, alpha};
+        cv::merge(ch3, 3, s.masks_);
+        s.targetSelf_ = s.warp_->cache(s.target_.control);
+    }
+    if (o.mouthCavity) s.mouth_ = MouthCavity::create(s.target_);
+    s.control_ = s.target_.control;
+    return s;
+}
+
+Result<void> Synthesizer::setPerformerNeutral(const PerformerFrame &neutral) {
+    if (neutral.image.empty() || neutral.image.type() != CV_8UC3) {
+        return makeError(ErrorCode::InvalidArgument, "the performer's neutral frame must be an 8-bit BGR image");
+    }
+    if (auto f = mpeg4::measureFapus(neutral.fps); !f) {
+        return makeError(ErrorCode::Degenerate, "the performer's neutral frame: " + f.error().message);
+    }
+    performerNeutral_ = PerformerFrame{neutral.image.clone(), neutral.fps};
+    performerControl_ = texture::neutralControlPoints(neutral.fps);
+    performer_ = warp_->cache(performerControl_);
+    return {};
+}
+
+void Synthesizer::renderFtd(const mpeg4::FapVector &faps) {
+    model_->predictCoefficients(faps, coefficients_.data());
+    transfer_->ratio(coefficients_.data(), ratio_);
+    cv::resize(ratio_, ratioBig_, btemp_.size(), 0, 0, cv::INTER_LINEAR);
+    ratioBig_(ratioBox_).convertTo(ratio16_, CV_16U, 256.0);
+    multiplyRatio(btemp_(ratioBox_), ratio16_, cv::Rect(cv::Point(0, 0), ratioBox_.size()), frame4roi_);
+}
+
+Result<void> Synthesizer::renderLiu(const PerformerFrame &current) {
+    auto a1Control = texture::frameControlPoints(current.fps, performerNeutral_->fps, performerControl_);
+    if (!a1Control) return a1Control.error();
+    // Ã, Ã' and B̃: the performer's neutral, current frame and the target, in B's new geometry.
+    warp_->maps(performer_, mapX_, mapY_);
+    cv::remap(performerNeutral_->image, liuA_, mapX_, mapY_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    warp_->maps(*a1Control, mapX_, mapY_);
+    cv::remap(current.image, liuA1_, mapX_, mapY_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    warp_->maps(targetSelf_, mapX_, mapY_);
+    cv::remap(target_.image, liuB_, mapX_, mapY_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    warp_->maps(source_, mapX_, mapY_);
+    cv::remap(masks_, liuMasks_, mapX_, mapY_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+
+    const texture::FtdModel &m = *model_;
+    const float eps = static_cast<float>(m.eri.epsilon);
+    const float lo = static_cast<float>(m.eri.minRatio), hi = static_cast<float>(m.eri.maxRatio);
+    cv::Mat a, a1, raw, support, mask, planes[3];
+    liuA_.convertTo(a, CV_32F, 1.0 / 255);
+    liuA1_.convertTo(a1, CV_32F, 1.0 / 255);
+    cv::divide(a1 + cv::Scalar::all(eps), a + cv::Scalar::all(eps), raw);
+    raw = cv::min(cv::max(raw, lo), hi);
+    cv::split(liuMasks_, planes);
+    planes[0].convertTo(support, CV_32F, 1.0 / 255);
+    planes[1].convertTo(mask, CV_32F, 1.0 / 255);
+    const double sigma = options_.transfer.blurSigma * target_.eyeDistance / eyeDistance(m.neutralControl);
+    ratio_ = conditionRatio(raw, a, support, mask, options_.transfer, sigma, m.eri.epsilon);
+    // B' = R * B̃, with the composite alpha.
+    warped_.create(liuB_.size(), CV_8UC4);
+    const int ch = ratio_.channels();
+    for (int y = 0; y < liuB_.rows; ++y) {
+        const uchar *b = liuB_.ptr<uchar>(y), *al = liuMasks_.ptr<uchar>(y);
+        const float *r = ratio_.ptr<float>(y);
+        uchar *o = warped_.ptr<uchar>(y);
+        for (int x = 0; x < liuB_.cols; ++x) {
+            for (int c = 0; c < 3; ++c) o[4 * x + c] = cv::saturate_cast<uchar>(b[3 * x + c] * r[ch == 1 ? x : 3 * x + c]);
+            o[4 * x + 3] = al[3 * x + 2];
+        }
+    }
+    return {};
+}
+
+Result<void> Synthesizer::render(const mpeg4::FapVector &faps, cv::Mat &frame, const PerformerFrame *current) {
+    for (double v : faps) {
+        if (!std::isfinite(v)) return makeError(ErrorCode::InvalidArgument, "a FAP value is not finite");
+    }
+    if (options_.method == Method::Liu) {
+        if (!performerNeutral_) return makeError(ErrorCode::InvalidArgument, "Liu's method needs the performer's neutral frame (setPerformerNeutral)");
+        if (!current || current->image.empty() || current->image.type() != CV_8UC3) {
+            return makeError(ErrorCode::InvalidArgument, "Liu's method needs the performer's current frame (8-bit BGR) with its FPs");
+        }
+    }
+    if (frame.empty() || frame.size() != target_.image.size() || frame.type() != CV_8UC3) frame = target_.image.clone();
+    control_ = warp_->movedControl(faps);
+    warp_->setDestination(control_);
+    const cv::Rect &region = warp_->region();
+    if (options_.method == Method::Liu) {
+        if (auto r = renderLiu(*current); !r) return r;
+    } else {
+        if (options_.method == Method::Ftd) renderFtd(faps);
+        warp_->maps(source_, mapX_, mapY_);
+        cv::remap(options_.method == Method::Ftd ? frame4_ : btemp4_, warped_, mapX_, mapY_, cv::INTER_LINEAR,
+                  cv::BORDER_CONSTANT, cv::Scalar::all(0));
+    }
+    cv::Mat out = frame(region);
+    compositeRegion(warped_, target_.image(region), out);
+    if (mouth_) {
+        mpeg4::FeaturePoints moved;
+        for (std::size_t i = 0; i < mpeg4::kFpCount; ++i) moved[i] = control_[i];
+        mouth_->draw(moved, frame);
+    }
+    return {};
+}
+
+Result<cv::Mat> Synthesizer::render(const mpeg4::FapVector &faps, const PerformerFrame *current) {
+    cv::Mat frame = target_.image.clone();
+    if (auto r = render(faps, frame, current); !r) return r.error();
+    return frame;
+}
+
+}  // namespace ftd::synth

@@ -1,0 +1,119 @@
+#pragma once
+// Expression synthesis on a stored target face: the real-time half of the paper (its Section 6)
+// and the two baselines it is compared with, on the same code paths.
+//
+//   Step 1 (once, at create): the target B is warped to the model's neutral shape: Btemp. It is
+//     built at the target's own scale (the model's shape scaled so its pupils are as far apart as
+//     B's), so a large portrait keeps its detail; with a target the size of the model crop this
+//     is the paper's Btemp exactly.
+//   Step 2: FAPs -> SVR bank -> eigenERI coefficients -> R' (conditioned for another face; see
+//     ratio_transfer.hpp).
+//   Step 3: B' = R' * Btemp.
+//   Step 4: B's new FPs from the FAPs in B's own FAPUs; B' is warped once, from the model's shape
+//     straight into B's face region at the new FPs.
+//   Step 5: B' is composited into the full portrait with the feathered face hull (hair, neck and
+//     background keep their pixels), and an opened mouth gets its cavity (mouth.hpp).
+//
+// Method::Geometry is step 4-5 with R' = 1. Method::Liu is the expression ratio mapping of Liu,
+// Shan and Zhang (2001): the performer's neutral A and current frame A' and the target B are each
+// warped to B's new geometry, R = A'/A is conditioned like R', and B' = R * warped B. It needs
+// the performer's frames (setPerformerNeutral, and the current frame per render) and costs three
+// image warps and a full-resolution ratio per frame where FTD costs one warp.
+//
+// Ownership: the model is shared (immutable); the synthesizer owns its target and scratch.
+// Thread-safety: not thread-safe (per-frame scratch); use one synthesizer per thread.
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "core/common/result.hpp"
+#include "core/ftd/model.hpp"
+#include "core/mpeg4/faps.hpp"
+#include "core/synth/mouth.hpp"
+#include "core/synth/ratio_transfer.hpp"
+#include "core/synth/target.hpp"
+#include "core/synth/target_warp.hpp"
+
+namespace ftd::synth {
+
+enum class Method { Ftd, Geometry, Liu };
+const char *toString(Method method);
+Result<Method> parseMethod(const std::string &text);
+
+struct SynthOptions {
+    Method method = Method::Ftd;
+    TransferOptions transfer;    // how the ratio is conditioned (FTD and Liu)
+    bool mouthCavity = true;     // draw the inside of an opened mouth
+    double featherSigma = 0.05;  // composite feather, in eye distances of the target
+    double oversample = 1.0;     // Btemp resolution over the target's own (0.25..4)
+};
+
+// A performer's video frame with its FPs (Liu's method).
+struct PerformerFrame {
+    cv::Mat image;  // CV_8UC3
+    mpeg4::FeaturePoints fps;
+};
+
+class Synthesizer {
+public:
+    // Step 1. Requires a finalised model (from readModel or the trainer). Fails (InvalidArgument)
+    // on options out of range.
+    static Result<Synthesizer> create(std::shared_ptr<const texture::FtdModel> model, TargetFace target,
+                                      const SynthOptions &options = {});
+
+    // Liu's method: the performer's neutral frame, once, before the first render.
+    Result<void> setPerformerNeutral(const PerformerFrame &neutral);
+
+    // Steps 2-5 for one frame. `frame` must be empty (it is then allocated as a copy of the
+    // target image) or hold the target image or an earlier frame of this synthesizer: only the
+    // target's region is rewritten. Liu requires `current` (the performer frame the FAPs come
+    // from) and setPerformerNeutral(); FTD and Geometry ignore it.
+    Result<void> render(const mpeg4::FapVector &faps, cv::Mat &frame, const PerformerFrame *current = nullptr);
+    // Convenience: a new full frame.
+    Result<cv::Mat> render(const mpeg4::FapVector &faps, const PerformerFrame *current = nullptr);
+
+    const TargetFace &target() const { return target_; }
+    const SynthOptions &options() const { return options_; }
+    const texture::FtdModel &model() const { return *model_; }
+    const cv::Mat &btemp() const { return btemp_; }  // step 1's result, CV_8UC3
+    double btempScale() const { return scale_; }      // Btemp pixels per model-crop pixel
+    // The ratio applied at the last FTD or Liu frame: CV_32FC1 or C3, at ERI resolution (FTD)
+    // or the target region's (Liu).
+    const cv::Mat &lastRatio() const { return ratio_; }
+    // The target's control points (image coordinates) at the last frame.
+    const std::vector<Point> &lastControl() const { return control_; }
+    const TargetWarp &warp() const { return *warp_; }
+
+private:
+    Synthesizer() = default;
+    void renderFtd(const mpeg4::FapVector &faps);
+    Result<void> renderLiu(const PerformerFrame &current);
+
+    std::shared_ptr<const texture::FtdModel> model_;
+    TargetFace target_;
+    SynthOptions options_;
+    double scale_ = 1;
+    cv::Mat btemp_, btemp4_;   // Btemp, and with the composite alpha as 4th channel
+    cv::Mat masks_;            // Liu: ERI support, transfer mask, alpha in Btemp geometry (8UC3)
+    std::unique_ptr<TargetWarp> warp_;  // heap: keeps the synthesizer movable and cheap to move
+    CachedMaps source_;        // the model's shape in Btemp -> the target region
+    CachedMaps targetSelf_;    // the target image -> its region (Liu)
+    std::optional<RatioTransfer> transfer_;
+    cv::Rect ratioBox_;        // where in Btemp the ratio may differ from 1
+    std::optional<MouthCavity> mouth_;
+    // Liu: the performer's neutral.
+    std::optional<PerformerFrame> performerNeutral_;
+    std::vector<Point> performerControl_;
+    CachedMaps performer_;
+    // Per-frame scratch.
+    std::vector<float> coefficients_;
+    cv::Mat ratio_, ratioBig_, ratio16_, frame4_, frame4roi_, mapX_, mapY_, warped_;
+    cv::Mat liuA_, liuA1_, liuB_, liuMasks_;
+    std::vector<Point> control_;
+};
+
+}  // namespace ftd::synth

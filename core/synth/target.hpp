@@ -1,0 +1,60 @@
+#pragma once
+// Target enrolment: a neutral portrait B made ready to be driven (the once-only part of
+// synthesis). The face is found with dlib (or its 32 FPs are given), its FAPUs measured, and its
+// head-rigid control points and the region synthesis may change are fixed.
+//
+// The region is the face hull (FPs, forehead, cheeks) grown by what expressions can move (brows
+// up, the jaw down) and by the composite's feather; everything outside it is never read or
+// written per frame, so hair, background and neck stay as they are.
+//
+// All values here are plain data; thread-safe to read. enrolTarget with a landmarker is not
+// thread-safe (the landmarker is not).
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "core/common/result.hpp"
+#include "core/face/face_landmarker.hpp"
+#include "core/mpeg4/fapu.hpp"
+#include "core/mpeg4/feature_points.hpp"
+
+namespace ftd::synth {
+
+struct TargetFace {
+    cv::Mat image;                // the portrait, CV_8UC3, owned (a deep copy of the input)
+    mpeg4::FeaturePoints fps;     // its 32 FPs, image coordinates
+    mpeg4::Fapus fapus;           // measured on fps
+    std::vector<Point> control;   // texture::neutralControlPoints(fps): kControlCount points
+    cv::Rect faceBox;             // the detector's box (the FPs' bounding box when FPs were given)
+    cv::Rect region;              // the part of the image synthesis may change, inside the image
+    double eyeDistance = 0;       // px between the pupils (3.5, 3.6)
+    double detectScale = 0;       // the detector scale that found it (0 when FPs were given)
+};
+
+struct EnrolOptions {
+    // Scales at which the HOG detector is tried, in turn, until one finds a face (see
+    // face::DetectOptions). The default tries the image as is, then half size (large or painted
+    // faces: the Mona Lisa is found at 0.5), then double size (small faces).
+    std::vector<double> detectScales{1.0, 0.5, 2.0};
+    std::optional<int> face;      // which face (0 = largest) when several are found
+    // Below this many pixels between the pupils the face is refused: IRISD would be under about
+    // 4 px, so eyelid FAPs move the lids by whole pixels, and dlib's fit itself is unreliable.
+    double minEyeDistance = 40.0;
+};
+
+// Enrols a face whose FPs are known. Fails with InvalidArgument when the image is empty or not
+// 8-bit grey/BGR, when the face is too small, or when its FPs leave the image; Degenerate when
+// its FAPUs cannot be measured (a closed eye, a mirrored face).
+Result<TargetFace> enrolTarget(const cv::Mat &image, const mpeg4::FeaturePoints &fps,
+                               const EnrolOptions &options = {});
+
+// Finds the face with dlib, then enrols it. Fails with NotFound when no scale finds a face, and
+// with InvalidArgument when several are found and options.face does not pick one (the message
+// lists them, largest first) or picks one that is not there.
+Result<TargetFace> enrolTarget(const cv::Mat &image, face::FaceLandmarker &landmarker,
+                               const EnrolOptions &options = {});
+
+}  // namespace ftd::synth

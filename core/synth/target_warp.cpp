@@ -1,0 +1,106 @@
+#include "core/synth/target_warp.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/ftd/face_geometry.hpp"
+
+namespace ftd::synth {
+
+namespace {
+
+std::vector<bool> movingFps() {
+    std::vector<bool> m(mpeg4::kFpCount, false);
+    for (const auto &g : mpeg4::kProductFapGeometry) m[g.fpIndex] = true;
+    return m;
+}
+
+std::vector<Point> shifted(const std::vector<Point> &p, cv::Point by) {
+    std::vector<Point> out;
+    out.reserve(p.size());
+    for (const Point &q : p) out.push_back({q.x - by.x, q.y - by.y});
+    return out;
+}
+
+}  // namespace
+
+TargetWarp::TargetWarp(const TargetFace &target, std::vector<geometry::Triangle> triangles, double border)
+    : region_(target.region),
+      fps_(target.fps),
+      fapus_(target.fapus),
+      neutral_(shifted(target.control, target.region.tl())),
+      base_(neutral_, std::move(triangles), target.region.size()),
+      frame_(neutral_, {}, target.region.size()) {
+    const int b = static_cast<int>(std::ceil(border));
+    inner_ = cv::Rect(b, b, std::max(1, region_.width - 2 * b), std::max(1, region_.height - 2 * b));
+    const std::vector<bool> moving = movingFps();
+    const auto &tris = base_.triangles();
+    for (std::size_t i = 0; i < tris.size(); ++i) {
+        bool m = false;
+        for (int v : tris[i]) m = m || (static_cast<std::size_t>(v) < mpeg4::kFpCount && moving[static_cast<std::size_t>(v)]);
+        if (m) {
+            moving_.push_back(static_cast<int>(i));
+            movingTris_.push_back(tris[i]);
+        }
+    }
+    frame_ = geometry::PiecewiseAffineWarp(neutral_, movingTris_, region_.size());
+}
+
+std::vector<Point> TargetWarp::movedControl(const mpeg4::FapVector &faps) const {
+    const mpeg4::FeaturePoints moved = mpeg4::applyFaps(fps_, fapus_, faps);
+    std::vector<Point> out = neutral_;
+    const double x0 = region_.x + inner_.x, y0 = region_.y + inner_.y;
+    const double x1 = x0 + inner_.width - 1, y1 = y0 + inner_.height - 1;
+    for (std::size_t i = 0; i < mpeg4::kFpCount; ++i) {
+        const Point n = fps_[i];
+        Point p = moved[i];
+        // Held inside the region's interior, but never pulled from where the neutral FP is.
+        p.x = std::clamp(p.x, std::min(x0, n.x), std::max(x1, n.x));
+        p.y = std::clamp(p.y, std::min(y0, n.y), std::max(y1, n.y));
+        out[i] = p;
+    }
+    for (std::size_t i = mpeg4::kFpCount; i < out.size(); ++i) out[i] = {out[i].x + region_.x, out[i].y + region_.y};
+    return out;
+}
+
+void TargetWarp::setDestination(const std::vector<Point> &control) {
+    const std::vector<Point> dst = shifted(control, region_.tl());
+    moved_ = false;
+    for (std::size_t i = 0; i < dst.size() && !moved_; ++i) moved_ = dst[i] != neutral_[i];
+    if (moved_) frame_.rebuild(dst);
+}
+
+CachedMaps TargetWarp::cache(std::vector<Point> source) const {
+    CachedMaps c;
+    c.source = std::move(source);
+    base_.maps(c.source, c.x, c.y);
+    return c;
+}
+
+void TargetWarp::maps(const CachedMaps &cached, cv::Mat &mapX, cv::Mat &mapY) const {
+    cached.x.copyTo(mapX);
+    cached.y.copyTo(mapY);
+    if (moved_) frame_.mapsInto(cached.source, mapX, mapY);
+}
+
+void TargetWarp::maps(const std::vector<Point> &source, cv::Mat &mapX, cv::Mat &mapY) const {
+    base_.maps(source, mapX, mapY);
+    if (moved_) frame_.mapsInto(source, mapX, mapY);
+}
+
+void compositeRegion(const cv::Mat &warped, const cv::Mat &base, cv::Mat &out) {
+    for (int y = 0; y < base.rows; ++y) {
+        const uchar *w = warped.ptr<uchar>(y), *b = base.ptr<uchar>(y);
+        uchar *o = out.ptr<uchar>(y);
+        for (int x = 0; x < base.cols; ++x) {
+            const unsigned a = w[4 * x + 3];
+            for (int c = 0; c < 3; ++c) {
+                // (v + 128 + ((v + 128) >> 8)) >> 8 is v / 255 rounded, exactly, for v <= 65025.
+                const unsigned v = b[3 * x + c] * (255 - a) + w[4 * x + c] * a + 128;
+                o[3 * x + c] = static_cast<uchar>((v + (v >> 8)) >> 8);
+            }
+        }
+    }
+}
+
+}  // namespace ftd::synth

@@ -1,0 +1,76 @@
+#pragma once
+// The per-frame geometry of a target face: its control points moved by FAPs (synthesis step 4)
+// and the warp from a source in a fixed geometry into the target's region at those points.
+//
+// The warp is the project's PiecewiseAffineWarp, split in two so that a frame costs little: the
+// triangles none of whose vertices any FAP moves (forehead, cheeks, anchors, eye corners, pupils,
+// nose base) keep the maps built at enrolment, and only the triangles of the moving FPs are
+// rasterised per frame and written over them. The moving triangles' union is bounded by points
+// that never move, so it covers the same pixels every frame (folds included); a pixel they
+// fail to cover keeps its neutral mapping.
+//
+// Thread-safety: not thread-safe (setDestination() changes the per-frame warp); use one per thread.
+
+#include <optional>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "core/geometry/piecewise_affine.hpp"
+#include "core/mpeg4/faps.hpp"
+#include "core/synth/target.hpp"
+
+namespace ftd::synth {
+
+// Sampling maps of one source whose control points never change, at the target's neutral
+// geometry (built once; see TargetWarp::cache).
+struct CachedMaps {
+    std::vector<Point> source;
+    cv::Mat x, y;  // CV_32FC1, region size
+};
+
+class TargetWarp {
+public:
+    // `triangles` index the control points (the model's fixed triangulation); `border` is kept
+    // free of moved points (the composite's feather must fit inside the region).
+    TargetWarp(const TargetFace &target, std::vector<geometry::Triangle> triangles, double border);
+
+    // The target's control points (image coordinates) after the FAPs: its 32 FPs moved by
+    // applyFaps in its own FAPUs, the head-rigid points where they are. A moved FP that would
+    // leave the region less its border is held at that edge.
+    std::vector<Point> movedControl(const mpeg4::FapVector &faps) const;
+
+    // Sets the destination of the per-frame warp (image coordinates, kControlCount points).
+    void setDestination(const std::vector<Point> &control);
+
+    // Maps for a source whose points never change, from the cache (fast), or for any source.
+    // Outputs are CV_32FC1 of the region's size, in source image coordinates.
+    CachedMaps cache(std::vector<Point> source) const;
+    void maps(const CachedMaps &cached, cv::Mat &mapX, cv::Mat &mapY) const;
+    void maps(const std::vector<Point> &source, cv::Mat &mapX, cv::Mat &mapY) const;
+
+    const cv::Rect &region() const { return region_; }
+    const std::vector<geometry::Triangle> &triangles() const { return base_.triangles(); }
+    // The triangles with a vertex some FAP moves (indices into triangles()).
+    const std::vector<int> &movingTriangles() const { return moving_; }
+
+private:
+    cv::Rect region_;
+    cv::Rect inner_;                      // region less the border, region coordinates
+    mpeg4::FeaturePoints fps_;
+    mpeg4::Fapus fapus_;
+    std::vector<Point> neutral_;          // control points, region coordinates
+    geometry::PiecewiseAffineWarp base_;  // all triangles at the neutral geometry
+    std::vector<int> moving_;
+    std::vector<geometry::Triangle> movingTris_;
+    // The per-frame warp over the moving triangles, rebuilt when they move.
+    geometry::PiecewiseAffineWarp frame_;
+    bool moved_ = false;
+};
+
+// Alpha compositing of a warped BGRA image into the frame's region:
+// frame = frame + a (warped - frame), with `base` (the target image's region) as the untouched
+// value, a = warped alpha / 255. All 8-bit, same size. Pixels with a = 0 get `base`.
+void compositeRegion(const cv::Mat &warpedBgra, const cv::Mat &base, cv::Mat &out);
+
+}  // namespace ftd::synth
