@@ -20,3 +20,7 @@ install(TARGETS ftd-train RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 add_executable(ftd-eval ftd_eval.cpp)
 target_link_libraries(ftd-eval PRIVATE ftd_learning_tools ftd_warnings)
 install(TARGETS ftd-eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_executable(ftd-synth ftd_synth.cpp)
+target_link_libraries(ftd-synth PRIVATE ftd_learning_tools ftd_warnings)
+install(TARGETS ftd-synth RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -170,7 +170,7 @@ Result<PerformerClip> loadPerformerClip(const std::string &path, const ClipOptio
     // Decode everything once (clips are small), keeping every stride-th frame.
     std::vector<std::pair<int, cv::Mat>> decoded;
     cv::Mat img;
-    for (int k = 0; cap.read(img); ++k) {
+    for (int k = 0; (o.firstFrames <= 0 || k < o.firstFrames) && cap.read(img); ++k) {
         const bool wanted = k % std::max(1, o.stride) == 0 || (o.neutralFrame && k == *o.neutralFrame);
         if (wanted) decoded.emplace_back(k, img.clone());
     }

@@ -18,6 +18,7 @@ struct ClipOptions {
     std::optional<int> neutralFrame;  // clip frame number; nullopt: frame 0, or a better one
     int stride = 1;                   // take every stride-th frame
     int maxFrames = 1200;             // then at most this many key-frames
+    int firstFrames = 0;              // > 0: read only the clip's first N frames
     std::string select = "time";      // "time": spread over the clip; "fap": over FAP space
     double detectScale = 1.0;         // HOG detection runs at this scale of the frame
     bool progress = true;

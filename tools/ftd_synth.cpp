@@ -1,0 +1,476 @@
+// ftd-synth: drives a stored target face (any neutral portrait) with FAPs through an FTD model:
+// the paper's real-time synthesis, and the geometry-only and Liu et al. baselines.
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <numeric>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "core/ftd/model.hpp"
+#include "core/mpeg4/fap_file.hpp"
+#include "core/mpeg4/fapu.hpp"
+#include "core/mpeg4/faps.hpp"
+#include "core/synth/synthesizer.hpp"
+#include "drivers/files/file_io.hpp"
+#include "tools/common/cli.hpp"
+#include "tools/common/performer_clip.hpp"
+#include "tools/common/plot.hpp"
+
+using namespace ftd;
+using nlohmann::json;
+
+namespace {
+
+constexpr int kExitFailed = 1;
+constexpr int kExitUsage = 2;
+
+int fail(const std::string &msg, int code = kExitFailed) {
+    std::cerr << "ftd-synth: " << msg << "\n";
+    return code;
+}
+
+std::string lower(std::string s) {
+    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return s;
+}
+
+std::string extension(const std::string &path) {
+    const auto slash = path.find_last_of('/');
+    const auto dot = path.find_last_of('.');
+    if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
+    return lower(path.substr(dot));
+}
+
+bool isDirectory(const std::string &path) {
+    struct stat st {};
+    return ::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+// Where the frames go: a video (cv::VideoWriter) or a folder of PNGs.
+class FrameSink {
+public:
+    static Result<FrameSink> open(const std::string &path, double fps, cv::Size size) {
+        FrameSink s;
+        s.path_ = path;
+        const std::string ext = extension(path);
+        if (ext == ".mp4" || ext == ".avi" || ext == ".mkv" || ext == ".mov") {
+            const int fourcc = ext == ".avi" ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G')
+                                             : cv::VideoWriter::fourcc('m', 'p', '4', 'v');
+            s.video_ = std::make_unique<cv::VideoWriter>(path, cv::CAP_FFMPEG, fourcc, fps, size);
+            if (!s.video_->isOpened()) {
+                return makeError(ErrorCode::IoError, path + ": cannot open for writing as a video");
+            }
+            return s;
+        }
+        if (!ext.empty() && !isDirectory(path)) {
+            return makeError(ErrorCode::InvalidArgument,
+                             path + ": --out must be a video (.mp4, .avi, .mkv, .mov) or a folder for PNGs");
+        }
+        if (::mkdir(path.c_str(), 0755) != 0 && errno != EEXIST) {
+            return makeError(ErrorCode::IoError, path + ": cannot create the output folder", errno);
+        }
+        if (!isDirectory(path)) return makeError(ErrorCode::IoError, path + ": exists and is not a folder");
+        return s;
+    }
+    Result<void> write(const cv::Mat &frame) {
+        if (video_) {
+            video_->write(frame);
+        } else {
+            char name[32];
+            std::snprintf(name, sizeof name, "/frame_%06d.png", count_);
+            if (!cv::imwrite(path_ + name, frame)) return makeError(ErrorCode::IoError, path_ + name + ": cannot write");
+        }
+        ++count_;
+        return {};
+    }
+    int count() const { return count_; }
+
+private:
+    std::string path_;
+    std::unique_ptr<cv::VideoWriter> video_;
+    int count_ = 0;
+};
+
+// How far a FAP vector carries the face, in eye distances squared: ranks expressions.
+double expressiveness(const mpeg4::FapVector &f, const mpeg4::Fapus &u) {
+    double s = 0;
+    for (std::size_t i = 0; i < mpeg4::kProductFapCount; ++i) {
+        const double d = f[i] * u.of(mpeg4::kProductFapGeometry[i].unit) / (u.es * 1024);
+        s += d * d;
+    }
+    return s;
+}
+
+// The neutral (least expressive, or given) and the most expressive frames, spread in time.
+std::vector<int> sheetRows(const std::vector<double> &score, int neutral, int rows) {
+    std::vector<int> out{neutral};
+    const int n = static_cast<int>(score.size());
+    const int gap = std::max(1, n / std::max(1, 2 * rows));
+    std::vector<int> order(static_cast<std::size_t>(n));
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return score[static_cast<std::size_t>(a)] > score[static_cast<std::size_t>(b)]; });
+    for (int i : order) {
+        if (static_cast<int>(out.size()) >= rows) break;
+        bool far = true;
+        for (int j : out) far = far && std::abs(i - j) >= gap;
+        if (far) out.push_back(i);
+    }
+    std::sort(out.begin() + 1, out.end());
+    return out;
+}
+
+cv::Rect grown(const cv::Rect &r, double f, cv::Size bounds) {
+    const int dx = static_cast<int>(r.width * f), dy = static_cast<int>(r.height * f);
+    return cv::Rect(r.x - dx, r.y - dy, r.width + 2 * dx, r.height + 2 * dy) & cv::Rect(cv::Point(0, 0), bounds);
+}
+
+cv::Rect fpBox(const mpeg4::FeaturePoints &f) {
+    std::vector<cv::Point2f> p;
+    for (const Point &q : f.points()) p.emplace_back(static_cast<float>(q.x), static_cast<float>(q.y));
+    return cv::boundingRect(p);
+}
+
+Result<std::shared_ptr<const texture::FtdModel>> loadModel(const std::string &path) {
+    auto bytes = drivers::readFile(path);
+    if (!bytes) return bytes.error();
+    auto m = texture::parseModel(*bytes, path);
+    if (!m) return m.error();
+    return std::shared_ptr<const texture::FtdModel>(std::make_shared<texture::FtdModel>(std::move(*m)));
+}
+
+}  // namespace
+
+int main(int argc, char **argv) {
+    cli::Parser args(
+        "ftd-synth", "--model M --target IMG (--faps F.fap | --drive VIDEO) --out OUT [options]",
+        "Drives a neutral portrait with FAPs through an FTD model (the paper's synthesis): the FAPs\n"
+        "predict an expression ratio image, which is applied to the portrait warped to the model's\n"
+        "neutral shape, and the result is warped once to the portrait's new FPs and composited into\n"
+        "it. FAPs come from a .fap file or from a performer video tracked frame by frame (dlib).\n"
+        "OUT is a video (.mp4, .avi; at the input's frame rate) or a folder of PNGs. --sheet writes\n"
+        "the paper's Fig. 6 as a grid: the neutral and the most expressive frames; columns the\n"
+        "performer (with --drive), the performer's own texture re-synthesised, the target.\n\n"
+        "exit status: 0 frames written, 1 synthesis failed (message says why), 2 bad command line.");
+    args.option("model", "MODEL", "the FTD model (ftd-train)");
+    args.option("target", "IMAGE", "the portrait to drive (a neutral, frontal face)");
+    args.option("target-points", "FILE", "the target's 32 FPs (CSV or JSON as ftd-train --annotations; first row) instead of dlib");
+    args.option("face", "N", "which face when the portrait has several (0 = largest)");
+    args.option("detect-scale", "S", "run the face detector at this scale only (default: 1, then 0.5, then 2)");
+    args.option("faps", "FILE", "drive with a .fap file");
+    args.option("drive", "VIDEO", "drive with a performer video (FPs by dlib on every frame)");
+    args.option("neutral-frame", "N", "the performer's neutral frame (default: frame 0, or a better one when 0 is not neutral)");
+    args.option("first-frames", "N", "use only the first N frames of the input");
+    args.option("stride", "N", "use every N-th frame of the driving video", "1");
+    args.option("out", "OUT", "a video file (.mp4, .avi) or a folder for PNG frames");
+    args.option("sheet", "PNG", "write the Fig. 6 contact sheet here");
+    args.option("sheet-rows", "N", "rows of the sheet (the neutral and N-1 expressive frames)", "7");
+    args.flag("compare", "add geometry-only and (with --drive) Liu columns to the sheet");
+    args.option("method", "ftd|geometry|liu", "FTD, geometry-only warping, or Liu et al.'s ratio mapping (needs --drive)", "ftd");
+    args.option("ratio", "luma|colour|raw", "how the ratio is applied: one luminance ratio, a gain-normalised ratio per channel, or untouched", "luma");
+    args.option("ratio-blur", "PX", "Gaussian smoothing of the ratio, px at model-crop resolution", "2");
+    args.option("ratio-limits", "LO,HI", "limits of the applied ratio", "0.5,2");
+    args.flag("no-gain", "do not normalise the ratio's global gain");
+    args.option("eye-margin", "F", "ratio-free margin around the eyes, in eye distances", "0.1");
+    args.option("mouth-margin", "F", "ratio-free margin around the mouth interior, in eye distances", "0.06");
+    args.flag("no-mouth", "do not draw the cavity of an opened mouth");
+    args.option("feather", "F", "composite feather, in eye distances", "0.05");
+    args.option("oversample", "F", "Btemp resolution over the target's own", "1");
+    args.option("fps", "F", "frame rate of an output video (default: the input's)");
+    args.option("landmarks", "PATH", "dlib's 68-point shape predictor", "/usr/share/dlib/shape_predictor_68_face_landmarks.dat");
+    args.flag("json", "print the summary as JSON on stdout");
+    int code = 0;
+    if (!args.parse(argc, argv, code)) return code;
+
+    // ---- the command line
+    if (!args.has("model") || !args.has("target") || !args.has("out")) {
+        return fail("--model, --target and --out are required (see ftd-synth --help)", kExitUsage);
+    }
+    if (args.has("faps") == args.has("drive")) return fail("give exactly one of --faps and --drive", kExitUsage);
+    synth::SynthOptions opts;
+    synth::EnrolOptions enrol;
+    int sheetRowCount = 7, firstFrames = 0, stride = 1;
+    std::optional<int> neutralFrame;
+    double outFps = 0;
+    try {
+        auto method = synth::parseMethod(args.get("method"));
+        if (!method) throw std::runtime_error("--method: " + method.error().message);
+        opts.method = *method;
+        auto mode = synth::parseRatioMode(args.get("ratio"));
+        if (!mode) throw std::runtime_error("--ratio: " + mode.error().message);
+        opts.transfer.mode = *mode;
+        opts.transfer.blurSigma = args.getDouble("ratio-blur", 0, 50);
+        double lo = 0, hi = 0;
+        char comma = 0, extra = 0;
+        const std::string lim = args.get("ratio-limits");
+        if (std::sscanf(lim.c_str(), "%lf%c%lf%c", &lo, &comma, &hi, &extra) != 3 || comma != ',' ||
+            !(lo > 0 && lo <= 1 && hi >= 1 && hi <= 16)) {
+            throw std::runtime_error("--ratio-limits: expected LO,HI with 0 < LO <= 1 <= HI <= 16, got '" + lim + "'");
+        }
+        opts.transfer.minRatio = lo;
+        opts.transfer.maxRatio = hi;
+        opts.transfer.normaliseGain = !args.isSet("no-gain");
+        opts.transfer.eyeMargin = args.getDouble("eye-margin", 0, 0.9);
+        opts.transfer.mouthMargin = args.getDouble("mouth-margin", 0, 0.9);
+        opts.mouthCavity = !args.isSet("no-mouth");
+        opts.featherSigma = args.getDouble("feather", 0, 0.5);
+        opts.oversample = args.getDouble("oversample", 0.25, 4);
+        if (args.has("face")) enrol.face = static_cast<int>(args.getInt("face", 0, 1000));
+        if (args.has("detect-scale")) enrol.detectScales = {args.getDouble("detect-scale", 0.05, 4)};
+        sheetRowCount = static_cast<int>(args.getInt("sheet-rows", 1, 40));
+        if (args.has("first-frames")) firstFrames = static_cast<int>(args.getInt("first-frames", 1, 100'000'000));
+        stride = static_cast<int>(args.getInt("stride", 1, 1000));
+        if (args.has("neutral-frame")) neutralFrame = static_cast<int>(args.getInt("neutral-frame", 0, 100'000'000));
+        if (args.has("fps")) outFps = args.getDouble("fps", 0.1, 1000);
+    } catch (const std::exception &e) {
+        return fail(e.what(), kExitUsage);
+    }
+    if (opts.method == synth::Method::Liu && !args.has("drive")) {
+        return fail("--method liu needs the performer's frames: use --drive VIDEO", kExitUsage);
+    }
+    const bool compare = args.isSet("compare");
+    const auto start = std::chrono::steady_clock::now();
+
+    // ---- model and target
+    auto model = loadModel(args.get("model"));
+    if (!model) return fail(model.error().message);
+    const std::string targetPath = args.get("target");
+    const cv::Mat portrait = cv::imread(targetPath, cv::IMREAD_COLOR);
+    if (portrait.empty()) return fail(targetPath + ": cannot read as an image");
+    std::optional<face::FaceLandmarker> landmarker;
+    const bool needDlib = !args.has("target-points") || args.has("drive");
+    if (needDlib) {
+        auto lm = tools::openLandmarker(args.get("landmarks"));
+        if (!lm) return fail(lm.error().message);
+        landmarker.emplace(std::move(*lm));
+    }
+    Result<synth::TargetFace> target = makeError(ErrorCode::Internal, "unset");
+    if (args.has("target-points")) {
+        auto pts = tools::readAnnotations(args.get("target-points"));
+        if (!pts) return fail(pts.error().message);
+        if (pts->empty()) return fail(args.get("target-points") + ": no FPs in the file");
+        target = synth::enrolTarget(portrait, pts->front().second, enrol);
+    } else {
+        target = synth::enrolTarget(portrait, *landmarker, enrol);
+    }
+    if (!target) return fail(targetPath + ": " + target.error().message);
+    const mpeg4::Fapus targetFapus = target->fapus;
+
+    // ---- the FAPs (and, with --drive, the performer's frames)
+    std::vector<mpeg4::FapVector> faps;
+    std::vector<int> frameOf;  // per output frame: index into performer frames (drive), or -1
+    std::vector<synth::PerformerFrame> performer;
+    std::optional<synth::PerformerFrame> performerNeutral;
+    mpeg4::Fapus performerFapus{};
+    double inFps = 25;
+    int neutralRow = 0;
+    std::vector<std::string> warnings;
+    if (args.has("faps")) {
+        std::ifstream in(args.get("faps"));
+        if (!in) return fail(args.get("faps") + ": cannot open");
+        auto seq = mpeg4::readFap(in, args.get("faps"));
+        if (!seq) return fail(seq.error().message);
+        if (seq->frames.empty()) return fail(args.get("faps") + ": no frames");
+        inFps = seq->fps;
+        for (const auto &f : seq->frames) {
+            if (firstFrames > 0 && static_cast<int>(faps.size()) >= firstFrames) break;
+            faps.push_back(mpeg4::toFapVector(f));
+            frameOf.push_back(-1);
+        }
+        double best = 1e300;
+        for (std::size_t i = 0; i < faps.size(); ++i) {
+            const double e = expressiveness(faps[i], targetFapus);
+            if (e < best) best = e, neutralRow = static_cast<int>(i);
+        }
+    } else {
+        tools::ClipOptions co;
+        co.maxFrames = 100'000'000;
+        co.stride = stride;
+        co.firstFrames = firstFrames;
+        co.neutralFrame = neutralFrame;
+        auto clip = tools::loadPerformerClip(args.get("drive"), co, &*landmarker);
+        if (!clip) return fail(clip.error().message);
+        for (const auto &w : clip->warnings) warnings.push_back(w);
+        inFps = clip->fps / stride;
+        auto fapus = mpeg4::measureFapus(clip->neutral.fps);
+        if (!fapus) return fail(args.get("drive") + ": the neutral frame: " + fapus.error().message);
+        performerFapus = *fapus;
+        performerNeutral = synth::PerformerFrame{clip->neutral.image, clip->neutral.fps};
+        // One output frame per decoded frame: a frame without a face holds the previous FAPs.
+        const int last = clip->frames.back().index;
+        std::size_t next = 0;
+        mpeg4::FapVector held{};
+        int heldFrame = -1;
+        for (int k = clip->frames.front().index; k <= last; k += stride) {
+            while (next < clip->frames.size() && clip->frames[next].index < k) ++next;
+            if (next < clip->frames.size() && clip->frames[next].index == k) {
+                const auto &f = clip->frames[next];
+                auto v = mpeg4::extractFapsFromFrame(f.fps, clip->neutral.fps, performerFapus);
+                if (v) {
+                    held = *v;
+                    performer.push_back({f.image, f.fps});
+                    heldFrame = static_cast<int>(performer.size()) - 1;
+                }
+                if (f.index == clip->neutral.index) neutralRow = static_cast<int>(faps.size());
+            }
+            if (heldFrame < 0) continue;
+            faps.push_back(held);
+            frameOf.push_back(heldFrame);
+        }
+        if (faps.empty()) return fail(args.get("drive") + ": no frame with a usable face");
+    }
+    if (outFps <= 0) outFps = inFps;
+
+    // ---- synthesizers: the target, and for the sheet the performer's own texture
+    const synth::TargetFace targetFace = *target;
+    auto synth = synth::Synthesizer::create(*model, *target, opts);
+    if (!synth) return fail(synth.error().message);
+    if (performerNeutral && opts.method == synth::Method::Liu) {
+        if (auto r = synth->setPerformerNeutral(*performerNeutral); !r) return fail(r.error().message);
+    }
+    const bool wantSheet = args.has("sheet");
+    std::optional<synth::Synthesizer> self, geometry, liu;
+    if (wantSheet) {
+        const texture::FtdModel &m = **model;
+        synth::EnrolOptions selfEnrol;
+        selfEnrol.minEyeDistance = 0;
+        // The crop ends just below the chin: padded so that a dropping jaw has room.
+        const int padX = m.neutralCrop.cols / 6, padTop = m.neutralCrop.rows / 10, padBottom = m.neutralCrop.rows / 3;
+        cv::Mat padded;
+        cv::copyMakeBorder(m.neutralCrop, padded, padTop, padBottom, padX, padX, cv::BORDER_REPLICATE);
+        mpeg4::FeaturePoints selfFps = m.neutralFps();
+        for (auto &p : selfFps.points()) p += Point{static_cast<double>(padX), static_cast<double>(padTop)};
+        auto selfTarget = synth::enrolTarget(padded, selfFps, selfEnrol);
+        if (!selfTarget) return fail("the model's own neutral face: " + selfTarget.error().message);
+        synth::SynthOptions so = opts;
+        so.method = synth::Method::Ftd;
+        so.transfer = synth::TransferOptions::raw(m);
+        auto s = synth::Synthesizer::create(*model, *selfTarget, so);
+        if (!s) return fail(s.error().message);
+        self.emplace(std::move(*s));
+        if (compare) {
+            synth::SynthOptions go = opts;
+            go.method = synth::Method::Geometry;
+            auto g = synth::Synthesizer::create(*model, targetFace, go);
+            if (!g) return fail(g.error().message);
+            geometry.emplace(std::move(*g));
+            if (performerNeutral) {
+                synth::SynthOptions lo = opts;
+                lo.method = synth::Method::Liu;
+                auto l = synth::Synthesizer::create(*model, targetFace, lo);
+                if (!l) return fail(l.error().message);
+                if (auto r = l->setPerformerNeutral(*performerNeutral); !r) return fail(r.error().message);
+                liu.emplace(std::move(*l));
+            }
+        }
+    }
+    std::vector<double> score;
+    for (const auto &f : faps) score.push_back(expressiveness(f, targetFapus));
+    std::vector<int> rows;
+    if (wantSheet) rows = sheetRows(score, neutralRow, sheetRowCount);
+
+    // ---- frames
+    auto sink = FrameSink::open(args.get("out"), outFps, targetFace.image.size());
+    if (!sink) return fail(sink.error().message);
+    cv::Mat frame;
+    cli::Progress bar("synthesis", static_cast<long>(faps.size()));
+    double synthSeconds = 0;
+    std::vector<double> faceMean;  // mean intensity inside the face region, per frame
+    const cv::Rect region = targetFace.region;
+    std::map<int, cv::Mat> rowTarget;
+    for (std::size_t i = 0; i < faps.size(); ++i) {
+        const synth::PerformerFrame *cur = frameOf[i] >= 0 ? &performer[static_cast<std::size_t>(frameOf[i])] : nullptr;
+        const auto t0 = std::chrono::steady_clock::now();
+        if (auto r = synth->render(faps[i], frame, cur); !r) return fail("frame " + std::to_string(i) + ": " + r.error().message);
+        synthSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (auto w = sink->write(frame); !w) return fail(w.error().message);
+        cv::Mat grey;
+        cv::cvtColor(frame(region), grey, cv::COLOR_BGR2GRAY);
+        faceMean.push_back(cv::mean(grey)[0] / 255.0);
+        if (std::find(rows.begin(), rows.end(), static_cast<int>(i)) != rows.end()) rowTarget[static_cast<int>(i)] = frame(region).clone();
+        bar.update(static_cast<long>(i + 1));
+    }
+    bar.finish();
+
+    // ---- the sheet
+    if (wantSheet) {
+        std::vector<std::vector<cv::Mat>> cells;
+        std::vector<std::string> titles, labels;
+        if (performerNeutral) titles.push_back("performer");
+        titles.push_back("performer re-synth.");
+        titles.push_back(std::string("target (") + synth::toString(opts.method) + ")");
+        if (geometry) titles.push_back("target (geometry)");
+        if (liu) titles.push_back("target (liu)");
+        for (int r : rows) {
+            const auto ri = static_cast<std::size_t>(r);
+            std::vector<cv::Mat> row;
+            const synth::PerformerFrame *cur = frameOf[ri] >= 0 ? &performer[static_cast<std::size_t>(frameOf[ri])] : nullptr;
+            if (performerNeutral) {
+                const cv::Rect box = grown(fpBox(cur->fps), 0.35, cur->image.size());
+                row.push_back(cur->image(box).clone());
+            }
+            auto s = self->render(faps[ri]);
+            if (!s) return fail(s.error().message);
+            row.push_back((*s)(self->target().region).clone());
+            row.push_back(rowTarget[r]);
+            if (geometry) {
+                auto g = geometry->render(faps[ri]);
+                if (!g) return fail(g.error().message);
+                row.push_back((*g)(region).clone());
+            }
+            if (liu) {
+                auto l = liu->render(faps[ri], cur);
+                if (!l) return fail(l.error().message);
+                row.push_back((*l)(region).clone());
+            }
+            cells.push_back(std::move(row));
+            labels.push_back((r == neutralRow ? "neutral " : "#") + std::to_string(r));
+        }
+        const double aspect = static_cast<double>(region.height) / region.width;
+        const cv::Size cell(220, static_cast<int>(std::lround(220 * aspect)));
+        const cv::Mat sheet = tools::contactSheet(cells, titles, labels, cell);
+        if (!cv::imwrite(args.get("sheet"), sheet)) return fail(args.get("sheet") + ": cannot write the sheet");
+    }
+
+    // ---- summary
+    double flicker = 0;
+    if (faceMean.size() > 2) {
+        std::vector<double> d;
+        for (std::size_t i = 1; i < faceMean.size(); ++i) d.push_back(faceMean[i] - faceMean[i - 1]);
+        const double mean = std::accumulate(d.begin(), d.end(), 0.0) / d.size();
+        for (double v : d) flicker += (v - mean) * (v - mean);
+        flicker = std::sqrt(flicker / d.size());
+    }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    json out = {{"model", args.get("model")}, {"target", targetPath}, {"method", synth::toString(opts.method)},
+                {"ratio", synth::toString(opts.transfer.mode)}, {"frames", sink->count()}, {"fps", outFps},
+                {"out", args.get("out")}, {"target_eye_distance_px", targetFace.eyeDistance},
+                {"target_region", {region.x, region.y, region.width, region.height}},
+                {"btemp_scale", synth->btempScale()},
+                {"ms_per_frame", 1000 * synthSeconds / std::max<std::size_t>(1, faps.size())},
+                {"face_intensity_flicker", flicker}, {"seconds", seconds}, {"warnings", warnings}};
+    for (const auto &w : warnings) std::cerr << "ftd-synth: warning: " << w << "\n";
+    if (args.isSet("json")) {
+        std::cout << out.dump(2) << "\n";
+    } else {
+        std::printf("out         %s (%d frames at %.2f fps)\nmethod      %s, ratio %s\ntarget      %s: %.0f px "
+                    "between the pupils, region %dx%d at (%d,%d)\nsynthesis   %.2f ms per frame\nflicker     "
+                    "%.4f (s.d. of the frame-to-frame change of mean face intensity)\ntime        %.1f s\n",
+                    args.get("out").c_str(), sink->count(), outFps, synth::toString(opts.method),
+                    synth::toString(opts.transfer.mode), targetPath.c_str(), targetFace.eyeDistance, region.width,
+                    region.height, region.x, region.y, 1000 * synthSeconds / std::max<std::size_t>(1, faps.size()),
+                    flicker, seconds);
+    }
+    return 0;
+}
