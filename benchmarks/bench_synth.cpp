@@ -1,0 +1,207 @@
+// Per-frame cost of expression synthesis on a stored target: FTD (the paper's one warp),
+// geometry-only warping and Liu et al.'s ratio mapping, on a target face the size of the model
+// crop and on a 640x480 portrait, in one run, with the FTD/Liu and FTD/geometry ratios at the end.
+//
+// Real data: the model trained by the CTest fixture model.train_franck (or FTD_BENCH_MODEL), the
+// Mona Lisa as the target, and franck's first frames (dlib landmarks) as the performer.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/ftd/model.hpp"
+#include "core/mpeg4/faps.hpp"
+#include "core/synth/synthesizer.hpp"
+#include "tools/common/performer_clip.hpp"
+
+using namespace ftd;
+
+namespace {
+
+struct Fixture {
+    std::shared_ptr<const texture::FtdModel> model;
+    std::map<std::string, synth::TargetFace> targets;  // "crop", "640x480"
+    synth::PerformerFrame neutral;
+    std::vector<synth::PerformerFrame> frames;
+    std::vector<mpeg4::FapVector> faps;
+};
+
+[[noreturn]] void die(const std::string &msg) {
+    std::cerr << "bench_synth: " << msg << "\n";
+    std::exit(1);
+}
+
+std::string env(const char *name, const char *fallback) {
+    const char *v = std::getenv(name);
+    return v && *v ? v : fallback;
+}
+
+const Fixture &fixture() {
+    static const Fixture f = [] {
+        Fixture x;
+        const std::string modelPath = env("FTD_BENCH_MODEL", FTD_TEST_MODEL);
+        std::ifstream in(modelPath, std::ios::binary);
+        if (!in) die(modelPath + ": no model (run `ctest --preset dev -R model.train_franck`, or set FTD_BENCH_MODEL)");
+        auto m = texture::readModel(in, modelPath);
+        if (!m) die(m.error().message);
+        x.model = std::make_shared<texture::FtdModel>(std::move(*m));
+
+        auto lm = tools::openLandmarker(FTD_DLIB_LANDMARKS);
+        if (!lm) die(lm.error().message);
+        // The performer: franck's first 48 frames, FAPs against the clip's chosen neutral.
+        tools::ClipOptions co;
+        co.firstFrames = 48;
+        co.maxFrames = 48;
+        co.progress = false;
+        auto clip = tools::loadPerformerClip(std::string(FTD_DATA_DIR) + "/franck.mp4", co, &*lm);
+        if (!clip) die(clip.error().message);
+        x.neutral = {clip->neutral.image, clip->neutral.fps};
+        const auto fapus = *mpeg4::measureFapus(clip->neutral.fps);
+        for (const auto &fr : clip->frames) {
+            auto v = mpeg4::extractFapsFromFrame(fr.fps, clip->neutral.fps, fapus);
+            if (!v) continue;
+            x.frames.push_back({fr.image, fr.fps});
+            x.faps.push_back(*v);
+        }
+
+        // Targets: the Mona Lisa with her face at the model crop's scale in a crop-sized image,
+        // and a 640x480 window of the painting around her face (82 px between the pupils).
+        const cv::Mat jo = cv::imread(std::string(FTD_DATA_DIR) + "/joconde.jpg");
+        if (jo.empty()) die("joconde.jpg missing (run scripts/fetch-data.sh)");
+        auto full = synth::enrolTarget(jo, *lm);
+        if (!full) die(full.error().message);
+        const mpeg4::Similarity toCrop = texture::cropTransform(full->fps, x.model->layout);
+        // The crop ends at the chin: the image extends it by a third below (and a little on the
+        // other sides) so that the jaw has room, as a portrait would.
+        const cv::Size cs = x.model->layout.size;
+        const Point pad{cs.width / 6.0, cs.height / 10.0};
+        mpeg4::Similarity place = toCrop;
+        place.translation += pad;
+        cv::Mat crop;
+        const cv::Matx23d a(place.scale * std::cos(place.theta), -place.scale * std::sin(place.theta), place.translation.x,
+                            place.scale * std::sin(place.theta), place.scale * std::cos(place.theta), place.translation.y);
+        cv::warpAffine(jo, crop, a, cv::Size(cs.width + 2 * cs.width / 6, cs.height + cs.height / 10 + cs.height / 3),
+                       cv::INTER_AREA, cv::BORDER_REPLICATE);
+        synth::EnrolOptions eo;
+        eo.minEyeDistance = 0;
+        auto cropTarget = synth::enrolTarget(crop, place.apply(full->fps), eo);
+        if (!cropTarget) die("crop target: " + cropTarget.error().message);
+        x.targets.emplace("crop", std::move(*cropTarget));
+        const cv::Point c(static_cast<int>(full->fps.at(9, 15).x), static_cast<int>(full->fps.at(9, 15).y));
+        const cv::Rect win = cv::Rect(c.x - 320, c.y - 260, 640, 480) & cv::Rect(0, 0, jo.cols, jo.rows);
+        if (win.size() != cv::Size(640, 480)) die("the 640x480 window does not fit the painting");
+        mpeg4::FeaturePoints fps = full->fps;
+        for (auto &p : fps.points()) p -= Point{static_cast<double>(win.x), static_cast<double>(win.y)};
+        auto vga = synth::enrolTarget(jo(win), fps);
+        if (!vga) die("640x480 target: " + vga.error().message);
+        x.targets.emplace("640x480", std::move(*vga));
+        return x;
+    }();
+    return f;
+}
+
+void bmSynth(benchmark::State &state, synth::Method method, const std::string &targetName, double oversample) {
+    const Fixture &f = fixture();
+    synth::SynthOptions o;
+    o.method = method;
+    o.oversample = oversample;
+    auto s = synth::Synthesizer::create(f.model, f.targets.at(targetName), o);
+    if (!s) {
+        state.SkipWithError(s.error().message.c_str());
+        return;
+    }
+    if (method == synth::Method::Liu) {
+        if (auto r = s->setPerformerNeutral(f.neutral); !r) {
+            state.SkipWithError(r.error().message.c_str());
+            return;
+        }
+    }
+    cv::Mat frame;
+    std::size_t i = 0;
+    for (auto _ : state) {
+        const std::size_t k = i++ % f.faps.size();
+        auto r = s->render(f.faps[k], frame, &f.frames[k]);
+        if (!r) {
+            state.SkipWithError(r.error().message.c_str());
+            return;
+        }
+        benchmark::DoNotOptimize(frame.data);
+    }
+    const cv::Rect reg = s->target().region;
+    state.SetLabel(targetName + ", region " + std::to_string(reg.width) + "x" + std::to_string(reg.height) +
+                   ", Btemp " + std::to_string(s->btemp().cols) + "x" + std::to_string(s->btemp().rows));
+}
+
+// Per benchmark name, the CPU time per iteration in ms, the least over the repetitions: other
+// load on a shared machine only ever adds time, for the closing ratios.
+class RatioReporter : public benchmark::ConsoleReporter {
+public:
+    void ReportRuns(const std::vector<Run> &runs) override {
+        for (const Run &r : runs) {
+            if (r.run_type != Run::RT_Iteration || r.iterations <= 0 || r.error_occurred) continue;
+            const double ms = 1e3 * r.cpu_accumulated_time / static_cast<double>(r.iterations);
+            auto it = ms_.find(r.benchmark_name());
+            if (it == ms_.end() || ms < it->second) ms_[r.benchmark_name()] = ms;
+        }
+        ConsoleReporter::ReportRuns(runs);
+    }
+    void Finalize() override {
+        ConsoleReporter::Finalize();
+        std::printf("\nper-frame CPU time (ms, one thread, best of the repetitions) and ratios\n%-22s %9s %9s %9s %10s %10s\n", "target", "ftd", "geometry", "liu", "ftd/liu",
+                    "ftd/geom");
+        for (const char *t : {"crop", "640x480"}) {
+            for (const char *os : {"1", "2"}) {
+                const std::string k = std::string(t) + "/oversample:" + os;
+                const double a = get("ftd/" + k), g = get("geometry/" + k), l = get("liu/" + k);
+                if (a > 0 && l > 0 && g > 0) {
+                    std::printf("%-22s %9.3f %9.3f %9.3f %10.2f %10.2f\n", k.c_str(), a, g, l, a / l, a / g);
+                }
+            }
+        }
+    }
+
+private:
+    double get(const std::string &key) const {  // "ftd/crop/oversample:1"
+        for (const auto &[name, ms] : ms_) {
+            if (name.rfind("BM_Synth/" + key + "/", 0) == 0) return ms;
+        }
+        return 0;
+    }
+    std::map<std::string, double> ms_;
+};
+
+}  // namespace
+
+int main(int argc, char **argv) {
+    for (const char *t : {"crop", "640x480"}) {
+        for (double os : {1.0, 2.0}) {
+            for (auto [name, m] : {std::pair{"ftd", synth::Method::Ftd}, std::pair{"geometry", synth::Method::Geometry},
+                                   std::pair{"liu", synth::Method::Liu}}) {
+                const std::string n = std::string("BM_Synth/") + name + "/" + t + "/oversample:" + (os == 1.0 ? "1" : "2");
+                benchmark::RegisterBenchmark(n.c_str(), bmSynth, m, std::string(t), os)
+                    ->Unit(benchmark::kMillisecond)
+                    ->Repetitions(5)
+                    ->MinTime(0.2);
+            }
+        }
+    }
+    // One core: OpenCV would otherwise spread remaps over the (shared) cores, and per-frame cost
+    // on one core is what the device budget is about.
+    cv::setNumThreads(1);
+    benchmark::Initialize(&argc, argv);
+    if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+    fixture();  // loads before timing starts
+    RatioReporter reporter;
+    benchmark::RunSpecifiedBenchmarks(&reporter);
+    benchmark::Shutdown();
+    return 0;
+}
