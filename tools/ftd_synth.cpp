@@ -184,9 +184,11 @@ int main(int argc, char **argv) {
     args.flag("no-gain", "do not normalise the ratio's global gain");
     args.option("eye-margin", "F", "ratio-free margin around the eyes, in eye distances", "0.1");
     args.option("mouth-margin", "F", "ratio-free margin around the mouth interior, in eye distances", "0.06");
+    args.option("skin", "LO,HI", "the ratio fades out where the performer's neutral is darker than these fractions of its median (hair, brows); 0 disables", "0.55,0.75");
+    args.option("edge-margin", "F", "the ratio fades in from the face outline over this many eye distances", "0.2");
     args.flag("no-mouth", "do not draw the cavity of an opened mouth");
     args.option("feather", "F", "composite feather, in eye distances", "0.05");
-    args.option("oversample", "F", "Btemp resolution over the target's own", "1");
+    args.option("oversample", "F", "Btemp resolution over the target's own", "2");
     args.option("fps", "F", "frame rate of an output video (default: the input's)");
     args.option("landmarks", "PATH", "dlib's 68-point shape predictor", "/usr/share/dlib/shape_predictor_68_face_landmarks.dat");
     args.flag("json", "print the summary as JSON on stdout");
@@ -223,6 +225,17 @@ int main(int argc, char **argv) {
         opts.transfer.normaliseGain = !args.isSet("no-gain");
         opts.transfer.eyeMargin = args.getDouble("eye-margin", 0, 0.9);
         opts.transfer.mouthMargin = args.getDouble("mouth-margin", 0, 0.9);
+        opts.transfer.edgeMargin = args.getDouble("edge-margin", 0, 0.9);
+        const std::string skin = args.get("skin");
+        if (skin == "0") {
+            opts.transfer.skinLow = opts.transfer.skinHigh = 0;
+        } else if (std::sscanf(skin.c_str(), "%lf%c%lf%c", &lo, &comma, &hi, &extra) != 3 || comma != ',' ||
+                   !(lo >= 0 && hi >= lo && hi < 1)) {
+            throw std::runtime_error("--skin: expected LO,HI with 0 <= LO <= HI < 1, or 0, got '" + skin + "'");
+        } else {
+            opts.transfer.skinLow = lo;
+            opts.transfer.skinHigh = hi;
+        }
         opts.mouthCavity = !args.isSet("no-mouth");
         opts.featherSigma = args.getDouble("feather", 0, 0.5);
         opts.oversample = args.getDouble("oversample", 0.25, 4);
@@ -387,18 +400,41 @@ int main(int argc, char **argv) {
     cli::Progress bar("synthesis", static_cast<long>(faps.size()));
     double synthSeconds = 0;
     std::vector<double> faceMean;  // mean intensity inside the face region, per frame
+    std::vector<float> ratioSample;  // applied ratio values inside the face (every 4th pixel, every 5th frame)
+    long ratioLow = 0, ratioHigh = 0, ratioCount = 0;
     const cv::Rect region = targetFace.region;
-    std::map<int, cv::Mat> rowTarget;
+    std::map<int, cv::Mat> rowTarget, rowRatio;
     for (std::size_t i = 0; i < faps.size(); ++i) {
         const synth::PerformerFrame *cur = frameOf[i] >= 0 ? &performer[static_cast<std::size_t>(frameOf[i])] : nullptr;
         const auto t0 = std::chrono::steady_clock::now();
         if (auto r = synth->render(faps[i], frame, cur); !r) return fail("frame " + std::to_string(i) + ": " + r.error().message);
         synthSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (auto w = sink->write(frame); !w) return fail(w.error().message);
+        if (opts.method == synth::Method::Ftd && i % 5 == 0) {
+            // What the limits do: the share of face pixels held at them, and the spread.
+            const cv::Mat &r = synth->lastRatio();
+            const float lo = static_cast<float>(opts.transfer.minRatio), hi = static_cast<float>(opts.transfer.maxRatio);
+            for (int k = 0; k < static_cast<int>(r.total() * r.channels()); ++k) {
+                const float v = r.ptr<float>()[k];
+                if (v == 1.0f) continue;  // outside the face
+                ++ratioCount;
+                ratioLow += v <= lo;
+                ratioHigh += v >= hi;
+                if (k % 4 == 0) ratioSample.push_back(v);
+            }
+        }
         cv::Mat grey;
         cv::cvtColor(frame(region), grey, cv::COLOR_BGR2GRAY);
         faceMean.push_back(cv::mean(grey)[0] / 255.0);
-        if (std::find(rows.begin(), rows.end(), static_cast<int>(i)) != rows.end()) rowTarget[static_cast<int>(i)] = frame(region).clone();
+        if (std::find(rows.begin(), rows.end(), static_cast<int>(i)) != rows.end()) {
+            rowTarget[static_cast<int>(i)] = frame(region).clone();
+            if (compare && !synth->lastRatio().empty()) {
+                // The applied ratio, grey at 1, white at 1.5 and above, black at 0.5 and below.
+                cv::Mat v;
+                synth->lastRatio().convertTo(v, CV_8U, 255.0, -127.5);
+                rowRatio[static_cast<int>(i)] = v;
+            }
+        }
         bar.update(static_cast<long>(i + 1));
     }
     bar.finish();
@@ -410,6 +446,7 @@ int main(int argc, char **argv) {
         if (performerNeutral) titles.push_back("performer");
         titles.push_back("performer re-synth.");
         titles.push_back(std::string("target (") + synth::toString(opts.method) + ")");
+        if (!rowRatio.empty()) titles.push_back("ratio applied");
         if (geometry) titles.push_back("target (geometry)");
         if (liu) titles.push_back("target (liu)");
         for (int r : rows) {
@@ -424,6 +461,7 @@ int main(int argc, char **argv) {
             if (!s) return fail(s.error().message);
             row.push_back((*s)(self->target().region).clone());
             row.push_back(rowTarget[r]);
+            if (!rowRatio.empty()) row.push_back(rowRatio[r]);
             if (geometry) {
                 auto g = geometry->render(faps[ri]);
                 if (!g) return fail(g.error().message);
@@ -453,13 +491,21 @@ int main(int argc, char **argv) {
         flicker = std::sqrt(flicker / d.size());
     }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    json ratioStats = nullptr;
+    if (!ratioSample.empty()) {
+        std::sort(ratioSample.begin(), ratioSample.end());
+        auto pct = [&](double p) { return ratioSample[static_cast<std::size_t>(p * (ratioSample.size() - 1))]; };
+        ratioStats = {{"p0.5", pct(0.005)}, {"p5", pct(0.05)}, {"p50", pct(0.5)}, {"p95", pct(0.95)}, {"p99.5", pct(0.995)},
+                      {"share_at_min", double(ratioLow) / ratioCount}, {"share_at_max", double(ratioHigh) / ratioCount}};
+    }
     json out = {{"model", args.get("model")}, {"target", targetPath}, {"method", synth::toString(opts.method)},
                 {"ratio", synth::toString(opts.transfer.mode)}, {"frames", sink->count()}, {"fps", outFps},
                 {"out", args.get("out")}, {"target_eye_distance_px", targetFace.eyeDistance},
                 {"target_region", {region.x, region.y, region.width, region.height}},
                 {"btemp_scale", synth->btempScale()},
                 {"ms_per_frame", 1000 * synthSeconds / std::max<std::size_t>(1, faps.size())},
-                {"face_intensity_flicker", flicker}, {"seconds", seconds}, {"warnings", warnings}};
+                {"face_intensity_flicker", flicker}, {"applied_ratio", ratioStats}, {"seconds", seconds},
+                {"warnings", warnings}};
     for (const auto &w : warnings) std::cerr << "ftd-synth: warning: " << w << "\n";
     if (args.isSet("json")) {
         std::cout << out.dump(2) << "\n";

@@ -43,6 +43,27 @@ MouthCavity MouthCavity::create(const TargetFace &t) {
     cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{lips}, cv::Scalar(255));
     const cv::Scalar mean = cv::countNonZero(mask) > 0 ? cv::mean(t.image, mask) : cv::Scalar(60, 60, 120);
     m.lip_ = cv::Vec3f(static_cast<float>(mean[0]), static_cast<float>(mean[1]), static_cast<float>(mean[2]));
+    // The teeth under the face's own light: the skin's colour divided by a typical skin albedo
+    // estimates the light, times a tooth albedo, brought to 1.4 times the skin's luminance (teeth
+    // reflect more than skin). A fixed off-white read as grey-blue next to warm-lit skin.
+    std::vector<cv::Point> skin;
+    for (auto id : {mpeg4::FeaturePointId{3, 7}, {3, 8}, {8, 4}, {8, 3}}) skin.emplace_back(cvRound(t.fps.at(id).x), cvRound(t.fps.at(id).y));
+    cv::Mat sm(t.image.size(), CV_8UC1, cv::Scalar(0));
+    cv::fillConvexPoly(sm, skin, cv::Scalar(255));
+    const cv::Scalar face = cv::countNonZero(sm) > 0 ? cv::mean(t.image, sm) : cv::Scalar(150, 160, 190);
+    constexpr double kSkinAlbedo[3] = {0.55, 0.70, 1.0};   // BGR, relative
+    constexpr double kToothAlbedo[3] = {0.80, 0.88, 0.92};
+    constexpr double kLuma[3] = {0.114, 0.587, 0.299};
+    double teeth[3], luma = 0, faceLuma = 0;
+    for (int c = 0; c < 3; ++c) {
+        teeth[c] = face[c] * kToothAlbedo[c] / kSkinAlbedo[c];
+        luma += kLuma[c] * teeth[c];
+        faceLuma += kLuma[c] * face[c];
+    }
+    double k = luma > 0 ? 1.4 * faceLuma / luma : 1.0;
+    const double top = std::max({teeth[0], teeth[1], teeth[2]}) * k;
+    if (top > 235) k *= 235 / top;  // brighter than that reads as a highlight, not a tooth
+    for (int c = 0; c < 3; ++c) m.teeth_[c] = static_cast<float>(teeth[c] * k);
     return m;
 }
 
@@ -67,21 +88,46 @@ double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame) const {
     for (auto &p : poly) p -= cv::Point(box.x << kShift, box.y << kShift);
     cv::Mat m8(box.size(), CV_8UC1, cv::Scalar(0));
     cv::fillPoly(m8, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(255), cv::LINE_AA, kShift);
-    cv::Mat edge, depth;
+    // The upper teeth: under the upper inner-lip curve, down to a third of the opening.
+    const double teethH = std::min(0.35 * extra, 0.10 * eyeDistance_);
+    std::vector<cv::Point> band;
+    curve(l, f.at(2, 2), r, 16, band, kShift);
+    const int n = static_cast<int>(band.size());
+    for (int i = n - 1; i >= 0; --i) {
+        const double t = static_cast<double>(i) / (n - 1);
+        const double h = teethH * (1 - std::pow(2 * t - 1, 4));  // lower at the corners
+        band.push_back(band[static_cast<std::size_t>(i)] + cv::Point(cvRound(h * down_.x * (1 << kShift)), cvRound(h * down_.y * (1 << kShift))));
+    }
+    for (auto &p : band) p -= cv::Point(box.x << kShift, box.y << kShift);
+    cv::Mat t8(box.size(), CV_8UC1, cv::Scalar(0));
+    cv::fillPoly(t8, std::vector<std::vector<cv::Point>>{band}, cv::Scalar(255), cv::LINE_AA, kShift);
+    cv::bitwise_and(t8, m8, t8);
+    cv::Mat edge, depth, teeth;
     m8.convertTo(edge, CV_32F, 1.0 / 255);
+    t8.convertTo(teeth, CV_32F, 1.0 / 255);
     // A soft edge of about a pixel, and a depth cue that is darkest far from the lips.
-    cv::GaussianBlur(edge, edge, cv::Size(), 0.6 + 0.008 * eyeDistance_);
+    const double soft = 0.6 + 0.008 * eyeDistance_;
+    cv::GaussianBlur(edge, edge, cv::Size(), soft);
+    cv::GaussianBlur(teeth, teeth, cv::Size(), soft);
     cv::GaussianBlur(edge, depth, cv::Size(), std::max(1.0, 0.25 * extra));
+    // Across the mouth, the teeth darken towards the corners (they recede into shadow).
+    const Point across = r - l;
+    const double width2 = across.x * across.x + across.y * across.y;
     cv::Mat roi = frame(box);
     for (int y = 0; y < box.height; ++y) {
-        const float *e = edge.ptr<float>(y), *d = depth.ptr<float>(y);
+        const float *e = edge.ptr<float>(y), *d = depth.ptr<float>(y), *tt = teeth.ptr<float>(y);
         uchar *o = roi.ptr<uchar>(y);
         for (int x = 0; x < box.width; ++x) {
             const float a = static_cast<float>(strength) * e[x];
             if (a <= 0) continue;
-            const float shade = 0.45f - 0.32f * d[x];
+            const Point q{static_cast<double>(box.x + x) - l.x, static_cast<double>(box.y + y) - l.y};
+            const double u = width2 > 0 ? std::clamp((q.x * across.x + q.y * across.y) / width2, 0.0, 1.0) : 0.5;
+            const float lit = static_cast<float>(0.85 - 0.55 * std::pow(2 * u - 1, 2));
+            const float shade = 0.55f - 0.35f * d[x];
             for (int c = 0; c < 3; ++c) {
-                const float v = o[3 * x + c] + a * (shade * lip_[c] - o[3 * x + c]);
+                const float cavity = shade * lip_[c];
+                const float inside = cavity + tt[x] * (lit * teeth_[c] - cavity);
+                const float v = o[3 * x + c] + a * (inside - o[3 * x + c]);
                 o[3 * x + c] = cv::saturate_cast<uchar>(v);
             }
         }

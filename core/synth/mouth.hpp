@@ -6,7 +6,10 @@
 // instead: the area between the inner-lip curves (through the mouth corners 8.3, 8.4 and the
 // inner-lip mid-points 2.2, 2.3) beyond the portrait's own opening, shaded from the target's own
 // lip colour, darker towards its middle, feathered at its edge, fading in over the first few
-// pixels of opening so a barely parted mouth only darkens.
+// pixels of opening so a barely parted mouth only darkens. The upper teeth show as a band under
+// the upper lip (a third of the opening, at most a tenth of the eye distance), off-white scaled to
+// the face's own brightness and darker towards the mouth corners: a black hole where a smile
+// shows teeth read as cartoonish on a photograph.
 //
 // Thread-safety: immutable after create(); draw() touches only its output.
 
@@ -27,9 +30,10 @@ public:
     double draw(const mpeg4::FeaturePoints &moved, cv::Mat &frame) const;
 
     const cv::Vec3f &lipColour() const { return lip_; }
+    const cv::Vec3f &teethColour() const { return teeth_; }
 
 private:
-    cv::Vec3f lip_;
+    cv::Vec3f lip_, teeth_;
     double neutralOpening_ = 0;
     double eyeDistance_ = 1;
     Point down_;  // the face's downward unit vector (perpendicular to the eye line)

@@ -32,7 +32,8 @@ TransferOptions TransferOptions::raw(const texture::FtdModel &model) {
     o.normaliseGain = false;
     o.minRatio = model.eri.minRatio;
     o.maxRatio = model.eri.maxRatio;
-    o.eyeMargin = o.mouthMargin = o.holeFeather = 0;
+    o.eyeMargin = o.mouthMargin = o.holeFeather = o.edgeMargin = 0;
+    o.skinLow = o.skinHigh = 0;
     return o;
 }
 
@@ -89,7 +90,8 @@ Result<void> check(const TransferOptions &o) {
     }
     if (!(o.blurSigma >= 0 && o.blurSigma <= 50)) return makeError(ErrorCode::InvalidArgument, "ratio blur sigma out of range (0..50 px)");
     if (!(o.eyeMargin >= 0 && o.eyeMargin < 1 && o.mouthMargin >= 0 && o.mouthMargin < 1 &&
-          o.holeFeather >= 0 && o.holeFeather < 1)) {
+          o.holeFeather >= 0 && o.holeFeather < 1 && o.edgeMargin >= 0 && o.edgeMargin < 1 &&
+          o.skinLow >= 0 && o.skinHigh >= o.skinLow && o.skinHigh < 1)) {
         return makeError(ErrorCode::InvalidArgument, "transfer mask margins out of range (0..1 eye distances)");
     }
     return {};
@@ -98,7 +100,7 @@ Result<void> check(const TransferOptions &o) {
 }  // namespace
 
 cv::Mat transferMask(const texture::FtdModel &model, const TransferOptions &o) {
-    if (o.mode == RatioMode::Raw || (o.eyeMargin == 0 && o.mouthMargin == 0)) return model.mask.clone();
+    if (o.mode == RatioMode::Raw) return model.mask.clone();
     const std::vector<Point> &c = model.neutralControl;
     const double es = distance(c[*mpeg4::productIndex({3, 5})], c[*mpeg4::productIndex({3, 6})]);
     using Id = mpeg4::FeaturePointId;
@@ -124,7 +126,47 @@ cv::Mat transferMask(const texture::FtdModel &model, const TransferOptions &o) {
         cv::GaussianBlur(keep, keep, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
         keep.setTo(0, h > 127);
     }
-    return model.mask.mul(keep);
+    cv::Mat out = model.mask.mul(keep);
+    if (o.edgeMargin > 0) {
+        // The distance to the outline of the model's mask (its support), eased into a 0-1 ramp.
+        cv::Mat dist;
+        const cv::Mat filledHoles = (model.mask > 0) | (h > 127);  // the holes are not the outline
+        cv::distanceTransform(filledHoles, dist, cv::DIST_L2, 3);
+        const float ramp = static_cast<float>(o.edgeMargin * es);
+        for (int y = 0; y < dist.rows; ++y) {
+            const float *d = dist.ptr<float>(y);
+            float *m = out.ptr<float>(y);
+            for (int x = 0; x < dist.cols; ++x) {
+                const float t = std::min(1.0f, d[x] / ramp);
+                m[x] *= t * t * (3 - 2 * t);
+            }
+        }
+    }
+    if (o.skinHigh > 0) {
+        // Luminance of the performer's neutral against its median over the face (a robust skin
+        // level), eased from skinLow to skinHigh, lightly blurred so strands leave no speckle.
+        cv::Mat grey, f;
+        cv::cvtColor(model.neutralCrop, grey, cv::COLOR_BGR2GRAY);
+        grey.convertTo(f, CV_32F);
+        std::vector<float> values;
+        for (int i = 0; i < static_cast<int>(f.total()); ++i) {
+            if (out.ptr<float>()[i] > 0.5f) values.push_back(f.ptr<float>()[i]);
+        }
+        if (!values.empty()) {
+            std::nth_element(values.begin(), values.begin() + static_cast<long>(values.size() / 2), values.end());
+            const float median = std::max(1.0f, values[values.size() / 2]);
+            const float lo = static_cast<float>(o.skinLow), span = static_cast<float>(std::max(1e-3, o.skinHigh - o.skinLow));
+            cv::Mat w(f.size(), CV_32FC1);
+            for (int i = 0; i < static_cast<int>(f.total()); ++i) {
+                const float t = std::clamp((f.ptr<float>()[i] / median - lo) / span, 0.0f, 1.0f);
+                w.ptr<float>()[i] = t * t * (3 - 2 * t);
+            }
+            const double sigma = 0.02 * es;
+            if (sigma > 0.3) cv::GaussianBlur(w, w, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+            out = out.mul(w);
+        }
+    }
+    return out;
 }
 
 Result<RatioTransfer> RatioTransfer::create(const texture::FtdModel &model, const TransferOptions &o) {

@@ -52,6 +52,14 @@ struct TransferOptions {
     double eyeMargin = 0.10;
     double mouthMargin = 0.06;
     double holeFeather = 0.04;
+    // The ratio also fades in from the face outline over this many eye distances: along the
+    // hairline and the jaw the performer's ratio is mostly hair and background moving in and out
+    // of the mask (bright corners at the forehead on d3).
+    double edgeMargin = 0.20;
+    // Where the performer's neutral face is much darker than its median (hair over the
+    // forehead, brows, nostrils), the ratio is hair moving, not skin shading: it fades out
+    // between these fractions of the median luminance (0 disables).
+    double skinLow = 0.55, skinHigh = 0.75;
 
     // The model's ratio untouched (the same face it was learnt on): no smoothing, no gain
     // normalisation, the model's mask and its training clamp.
@@ -59,7 +67,8 @@ struct TransferOptions {
 };
 
 // The transfer mask at crop resolution (CV_32FC1 in [0,1]): the model's mask times the feathered
-// eye and mouth holes of the options (Raw: the model's mask).
+// eye and mouth holes of the options, the fade from the face outline and the skin weight (Raw:
+// the model's mask).
 cv::Mat transferMask(const texture::FtdModel &model, const TransferOptions &options);
 
 class RatioTransfer {

@@ -51,7 +51,9 @@ cv::Mat compositeAlpha(const std::vector<Point> &control, cv::Size size, double 
 }
 
 // B' = Btemp * R inside `box` (the rest of `out` already holds Btemp), alpha kept. The ratio is
-// in 8.8 fixed point (R <= 16 fits in 16 bits), so a pixel costs integer work only.
+// in 8.8 fixed point (R <= 16 fits in 16 bits), so a pixel costs integer work only. A pixel that
+// would clip in one channel is scaled down as a whole instead: clipping the red of a yellow skin
+// alone turns a brightened cheek grey-blue.
 void multiplyRatio(const cv::Mat &btemp, const cv::Mat &ratio16, const cv::Rect &box, cv::Mat &out) {
     const int ch = ratio16.channels();
     for (int y = box.y; y < box.y + box.height; ++y) {
@@ -59,11 +61,13 @@ void multiplyRatio(const cv::Mat &btemp, const cv::Mat &ratio16, const cv::Rect 
         const std::uint16_t *r = ratio16.ptr<std::uint16_t>(y);
         uchar *o = out.ptr<uchar>(y);
         for (int x = box.x; x < box.x + box.width; ++x) {
-            for (int c = 0; c < 3; ++c) {
-                const unsigned k = r[ch == 1 ? x : 3 * x + c];
-                const unsigned v = (b[3 * x + c] * k + 128) >> 8;
-                o[4 * x + c] = static_cast<uchar>(v > 255 ? 255 : v);
+            unsigned v[3];
+            for (int c = 0; c < 3; ++c) v[c] = (b[3 * x + c] * unsigned{r[ch == 1 ? x : 3 * x + c]} + 128) >> 8;
+            const unsigned m = std::max({v[0], v[1], v[2]});
+            if (m > 255) {
+                for (unsigned &c : v) c = (c * 255 + m / 2) / m;
             }
+            for (int c = 0; c < 3; ++c) o[4 * x + c] = static_cast<uchar>(v[c]);
         }
     }
 }
@@ -206,7 +210,11 @@ Result<void> Synthesizer::renderLiu(const PerformerFrame &current) {
         const float *r = ratio_.ptr<float>(y);
         uchar *o = warped_.ptr<uchar>(y);
         for (int x = 0; x < liuB_.cols; ++x) {
-            for (int c = 0; c < 3; ++c) o[4 * x + c] = cv::saturate_cast<uchar>(b[3 * x + c] * r[ch == 1 ? x : 3 * x + c]);
+            float v[3];
+            for (int c = 0; c < 3; ++c) v[c] = b[3 * x + c] * r[ch == 1 ? x : 3 * x + c];
+            const float m = std::max({v[0], v[1], v[2]});
+            const float k = m > 255.0f ? 255.0f / m : 1.0f;  // clips as a whole, as in FTD
+            for (int c = 0; c < 3; ++c) o[4 * x + c] = cv::saturate_cast<uchar>(v[c] * k);
             o[4 * x + 3] = al[3 * x + 2];
         }
     }

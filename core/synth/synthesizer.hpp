@@ -49,7 +49,10 @@ struct SynthOptions {
     TransferOptions transfer;    // how the ratio is conditioned (FTD and Liu)
     bool mouthCavity = true;     // draw the inside of an opened mouth
     double featherSigma = 0.05;  // composite feather, in eye distances of the target
-    double oversample = 1.0;     // Btemp resolution over the target's own (0.25..4)
+    // Btemp resolution over the target's own (0.25..4). At 1 the two resamplings (step 1, then the
+    // per-frame warp) blur the face visibly: a zero-FAP round trip of the Mona Lisa gave 33.6 dB
+    // PSNR at 1, 41.0 at 2, 46.6 at 3.
+    double oversample = 2.0;
 };
 
 // A performer's video frame with its FPs (Liu's method).
