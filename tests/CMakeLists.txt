@@ -7,6 +7,7 @@ add_executable(ftd_unit_tests
   mpeg4/test_tables.cpp
   mpeg4/test_fap_file.cpp
   geometry/test_piecewise_affine.cpp
+  synth/test_synth.cpp
 )
 target_link_libraries(ftd_unit_tests PRIVATE ftd_core ftd_drivers GTest::gtest_main ftd_warnings)
 if(EXISTS "${PROJECT_SOURCE_DIR}/../shared/mpeg4/faps.tsv")

@@ -1,0 +1,392 @@
+// Expression synthesis on a synthetic model and portrait (label "unit": no data, runs under ASan).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/ftd/face_geometry.hpp"
+#include "core/mpeg4/faps.hpp"
+#include "core/synth/ratio_transfer.hpp"
+#include "core/synth/synthesizer.hpp"
+#include "core/synth/target.hpp"
+#include "core/synth/target_warp.hpp"
+#include "tests/support/synthetic_model.hpp"
+
+using namespace ftd;
+using mpeg4::FapVector;
+
+namespace {
+
+synth::TargetFace portraitTarget() {
+    auto t = synth::enrolTarget(test::syntheticPortrait(), test::syntheticPortraitFps());
+    if (!t) {
+        ADD_FAILURE() << t.error().message;
+        std::abort();
+    }
+    return *t;
+}
+
+FapVector oneFap(int id, double value) {
+    FapVector f{};
+    f[*mpeg4::productFapIndex(id)] = value;
+    return f;
+}
+
+// A moderate expression: jaw a little open, lip corners out, brows up.
+FapVector expression() {
+    FapVector f{};
+    f[*mpeg4::productFapIndex(3)] = 120;   // open_jaw
+    f[*mpeg4::productFapIndex(53)] = 90;   // stretch_l_cornerlip
+    f[*mpeg4::productFapIndex(54)] = 90;   // stretch_r_cornerlip
+    f[*mpeg4::productFapIndex(33)] = 100;  // raise_l_m_eyebrow
+    f[*mpeg4::productFapIndex(34)] = 100;  // raise_r_m_eyebrow
+    return f;
+}
+
+double psnr(const cv::Mat &a, const cv::Mat &b) {
+    const double mse = cv::norm(a, b, cv::NORM_L2SQR) / static_cast<double>(a.total() * a.channels());
+    return mse > 0 ? 10 * std::log10(255.0 * 255.0 / mse) : 99;
+}
+
+}  // namespace
+
+TEST(Enrolment, GivenFpsMakeATargetWithItsRegionInside) {
+    const synth::TargetFace t = portraitTarget();
+    EXPECT_NEAR(t.eyeDistance, 100, 1e-9);
+    EXPECT_NEAR(t.fapus.es * 1024, 100, 1e-9);
+    EXPECT_EQ(t.control.size(), texture::kControlCount);
+    EXPECT_EQ(t.region & cv::Rect(0, 0, t.image.cols, t.image.rows), t.region);
+    // The region holds the face hull with room to move: the chin plus most of an eye distance.
+    EXPECT_GE(t.region.br().y, std::min(t.image.rows, static_cast<int>(t.fps.at(2, 1).y + 80)));
+}
+
+TEST(Enrolment, RejectsATooSmallFaceAFaceOffTheImageAndDegenerateFps) {
+    const cv::Mat img = test::syntheticPortrait();
+    mpeg4::FeaturePoints small = test::syntheticPortraitFps();
+    const Point c = small.at(9, 15);
+    for (auto &p : small.points()) p = c + 0.3 * (p - c);  // 30 px between the pupils
+    auto r = synth::enrolTarget(img, small);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
+    EXPECT_NE(r.error().message.find("too small"), std::string::npos) << r.error().message;
+    synth::EnrolOptions lenient;
+    lenient.minEyeDistance = 20;
+    EXPECT_TRUE(synth::enrolTarget(img, small, lenient).ok());
+
+    mpeg4::FeaturePoints off = test::syntheticPortraitFps({-140, 20});
+    r = synth::enrolTarget(img, off);
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.error().message.find("leaves the image"), std::string::npos) << r.error().message;
+
+    mpeg4::FeaturePoints flat = test::syntheticPortraitFps();
+    for (auto &p : flat.points()) p.y = 250;  // eyelids on one line: IRISD = 0
+    r = synth::enrolTarget(img, flat, lenient);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, ErrorCode::Degenerate);
+
+    EXPECT_EQ(synth::enrolTarget(cv::Mat(), test::syntheticPortraitFps()).error().code, ErrorCode::InvalidArgument);
+}
+
+TEST(TargetWarp, OneFapMovesExactlyItsFpByFapTimesFapu) {
+    const synth::TargetFace t = portraitTarget();
+    const synth::TargetWarp warp(t, test::syntheticModel()->triangles, 10);
+    for (const auto &g : mpeg4::kProductFapGeometry) {
+        const double v = 60;
+        const std::vector<Point> moved = warp.movedControl(oneFap(g.fapId, v));
+        for (std::size_t i = 0; i < moved.size(); ++i) {
+            Point expected = t.control[i];
+            if (i == g.fpIndex) expected += (v * t.fapus.of(g.unit)) * g.axis;
+            EXPECT_NEAR(moved[i].x, expected.x, 1e-9) << "FAP " << g.fapId << " point " << i;
+            EXPECT_NEAR(moved[i].y, expected.y, 1e-9) << "FAP " << g.fapId << " point " << i;
+        }
+    }
+}
+
+TEST(TargetWarp, FixedAndMovingPartsGiveTheFullWarpsMaps) {
+    const synth::TargetFace t = portraitTarget();
+    const auto model = test::syntheticModel();
+    synth::TargetWarp warp(t, model->triangles, 10);
+    const std::vector<Point> moved = warp.movedControl(expression());
+    warp.setDestination(moved);
+    std::vector<Point> source;  // any source: the model's shape
+    for (const Point &p : model->neutralControl) source.push_back(1.7 * p);
+    cv::Mat mx, my, cx, cy;
+    warp.maps(source, mx, my);
+    warp.maps(warp.cache(source), cx, cy);
+    std::vector<Point> dst;
+    for (const Point &p : moved) dst.push_back({p.x - t.region.x, p.y - t.region.y});
+    const geometry::PiecewiseAffineWarp full(dst, model->triangles, t.region.size());
+    cv::Mat fx, fy;
+    full.maps(source, fx, fy);
+    // Without folds (checked), the composed maps are the full warp's maps.
+    std::vector<Point> neutral;
+    for (const Point &p : t.control) neutral.push_back({p.x - t.region.x, p.y - t.region.y});
+    ASSERT_TRUE(geometry::flippedTriangles(model->triangles, neutral, dst).empty());
+    double worst = 0;
+    for (int y = 0; y < fx.rows; ++y) {
+        for (int x = 0; x < fx.cols; ++x) {
+            if (!full.coverage().at<uchar>(y, x)) continue;
+            worst = std::max({worst, double(std::abs(mx.at<float>(y, x) - fx.at<float>(y, x))),
+                              double(std::abs(my.at<float>(y, x) - fy.at<float>(y, x))),
+                              double(std::abs(cx.at<float>(y, x) - fx.at<float>(y, x))),
+                              double(std::abs(cy.at<float>(y, x) - fy.at<float>(y, x)))});
+        }
+    }
+    EXPECT_LT(worst, 1e-3);  // float maps of the same affine pieces
+    EXPECT_FALSE(warp.movingTriangles().empty());
+    EXPECT_LT(warp.movingTriangles().size(), model->triangles.size());
+}
+
+TEST(TargetWarp, CompositeTakesBaseAtZeroAlphaWarpedAtFullAndMixesBetween) {
+    cv::Mat warped(1, 3, CV_8UC4), base(1, 3, CV_8UC3, cv::Scalar(10, 20, 30)), out(1, 3, CV_8UC3);
+    warped.at<cv::Vec4b>(0, 0) = {200, 200, 200, 0};
+    warped.at<cv::Vec4b>(0, 1) = {200, 200, 200, 255};
+    warped.at<cv::Vec4b>(0, 2) = {210, 220, 230, 128};
+    synth::compositeRegion(warped, base, out);
+    EXPECT_EQ(out.at<cv::Vec3b>(0, 0), cv::Vec3b(10, 20, 30));
+    EXPECT_EQ(out.at<cv::Vec3b>(0, 1), cv::Vec3b(200, 200, 200));
+    EXPECT_EQ(out.at<cv::Vec3b>(0, 2), cv::Vec3b(110, 120, 130));  // (10*127 + 210*128)/255 = 110.4
+}
+
+TEST(RatioTransfer, FastPathEqualsTheImageConditioningOfTheReconstructedRatio) {
+    const auto model = test::syntheticModel();
+    const texture::EriLayout &layout = model->eriLayout();
+    const Eigen::VectorXf zeros = Eigen::VectorXf::Zero(layout.dims());
+    const cv::Mat offSupport = layout.toImage(zeros.data());
+    cv::Mat support;
+    cv::extractChannel(cv::Scalar::all(1) - offSupport, support, 0);
+    const cv::Mat neutral = layout.prepare(model->neutralCrop);
+    const float coefficients[3] = {4.0f, -3.0f, 2.5f};
+    std::vector<float> raw(static_cast<std::size_t>(layout.dims()));
+    model->pca.reconstruct(coefficients, raw.data());
+    const cv::Mat rawImage = layout.toImage(raw.data());
+    for (synth::RatioMode mode : {synth::RatioMode::Luma, synth::RatioMode::Colour, synth::RatioMode::Raw}) {
+        for (bool gain : {false, true}) {
+            synth::TransferOptions o = mode == synth::RatioMode::Raw ? synth::TransferOptions::raw(*model) : synth::TransferOptions{};
+            o.mode = mode;
+            o.normaliseGain = gain && mode != synth::RatioMode::Raw;
+            o.minRatio = 0.25;
+            o.maxRatio = 4;
+            auto t = synth::RatioTransfer::create(*model, o);
+            ASSERT_TRUE(t.ok()) << t.error().message;
+            cv::Mat fast;
+            t->ratio(coefficients, fast);
+            cv::Mat mask;
+            cv::resize(synth::transferMask(*model, o), mask, layout.size(), 0, 0, cv::INTER_AREA);
+            const cv::Mat slow = synth::conditionRatio(rawImage, neutral, support, mask, o,
+                                                       o.blurSigma * model->eri.scale, model->eri.epsilon);
+            ASSERT_EQ(fast.type(), slow.type());
+            EXPECT_LT(cv::norm(fast, slow, cv::NORM_INF), 2e-4) << synth::toString(mode) << " gain " << gain;
+            // Something is applied, and nothing off the transfer mask.
+            EXPECT_GT(cv::norm(fast - cv::Scalar::all(1), cv::NORM_INF), 0.01);
+            for (int i = 0; i < mask.rows * mask.cols; ++i) {
+                if (mask.ptr<float>()[i] > 0) continue;
+                for (int c = 0; c < fast.channels(); ++c) ASSERT_EQ(fast.ptr<float>()[i * fast.channels() + c], 1.0f);
+            }
+        }
+    }
+}
+
+TEST(RatioTransfer, GainNormalisationRemovesAGlobalBrightnessChange) {
+    auto m = std::const_pointer_cast<texture::FtdModel>(test::syntheticModel());
+    // The first component made a uniform brightening: a gain change, nothing local.
+    m->pca.basis.col(0).setConstant(1.0f / std::sqrt(static_cast<float>(m->pca.basis.rows())));
+    const float c[3] = {20.0f, 0.0f, 0.0f};  // +23% everywhere
+    cv::Mat r;
+    synth::TransferOptions o;
+    o.blurSigma = 0;
+    synth::RatioTransfer::create(*m, o)->ratio(c, r);
+    EXPECT_LT(cv::norm(r - cv::Scalar::all(1), cv::NORM_INF), 1e-4);  // float rounding (measured 4e-5)
+    // With smoothing, the support's edge blurs into 1: a residual there (measured 0.009).
+    o.blurSigma = 2;
+    synth::RatioTransfer::create(*m, o)->ratio(c, r);
+    EXPECT_LT(cv::norm(r - cv::Scalar::all(1), cv::NORM_INF), 0.02);
+    o.normaliseGain = false;
+    synth::RatioTransfer::create(*m, o)->ratio(c, r);
+    EXPECT_GT(cv::norm(r - cv::Scalar::all(1), cv::NORM_INF), 0.2);
+}
+
+TEST(RatioTransfer, TheLimitsHold) {
+    const auto model = test::syntheticModel();
+    synth::TransferOptions o;
+    o.minRatio = 0.8;
+    o.maxRatio = 1.25;
+    auto t = synth::RatioTransfer::create(*model, o);
+    ASSERT_TRUE(t.ok());
+    const float c[3] = {300.0f, -300.0f, 300.0f};  // far beyond any training frame
+    cv::Mat r;
+    t->ratio(c, r);
+    double lo = 0, hi = 0;
+    cv::minMaxLoc(r.reshape(1), &lo, &hi);
+    EXPECT_GE(lo, 0.8 - 1e-6);
+    EXPECT_LE(hi, 1.25 + 1e-6);
+    EXPECT_LT(lo, 0.81);  // they were reached
+    EXPECT_GT(hi, 1.24);
+    o.maxRatio = 0.9;
+    EXPECT_FALSE(synth::RatioTransfer::create(*model, o).ok());
+}
+
+TEST(Synthesizer, ZeroFapsGiveBackTheTarget) {
+    const synth::TargetFace t = portraitTarget();
+    for (synth::Method m : {synth::Method::Ftd, synth::Method::Geometry}) {
+        synth::SynthOptions o;
+        o.method = m;
+        auto s = synth::Synthesizer::create(test::syntheticModel(), t, o);
+        ASSERT_TRUE(s.ok()) << s.error().message;
+        auto f = s->render(FapVector{});
+        ASSERT_TRUE(f.ok());
+        // Outside the region: the same bytes. Inside: the target resampled twice (Btemp at 2x
+        // the target's scale); measured 57.2 dB on this smooth texture (the Mona Lisa's
+        // craquelure: 41.0 dB, see the data tests).
+        cv::Mat outside = cv::Mat::ones(t.image.size(), CV_8UC1);
+        outside(t.region).setTo(0);
+        cv::Mat diff;
+        cv::absdiff(*f, t.image, diff);
+        cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+        EXPECT_EQ(cv::countNonZero(diff & outside), 0);
+        EXPECT_GT(psnr((*f)(t.region), t.image(t.region)), 50.0) << synth::toString(m);
+        // The ratio at zero FAPs is exactly 1: FTD equals geometry-only.
+        if (m == synth::Method::Ftd) {
+            double lo = 0, hi = 0;
+            cv::minMaxLoc(s->lastRatio().reshape(1), &lo, &hi);
+            EXPECT_EQ(lo, 1.0);
+            EXPECT_EQ(hi, 1.0);
+        }
+    }
+}
+
+TEST(Synthesizer, OneFapMovesItsFeatureOnTheImage) {
+    // raise_l_m_eyebrow (FAP 33, ENS = 60/1024 px) of 204.8 lifts the left brow's middle (4.3,
+    // at (260, 190)) by exactly 12 px, onto a pixel centre.
+    cv::Mat img = test::syntheticPortrait();
+    const mpeg4::FeaturePoints fps = test::syntheticPortraitFps();
+    const Point brow = fps.at(4, 3);
+    ASSERT_EQ(brow, (Point{260, 190}));
+    cv::circle(img, cv::Point(260, 190), 3, cv::Scalar(255, 255, 255), -1, cv::LINE_AA);
+    auto t = synth::enrolTarget(img, fps);
+    ASSERT_TRUE(t.ok());
+    synth::SynthOptions o;
+    o.method = synth::Method::Geometry;
+    auto s = synth::Synthesizer::create(test::syntheticModel(), *t, o);
+    ASSERT_TRUE(s.ok());
+    auto centroid = [&](const cv::Mat &frame) {
+        cv::Mat grey, bright;
+        cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+        const cv::Rect box(248, 166, 25, 37);
+        cv::threshold(grey(box), bright, 200, 255, cv::THRESH_TOZERO);
+        const cv::Moments mo = cv::moments(bright);
+        return Point{box.x + mo.m10 / mo.m00, box.y + mo.m01 / mo.m00};
+    };
+    const Point before = centroid(*s->render(FapVector{}));
+    const FapVector lift = oneFap(33, 204.8);
+    const Point after = centroid(*s->render(lift));
+    // The FP itself: the warp maps its new position exactly onto the neutral one in the target.
+    EXPECT_NEAR(s->lastControl()[*mpeg4::productIndex({4, 3})].x, 260, 1e-9);
+    EXPECT_NEAR(s->lastControl()[*mpeg4::productIndex({4, 3})].y, 178, 1e-9);
+    cv::Mat mx, my;
+    s->warp().maps(t->control, mx, my);
+    const cv::Point q(260 - t->region.x, 178 - t->region.y);
+    EXPECT_NEAR(mx.at<float>(q), 260, 1e-3);
+    EXPECT_NEAR(my.at<float>(q), 190, 1e-3);
+    // The dot around it follows: its pixels off the vertex move less (the neighbouring brow
+    // points stay), measured 10.2 of the 12 px.
+    EXPECT_NEAR(after.x - before.x, 0.0, 0.3);
+    EXPECT_LT(after.y - before.y, -0.75 * 12);
+    EXPECT_GT(after.y - before.y, -12.0 - 0.3);
+}
+
+TEST(Synthesizer, PixelsBeyondTheFeatherAreUntouched) {
+    const synth::TargetFace t = portraitTarget();
+    auto s = synth::Synthesizer::create(test::syntheticModel(), t);
+    ASSERT_TRUE(s.ok());
+    cv::Mat frame;
+    ASSERT_TRUE(s->render(expression(), frame).ok());
+    // The moved face hull grown by the feather's reach (alpha is 0 beyond it).
+    const std::size_t hullCount = mpeg4::kFpCount + texture::kForeheadCount + texture::kCheekCount;
+    std::vector<cv::Point> pts, hull;
+    for (std::size_t i = 0; i < hullCount; ++i) pts.emplace_back(cvRound(s->lastControl()[i].x), cvRound(s->lastControl()[i].y));
+    cv::convexHull(pts, hull);
+    cv::Mat reach(t.image.size(), CV_8UC1, cv::Scalar(0));
+    cv::fillConvexPoly(reach, hull, cv::Scalar(255));
+    const int r = static_cast<int>(std::ceil(4 * s->options().featherSigma * t.eyeDistance)) + 2;
+    cv::dilate(reach, reach, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
+    cv::Mat diff;
+    cv::absdiff(frame, t.image, diff);
+    cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+    EXPECT_EQ(cv::countNonZero(diff & ~reach), 0);
+    EXPECT_GT(cv::countNonZero(diff & reach), 1000);  // and the face did change
+    // A second frame into the same buffer rewrites the region only.
+    ASSERT_TRUE(s->render(FapVector{}, frame).ok());
+    cv::absdiff(frame, t.image, diff);
+    cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+    EXPECT_EQ(cv::countNonZero(diff & ~reach), 0);
+}
+
+TEST(Synthesizer, AnOpenedMouthGetsTeethAndADarkCavityAndAClosedOneNone) {
+    const synth::TargetFace t = portraitTarget();
+    synth::SynthOptions with, without;
+    without.mouthCavity = false;
+    with.method = without.method = synth::Method::Geometry;
+    auto a = synth::Synthesizer::create(test::syntheticModel(), t, with);
+    auto b = synth::Synthesizer::create(test::syntheticModel(), t, without);
+    ASSERT_TRUE(a.ok() && b.ok());
+    FapVector open{};
+    open[*mpeg4::productFapIndex(3)] = 800;   // open_jaw
+    open[*mpeg4::productFapIndex(5)] = -800;  // raise_b_midlip < 0: the lower lip 15.6 px down
+    const cv::Mat fa = *a->render(open), fb = *b->render(open);
+    const Point top = a->lastControl()[*mpeg4::productIndex({2, 2})], bottom = a->lastControl()[*mpeg4::productIndex({2, 3})];
+    ASSERT_NEAR(bottom.y - top.y, 2 + 800 * t.fapus.mns, 1e-9);
+    const synth::MouthCavity cavity = synth::MouthCavity::create(t);
+    // Teeth in the band under the upper lip (a third of the 15.6 px opening), the cavity below.
+    const cv::Rect teeth(cvRound(top.x) - 6, cvRound(top.y) + 1, 13, 3), deep(cvRound(top.x) - 6, cvRound(bottom.y) - 7, 13, 4);
+    const double teethG = cv::mean(fa(teeth))[1], deepG = cv::mean(fa(deep))[1];
+    EXPECT_NEAR(teethG, 0.85 * cavity.teethColour()[1], 20);
+    EXPECT_LT(deepG, 0.5 * cavity.lipColour()[1]);
+    EXPECT_GT(teethG, deepG + 40);
+    EXPECT_GT(cv::norm(fa(deep), fb(deep), cv::NORM_L1) / deep.area(), 30);  // not the stretched lips
+    // Closed: the two agree exactly.
+    EXPECT_EQ(cv::norm(*a->render(FapVector{}), *b->render(FapVector{}), cv::NORM_INF), 0.0);
+}
+
+TEST(Synthesizer, LiuWithThePerformerAsItsOwnNeutralIsGeometryOnly) {
+    // A' = A: the ratio is 1 and Liu reduces to warping the target.
+    const synth::TargetFace t = portraitTarget();
+    synth::SynthOptions lo, go;
+    lo.method = synth::Method::Liu;
+    go.method = synth::Method::Geometry;
+    auto liu = synth::Synthesizer::create(test::syntheticModel(), t, lo);
+    auto geo = synth::Synthesizer::create(test::syntheticModel(), t, go);
+    ASSERT_TRUE(liu.ok() && geo.ok());
+    const synth::PerformerFrame performer{test::syntheticPortrait({420, 480}, {10, 20}, 9), test::syntheticPortraitFps()};
+    EXPECT_FALSE(liu->render(expression(), &performer).ok());  // no neutral yet
+    ASSERT_TRUE(liu->setPerformerNeutral(performer).ok());
+    EXPECT_FALSE(liu->render(expression()).ok());  // no current frame
+    auto fl = liu->render(expression(), &performer);
+    ASSERT_TRUE(fl.ok()) << fl.error().message;
+    double lo2 = 0, hi2 = 0;
+    cv::minMaxLoc(liu->lastRatio().reshape(1), &lo2, &hi2);
+    EXPECT_NEAR(lo2, 1.0, 1e-6);
+    EXPECT_NEAR(hi2, 1.0, 1e-6);
+    // Geometry-only warps Btemp (resampled twice), Liu the target directly: close, not equal
+    // (measured 55.4 dB).
+    EXPECT_GT(psnr((*fl)(t.region), (*geo->render(expression()))(t.region)), 48.0);
+}
+
+TEST(Synthesizer, RejectsBadOptionsAndFaps) {
+    const synth::TargetFace t = portraitTarget();
+    synth::SynthOptions o;
+    o.oversample = 8;
+    EXPECT_FALSE(synth::Synthesizer::create(test::syntheticModel(), t, o).ok());
+    o = {};
+    o.transfer.minRatio = 1.5;
+    EXPECT_FALSE(synth::Synthesizer::create(test::syntheticModel(), t, o).ok());
+    EXPECT_FALSE(synth::Synthesizer::create(nullptr, t).ok());
+    auto s = synth::Synthesizer::create(test::syntheticModel(), t);
+    ASSERT_TRUE(s.ok());
+    FapVector bad{};
+    bad[0] = std::nan("");
+    EXPECT_FALSE(s->render(bad).ok());
+    EXPECT_FALSE(synth::parseMethod("warp").ok());
+    EXPECT_EQ(*synth::parseRatioMode("color"), synth::RatioMode::Colour);
+}
