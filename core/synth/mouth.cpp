@@ -43,26 +43,20 @@ MouthCavity MouthCavity::create(const TargetFace &t) {
     cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{lips}, cv::Scalar(255));
     const cv::Scalar mean = cv::countNonZero(mask) > 0 ? cv::mean(t.image, mask) : cv::Scalar(60, 60, 120);
     m.lip_ = cv::Vec3f(static_cast<float>(mean[0]), static_cast<float>(mean[1]), static_cast<float>(mean[2]));
-    // The teeth under the face's own light: the skin's colour divided by a typical skin albedo
-    // estimates the light, times a tooth albedo, brought to 1.4 times the skin's luminance (teeth
-    // reflect more than skin). A fixed off-white read as grey-blue next to warm-lit skin.
+    // The teeth: the skin's own hue at 60% of its saturation (they are lit by the same light), at
+    // 1.4 times its luminance (teeth reflect more than skin), the brightest channel at most 235.
+    // A fixed off-white read as grey-blue next to warm skin, and an albedo model of skin gave
+    // green teeth on the Mona Lisa's yellow varnish.
     std::vector<cv::Point> skin;
     for (auto id : {mpeg4::FeaturePointId{3, 7}, {3, 8}, {8, 4}, {8, 3}}) skin.emplace_back(cvRound(t.fps.at(id).x), cvRound(t.fps.at(id).y));
     cv::Mat sm(t.image.size(), CV_8UC1, cv::Scalar(0));
     cv::fillConvexPoly(sm, skin, cv::Scalar(255));
     const cv::Scalar face = cv::countNonZero(sm) > 0 ? cv::mean(t.image, sm) : cv::Scalar(150, 160, 190);
-    constexpr double kSkinAlbedo[3] = {0.55, 0.70, 1.0};   // BGR, relative
-    constexpr double kToothAlbedo[3] = {0.80, 0.88, 0.92};
-    constexpr double kLuma[3] = {0.114, 0.587, 0.299};
-    double teeth[3], luma = 0, faceLuma = 0;
-    for (int c = 0; c < 3; ++c) {
-        teeth[c] = face[c] * kToothAlbedo[c] / kSkinAlbedo[c];
-        luma += kLuma[c] * teeth[c];
-        faceLuma += kLuma[c] * face[c];
-    }
-    double k = luma > 0 ? 1.4 * faceLuma / luma : 1.0;
-    const double top = std::max({teeth[0], teeth[1], teeth[2]}) * k;
-    if (top > 235) k *= 235 / top;  // brighter than that reads as a highlight, not a tooth
+    const double luma = std::max(1.0, 0.114 * face[0] + 0.587 * face[1] + 0.299 * face[2]);
+    double teeth[3];
+    for (int c = 0; c < 3; ++c) teeth[c] = 1.4 * luma * (0.6 * face[c] / luma + 0.4);
+    const double top = std::max({teeth[0], teeth[1], teeth[2]});
+    const double k = top > 235 ? 235 / top : 1.0;
     for (int c = 0; c < 3; ++c) m.teeth_[c] = static_cast<float>(teeth[c] * k);
     return m;
 }

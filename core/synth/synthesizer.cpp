@@ -50,10 +50,25 @@ cv::Mat compositeAlpha(const std::vector<Point> &control, cv::Size size, double 
     return a;
 }
 
+// Highlights roll off instead of clipping: what the ratio adds above the knee (or above the
+// pixel's own brightest channel, if higher) is compressed smoothly into what is left below 255,
+// and the pixel scaled as a whole, so its hue stays (clipping the red of a yellow skin alone
+// turns a brightened cheek grey-blue) and a brightened highlight keeps its gradient instead of
+// going flat. A pixel the ratio does not brighten is left as it is. `v` is in 1/256 grey levels.
+constexpr double kKnee = 224;
+inline void rollOff(unsigned v[3], unsigned before) {
+    const unsigned m = std::max({v[0], v[1], v[2]});
+    const double base = std::max(kKnee, static_cast<double>(before));
+    const double mv = m / 256.0;
+    if (mv <= base) return;
+    const double room = 255.0 - base;
+    const double out = room > 0 ? base + room * (1.0 - std::exp(-(mv - base) / room)) : 255.0;
+    const double k = out / mv;
+    for (int c = 0; c < 3; ++c) v[c] = static_cast<unsigned>(v[c] * k);
+}
+
 // B' = Btemp * R inside `box` (the rest of `out` already holds Btemp), alpha kept. The ratio is
-// in 8.8 fixed point (R <= 16 fits in 16 bits), so a pixel costs integer work only. A pixel that
-// would clip in one channel is scaled down as a whole instead: clipping the red of a yellow skin
-// alone turns a brightened cheek grey-blue.
+// in 8.8 fixed point (R <= 16 fits in 16 bits), so a pixel costs integer work only.
 void multiplyRatio(const cv::Mat &btemp, const cv::Mat &ratio16, const cv::Rect &box, cv::Mat &out) {
     const int ch = ratio16.channels();
     for (int y = box.y; y < box.y + box.height; ++y) {
@@ -61,13 +76,10 @@ void multiplyRatio(const cv::Mat &btemp, const cv::Mat &ratio16, const cv::Rect 
         const std::uint16_t *r = ratio16.ptr<std::uint16_t>(y);
         uchar *o = out.ptr<uchar>(y);
         for (int x = box.x; x < box.x + box.width; ++x) {
-            unsigned v[3];
-            for (int c = 0; c < 3; ++c) v[c] = (b[3 * x + c] * unsigned{r[ch == 1 ? x : 3 * x + c]} + 128) >> 8;
-            const unsigned m = std::max({v[0], v[1], v[2]});
-            if (m > 255) {
-                for (unsigned &c : v) c = (c * 255 + m / 2) / m;
-            }
-            for (int c = 0; c < 3; ++c) o[4 * x + c] = static_cast<uchar>(v[c]);
+            unsigned v[3];  // 1/256 grey levels
+            for (int c = 0; c < 3; ++c) v[c] = b[3 * x + c] * unsigned{r[ch == 1 ? x : 3 * x + c]};
+            rollOff(v, std::max({b[3 * x], b[3 * x + 1], b[3 * x + 2]}));
+            for (int c = 0; c < 3; ++c) o[4 * x + c] = static_cast<uchar>(std::min(255u, (v[c] + 128) >> 8));
         }
     }
 }
@@ -210,11 +222,13 @@ Result<void> Synthesizer::renderLiu(const PerformerFrame &current) {
         const float *r = ratio_.ptr<float>(y);
         uchar *o = warped_.ptr<uchar>(y);
         for (int x = 0; x < liuB_.cols; ++x) {
-            float v[3];
-            for (int c = 0; c < 3; ++c) v[c] = b[3 * x + c] * r[ch == 1 ? x : 3 * x + c];
-            const float m = std::max({v[0], v[1], v[2]});
-            const float k = m > 255.0f ? 255.0f / m : 1.0f;  // clips as a whole, as in FTD
-            for (int c = 0; c < 3; ++c) o[4 * x + c] = cv::saturate_cast<uchar>(v[c] * k);
+            unsigned v[3];  // the same fixed point and highlight roll-off as FTD
+            for (int c = 0; c < 3; ++c) {
+                const float k = std::min(16.0f, r[ch == 1 ? x : 3 * x + c]);
+                v[c] = b[3 * x + c] * static_cast<unsigned>(k * 256.0f + 0.5f);
+            }
+            rollOff(v, std::max({b[3 * x], b[3 * x + 1], b[3 * x + 2]}));
+            for (int c = 0; c < 3; ++c) o[4 * x + c] = static_cast<uchar>(std::min(255u, (v[c] + 128) >> 8));
             o[4 * x + 3] = al[3 * x + 2];
         }
     }

@@ -1,0 +1,228 @@
+// Synthesis on real data (label "data"): the Mona Lisa enrolled with dlib and driven by franck's
+// FAPs through the model the CTest fixture trains from franck.mp4.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/ftd/face_geometry.hpp"
+#include "core/ftd/model.hpp"
+#include "core/mpeg4/fapu.hpp"
+#include "core/synth/synthesizer.hpp"
+#include "tools/common/performer_clip.hpp"
+
+using namespace ftd;
+
+namespace {
+
+face::FaceLandmarker &landmarker() {
+    static face::FaceLandmarker *lm = [] {
+        auto r = tools::openLandmarker(FTD_DLIB_LANDMARKS);
+        if (!r) {
+            ADD_FAILURE() << r.error().message;
+            std::abort();
+        }
+        return new face::FaceLandmarker(std::move(*r));
+    }();
+    return *lm;
+}
+
+const cv::Mat &monaLisa() {
+    static const cv::Mat img = cv::imread(std::string(FTD_DATA_DIR) + "/joconde.jpg");
+    return img;
+}
+
+std::shared_ptr<const texture::FtdModel> model() {
+    static std::shared_ptr<const texture::FtdModel> m = [] {
+        std::ifstream in(FTD_TEST_MODEL, std::ios::binary);
+        auto r = texture::readModel(in, FTD_TEST_MODEL);
+        if (!r) {
+            ADD_FAILURE() << r.error().message;
+            std::abort();
+        }
+        return std::make_shared<const texture::FtdModel>(std::move(*r));
+    }();
+    return m;
+}
+
+// franck's first 72 frames (3 s: he talks and smiles) and their FAPs.
+struct Drive {
+    std::vector<mpeg4::FapVector> faps;
+    std::vector<synth::PerformerFrame> frames;
+    synth::PerformerFrame neutral;
+};
+const Drive &franck() {
+    static const Drive d = [] {
+        tools::ClipOptions o;
+        o.firstFrames = 72;
+        o.maxFrames = 72;
+        o.progress = false;
+        auto clip = tools::loadPerformerClip(std::string(FTD_DATA_DIR) + "/franck.mp4", o, &landmarker());
+        if (!clip) {
+            ADD_FAILURE() << clip.error().message;
+            std::abort();
+        }
+        Drive out;
+        out.neutral = {clip->neutral.image, clip->neutral.fps};
+        const auto fapus = *mpeg4::measureFapus(clip->neutral.fps);
+        for (const auto &f : clip->frames) {
+            auto v = mpeg4::extractFapsFromFrame(f.fps, clip->neutral.fps, fapus);
+            if (!v) continue;
+            out.faps.push_back(*v);
+            out.frames.push_back({f.image, f.fps});
+        }
+        return out;
+    }();
+    return d;
+}
+
+double psnr(const cv::Mat &a, const cv::Mat &b) {
+    const double mse = cv::norm(a, b, cv::NORM_L2SQR) / static_cast<double>(a.total() * a.channels());
+    return mse > 0 ? 10 * std::log10(255.0 * 255.0 / mse) : 99;
+}
+
+cv::Mat greyDiff(const cv::Mat &a, const cv::Mat &b) {
+    cv::Mat d;
+    cv::absdiff(a, b, d);
+    cv::cvtColor(d, d, cv::COLOR_BGR2GRAY);
+    return d;
+}
+
+}  // namespace
+
+TEST(SynthData, TheMonaLisaEnrolls) {
+    ASSERT_FALSE(monaLisa().empty());
+    auto t = synth::enrolTarget(monaLisa(), landmarker());
+    ASSERT_TRUE(t.ok()) << t.error().message;
+    EXPECT_NEAR(t->eyeDistance, 82, 8);  // measured 82 px in the 743x1155 painting
+    EXPECT_GT(t->detectScale, 0);
+    EXPECT_EQ(t->region & cv::Rect(0, 0, monaLisa().cols, monaLisa().rows), t->region);
+    EXPECT_TRUE(t->region.contains(cv::Point(cvRound(t->fps.at(9, 15).x), cvRound(t->fps.at(9, 15).y))));
+}
+
+TEST(SynthData, EnrolmentErrorsNameTheProblem) {
+    // No face: the painting's landscape corner.
+    auto r = synth::enrolTarget(monaLisa()(cv::Rect(0, 600, 200, 200)), landmarker());
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, ErrorCode::NotFound);
+    EXPECT_NE(r.error().message.find("no face"), std::string::npos);
+
+    // Two faces: the painting twice, side by side. Without a choice: refused, both listed.
+    cv::Mat twice;
+    cv::hconcat(monaLisa(), monaLisa(), twice);
+    r = synth::enrolTarget(twice, landmarker());
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
+    EXPECT_NE(r.error().message.find("2 faces found"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("--face"), std::string::npos);
+    synth::EnrolOptions pick;
+    std::vector<double> xs;
+    for (int i = 0; i < 2; ++i) {
+        pick.face = i;
+        auto t = synth::enrolTarget(twice, landmarker(), pick);
+        ASSERT_TRUE(t.ok()) << t.error().message;
+        xs.push_back(t->fps.at(9, 15).x);
+    }
+    EXPECT_GT(std::abs(xs[0] - xs[1]), monaLisa().cols * 0.9);  // one in each copy
+    pick.face = 2;
+    r = synth::enrolTarget(twice, landmarker(), pick);
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.error().message.find("2 faces were found"), std::string::npos) << r.error().message;
+
+    // Too small: the painting at a third of its size (about 27 px between the pupils), found by
+    // the detector at double scale, refused by the size check.
+    cv::Mat small;
+    cv::resize(monaLisa(), small, cv::Size(), 1.0 / 3, 1.0 / 3, cv::INTER_AREA);
+    r = synth::enrolTarget(small, landmarker());
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
+    EXPECT_NE(r.error().message.find("too small"), std::string::npos) << r.error().message;
+}
+
+TEST(SynthData, ZeroFapsGiveBackTheMonaLisa) {
+    auto t = synth::enrolTarget(monaLisa(), landmarker());
+    ASSERT_TRUE(t.ok());
+    auto s = synth::Synthesizer::create(model(), *t);
+    ASSERT_TRUE(s.ok()) << s.error().message;
+    auto f = s->render(mpeg4::FapVector{});
+    ASSERT_TRUE(f.ok());
+    // The regressor's prediction at zero FAPs is the neutral's ratio (near 1); the face is
+    // resampled twice. Measured 41.0 dB over the region (33.6 dB without Btemp oversampling).
+    EXPECT_GT(psnr((*f)(t->region), t->image(t->region)), 38.0);
+    cv::Mat outside = cv::Mat::ones(t->image.size(), CV_8UC1);
+    outside(t->region).setTo(0);
+    EXPECT_EQ(cv::countNonZero(greyDiff(*f, t->image) & outside), 0);
+}
+
+TEST(SynthData, FrancksFapsOnTheMonaLisaChangeHerFaceAndNothingElse) {
+    auto t = synth::enrolTarget(monaLisa(), landmarker());
+    ASSERT_TRUE(t.ok());
+    synth::SynthOptions go;
+    go.method = synth::Method::Geometry;
+    auto ftd = synth::Synthesizer::create(model(), *t);
+    auto geo = synth::Synthesizer::create(model(), *t, go);
+    ASSERT_TRUE(ftd.ok() && geo.ok());
+    const Drive &d = franck();
+    ASSERT_GT(d.faps.size(), 60u);
+    cv::Mat outside = cv::Mat::ones(t->image.size(), CV_8UC1);
+    outside(t->region).setTo(0);
+    int worstEnds = 0;
+    double mostFace = 0, mostRatio = 0;
+    for (std::size_t i = 0; i < d.faps.size(); ++i) {
+        auto f = ftd->render(d.faps[i]);
+        ASSERT_TRUE(f.ok());
+        ASSERT_EQ(f->type(), CV_8UC3);
+        // The applied ratio: finite and inside its limits.
+        const cv::Mat &r = ftd->lastRatio();
+        ASSERT_TRUE(cv::checkRange(r, true, nullptr, 0.5 - 1e-6, 2.0 + 1e-6)) << "frame " << i;
+        // Nothing outside the face region moves.
+        ASSERT_EQ(cv::countNonZero(greyDiff(*f, t->image) & outside), 0) << "frame " << i;
+        // The ratio pushes few pixels to the ends of the range: against geometry-only (the same
+        // motion), the count of channel values at 0 or 255 in the region (231k values) grows by
+        // at most 244 over these frames, all from pixels already at 250 or more (a hard clip
+        // gave 792; the highlight roll-off keeps the rest below 255).
+        const cv::Mat g = *geo->render(d.faps[i]);
+        auto ends = [&](const cv::Mat &m) {
+            const cv::Mat roi = m(t->region);
+            const cv::Mat e = (roi == 0) | (roi == 255);
+            return cv::countNonZero(e.reshape(1));
+        };
+        worstEnds = std::max(worstEnds, ends(*f) - ends(g));
+        // The change is in the face: inside the moved hull, and the ratio's own share of it.
+        std::vector<cv::Point> pts, hull;
+        for (std::size_t k = 0; k < mpeg4::kFpCount + texture::kForeheadCount + texture::kCheekCount; ++k) {
+            pts.emplace_back(cvRound(ftd->lastControl()[k].x), cvRound(ftd->lastControl()[k].y));
+        }
+        cv::convexHull(pts, hull);
+        cv::Mat face(t->image.size(), CV_8UC1, cv::Scalar(0));
+        cv::fillConvexPoly(face, hull, cv::Scalar(255));
+        mostFace = std::max(mostFace, cv::mean(greyDiff(*f, t->image), face)[0]);
+        mostRatio = std::max(mostRatio, cv::mean(greyDiff(*f, g), face)[0]);
+    }
+    // Over these 3 s franck smiles broadly: the face changes by grey levels on average at the
+    // most expressive frame (measured 17.2), and the ratio image adds its own change (FTD
+    // against geometry-only, measured 3.8). Thresholds at about half.
+    EXPECT_GT(mostFace, 8.0);
+    EXPECT_GT(mostRatio, 1.9);
+    EXPECT_LE(worstEnds, 400);
+}
+
+TEST(SynthData, LiuRunsOnTheSameFramesAndCostsMoreWarps) {
+    auto t = synth::enrolTarget(monaLisa(), landmarker());
+    ASSERT_TRUE(t.ok());
+    synth::SynthOptions lo;
+    lo.method = synth::Method::Liu;
+    auto liu = synth::Synthesizer::create(model(), *t, lo);
+    ASSERT_TRUE(liu.ok());
+    const Drive &d = franck();
+    ASSERT_TRUE(liu->setPerformerNeutral(d.neutral).ok());
+    for (std::size_t i = 0; i < d.faps.size(); i += 8) {
+        auto f = liu->render(d.faps[i], &d.frames[i]);
+        ASSERT_TRUE(f.ok()) << f.error().message;
+        ASSERT_TRUE(cv::checkRange(liu->lastRatio(), true, nullptr, 0.5 - 1e-6, 2.0 + 1e-6));
+        EXPECT_EQ(liu->lastRatio().size(), t->region.size());
+    }
+}
