@@ -172,7 +172,7 @@ Result<PerformerClip> loadPerformerClip(const std::string &path, const ClipOptio
     }
     // Decode everything once (clips are small), keeping every stride-th frame.
     std::vector<std::pair<int, cv::Mat>> decoded;
-    for (;;) {
+    for (int read = 0; o.firstFrames <= 0 || read < o.firstFrames; ++read) {
         auto frame = source.nextFrame(std::chrono::seconds(5));
         if (!frame) {
             if (source.endOfStream()) break;

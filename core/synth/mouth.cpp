@@ -1,0 +1,132 @@
+#include "core/synth/mouth.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+namespace ftd::synth {
+
+namespace {
+
+double opening(const mpeg4::FeaturePoints &f, Point down) {
+    const Point d = f.at(2, 3) - f.at(2, 2);
+    return d.x * down.x + d.y * down.y;
+}
+
+// A quadratic curve from a to b through m at its middle, sampled.
+void curve(Point a, Point m, Point b, int n, std::vector<cv::Point> &out, int shift) {
+    const Point c = 2.0 * m - 0.5 * (a + b);
+    const double k = 1 << shift;
+    for (int i = 0; i <= n; ++i) {
+        const double t = static_cast<double>(i) / n;
+        const Point p = (1 - t) * (1 - t) * a + 2 * t * (1 - t) * c + t * t * b;
+        out.emplace_back(cvRound(p.x * k), cvRound(p.y * k));
+    }
+}
+
+}  // namespace
+
+MouthCavity MouthCavity::create(const TargetFace &t) {
+    MouthCavity m;
+    const Point eyeLine = t.fps.at(3, 7) - t.fps.at(3, 8);  // image right along the face
+    const double len = norm(eyeLine);
+    m.down_ = {-eyeLine.y / len, eyeLine.x / len};
+    m.neutralOpening_ = opening(t.fps, m.down_);
+    m.eyeDistance_ = t.eyeDistance;
+    // The lips' mean colour: the outer-lip polygon of the (closed) neutral mouth.
+    std::vector<cv::Point> lips;
+    for (auto id : {mpeg4::FeaturePointId{8, 4}, {8, 6}, {8, 1}, {8, 5}, {8, 3}, {8, 7}, {8, 2}, {8, 8}}) {
+        lips.emplace_back(cvRound(t.fps.at(id).x), cvRound(t.fps.at(id).y));
+    }
+    cv::Mat mask(t.image.size(), CV_8UC1, cv::Scalar(0));
+    cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{lips}, cv::Scalar(255));
+    const cv::Scalar mean = cv::countNonZero(mask) > 0 ? cv::mean(t.image, mask) : cv::Scalar(60, 60, 120);
+    m.lip_ = cv::Vec3f(static_cast<float>(mean[0]), static_cast<float>(mean[1]), static_cast<float>(mean[2]));
+    // The teeth: the skin's own hue at 60% of its saturation (they are lit by the same light), at
+    // 1.4 times its luminance (teeth reflect more than skin), the brightest channel at most 235.
+    // A fixed off-white read as grey-blue next to warm skin, and an albedo model of skin gave
+    // green teeth on the Mona Lisa's yellow varnish.
+    std::vector<cv::Point> skin;
+    for (auto id : {mpeg4::FeaturePointId{3, 7}, {3, 8}, {8, 4}, {8, 3}}) skin.emplace_back(cvRound(t.fps.at(id).x), cvRound(t.fps.at(id).y));
+    cv::Mat sm(t.image.size(), CV_8UC1, cv::Scalar(0));
+    cv::fillConvexPoly(sm, skin, cv::Scalar(255));
+    const cv::Scalar face = cv::countNonZero(sm) > 0 ? cv::mean(t.image, sm) : cv::Scalar(150, 160, 190);
+    const double luma = std::max(1.0, 0.114 * face[0] + 0.587 * face[1] + 0.299 * face[2]);
+    double teeth[3];
+    for (int c = 0; c < 3; ++c) teeth[c] = 1.4 * luma * (0.6 * face[c] / luma + 0.4);
+    const double top = std::max({teeth[0], teeth[1], teeth[2]});
+    const double k = top > 235 ? 235 / top : 1.0;
+    for (int c = 0; c < 3; ++c) m.teeth_[c] = static_cast<float>(teeth[c] * k);
+    return m;
+}
+
+double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame) const {
+    const double extra = opening(f, down_) - neutralOpening_;
+    if (extra < 0.5) return 0;
+    // Fades in over the first 4% of the eye distance of opening.
+    const double strength = std::min(1.0, extra / (0.04 * eyeDistance_));
+    constexpr int kShift = 3;
+    std::vector<cv::Point> poly;
+    const Point l = f.at(8, 4), r = f.at(8, 3);
+    curve(l, f.at(2, 2), r, 16, poly, kShift);
+    std::vector<cv::Point> lower;
+    curve(r, f.at(2, 3), l, 16, lower, kShift);
+    poly.insert(poly.end(), lower.begin(), lower.end());
+    cv::Rect box = cv::boundingRect(poly);
+    box = cv::Rect(box.x >> kShift, box.y >> kShift, (box.width >> kShift) + 2, (box.height >> kShift) + 2);
+    const int pad = static_cast<int>(std::ceil(0.05 * eyeDistance_)) + 2;
+    box = cv::Rect(box.x - pad, box.y - pad, box.width + 2 * pad, box.height + 2 * pad) &
+          cv::Rect(cv::Point(0, 0), frame.size());
+    if (box.empty()) return 0;
+    for (auto &p : poly) p -= cv::Point(box.x << kShift, box.y << kShift);
+    cv::Mat m8(box.size(), CV_8UC1, cv::Scalar(0));
+    cv::fillPoly(m8, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(255), cv::LINE_AA, kShift);
+    // The upper teeth: under the upper inner-lip curve, down to a third of the opening.
+    const double teethH = std::min(0.35 * extra, 0.10 * eyeDistance_);
+    std::vector<cv::Point> band;
+    curve(l, f.at(2, 2), r, 16, band, kShift);
+    const int n = static_cast<int>(band.size());
+    for (int i = n - 1; i >= 0; --i) {
+        const double t = static_cast<double>(i) / (n - 1);
+        const double h = teethH * (1 - std::pow(2 * t - 1, 4));  // lower at the corners
+        band.push_back(band[static_cast<std::size_t>(i)] + cv::Point(cvRound(h * down_.x * (1 << kShift)), cvRound(h * down_.y * (1 << kShift))));
+    }
+    for (auto &p : band) p -= cv::Point(box.x << kShift, box.y << kShift);
+    cv::Mat t8(box.size(), CV_8UC1, cv::Scalar(0));
+    cv::fillPoly(t8, std::vector<std::vector<cv::Point>>{band}, cv::Scalar(255), cv::LINE_AA, kShift);
+    cv::bitwise_and(t8, m8, t8);
+    cv::Mat edge, depth, teeth;
+    m8.convertTo(edge, CV_32F, 1.0 / 255);
+    t8.convertTo(teeth, CV_32F, 1.0 / 255);
+    // A soft edge of about a pixel, and a depth cue that is darkest far from the lips.
+    const double soft = 0.6 + 0.008 * eyeDistance_;
+    cv::GaussianBlur(edge, edge, cv::Size(), soft);
+    cv::GaussianBlur(teeth, teeth, cv::Size(), soft);
+    cv::GaussianBlur(edge, depth, cv::Size(), std::max(1.0, 0.25 * extra));
+    // Across the mouth, the teeth darken towards the corners (they recede into shadow).
+    const Point across = r - l;
+    const double width2 = across.x * across.x + across.y * across.y;
+    cv::Mat roi = frame(box);
+    for (int y = 0; y < box.height; ++y) {
+        const float *e = edge.ptr<float>(y), *d = depth.ptr<float>(y), *tt = teeth.ptr<float>(y);
+        uchar *o = roi.ptr<uchar>(y);
+        for (int x = 0; x < box.width; ++x) {
+            const float a = static_cast<float>(strength) * e[x];
+            if (a <= 0) continue;
+            const Point q{static_cast<double>(box.x + x) - l.x, static_cast<double>(box.y + y) - l.y};
+            const double u = width2 > 0 ? std::clamp((q.x * across.x + q.y * across.y) / width2, 0.0, 1.0) : 0.5;
+            const float lit = static_cast<float>(0.85 - 0.55 * std::pow(2 * u - 1, 2));
+            const float shade = 0.55f - 0.35f * d[x];
+            for (int c = 0; c < 3; ++c) {
+                const float cavity = shade * lip_[c];
+                const float inside = cavity + tt[x] * (lit * teeth_[c] - cavity);
+                const float v = o[3 * x + c] + a * (inside - o[3 * x + c]);
+                o[3 * x + c] = cv::saturate_cast<uchar>(v);
+            }
+        }
+    }
+    return extra;
+}
+
+}  // namespace ftd::synth
