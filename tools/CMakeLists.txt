@@ -37,3 +37,7 @@ target_link_libraries(ftd-track PRIVATE ftd_core ftd_drivers ftd_cli ftd_track_d
                       opencv_videoio opencv_imgcodecs nlohmann_json::nlohmann_json ftd_warnings)
 target_compile_definitions(ftd-track PRIVATE FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}")
 install(TARGETS ftd-track RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_executable(ftd-synth ftd_synth.cpp)
+target_link_libraries(ftd-synth PRIVATE ftd_learning_tools ftd_warnings)
+install(TARGETS ftd-synth RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
