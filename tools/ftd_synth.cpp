@@ -142,6 +142,16 @@ cv::Rect fpBox(const mpeg4::FeaturePoints &f) {
     return cv::boundingRect(p);
 }
 
+// The image padded (white) to the given height/width ratio, so the sheet does not stretch it.
+cv::Mat letterbox(const cv::Mat &img, double aspect) {
+    const int w = std::max(img.cols, static_cast<int>(std::lround(img.rows / aspect)));
+    const int h = std::max(img.rows, static_cast<int>(std::lround(img.cols * aspect)));
+    cv::Mat out;
+    cv::copyMakeBorder(img, out, (h - img.rows) / 2, h - img.rows - (h - img.rows) / 2, (w - img.cols) / 2,
+                       w - img.cols - (w - img.cols) / 2, cv::BORDER_CONSTANT, cv::Scalar::all(255));
+    return out;
+}
+
 Result<std::shared_ptr<const texture::FtdModel>> loadModel(const std::string &path) {
     auto bytes = drivers::readFile(path);
     if (!bytes) return bytes.error();
@@ -354,6 +364,7 @@ int main(int argc, char **argv) {
     }
     const bool wantSheet = args.has("sheet");
     std::optional<synth::Synthesizer> self, geometry, liu;
+    cv::Rect selfView;
     if (wantSheet) {
         const texture::FtdModel &m = **model;
         synth::EnrolOptions selfEnrol;
@@ -365,6 +376,8 @@ int main(int argc, char **argv) {
         mpeg4::FeaturePoints selfFps = m.neutralFps();
         for (auto &p : selfFps.points()) p += Point{static_cast<double>(padX), static_cast<double>(padTop)};
         auto selfTarget = synth::enrolTarget(padded, selfFps, selfEnrol);
+        // On the sheet: the crop itself and a little below the chin, not the padding.
+        selfView = cv::Rect(padX, padTop, m.neutralCrop.cols, m.neutralCrop.rows + m.neutralCrop.rows / 8);
         if (!selfTarget) return fail("the model's own neutral face: " + selfTarget.error().message);
         synth::SynthOptions so = opts;
         so.method = synth::Method::Ftd;
@@ -459,7 +472,7 @@ int main(int argc, char **argv) {
             }
             auto s = self->render(faps[ri]);
             if (!s) return fail(s.error().message);
-            row.push_back((*s)(self->target().region).clone());
+            row.push_back((*s)(selfView).clone());
             row.push_back(rowTarget[r]);
             if (!rowRatio.empty()) row.push_back(rowRatio[r]);
             if (geometry) {
@@ -472,6 +485,8 @@ int main(int argc, char **argv) {
                 if (!l) return fail(l.error().message);
                 row.push_back((*l)(region).clone());
             }
+            const double aspect = static_cast<double>(region.height) / region.width;
+            for (auto &c : row) c = letterbox(c, aspect);
             cells.push_back(std::move(row));
             labels.push_back((r == neutralRow ? "neutral " : "#") + std::to_string(r));
         }

@@ -52,30 +52,32 @@ cv::Mat compositeAlpha(const std::vector<Point> &control, cv::Size size, double 
 
 // Highlights roll off instead of clipping: what the ratio adds above the knee (or above the
 // pixel's own brightest channel, if higher) is compressed smoothly into what is left below 255,
-// and the pixel scaled as a whole, so its hue stays (clipping the red of a yellow skin alone
-// turns a brightened cheek grey-blue) and a brightened highlight keeps its gradient instead of
-// going flat. A pixel the ratio does not brighten is left as it is. `v` is in 1/256 grey levels.
-constexpr double kKnee = 224;
+// as base + room * t / (1 + t) with t the overshoot in units of the room, and the pixel scaled as
+// a whole, so its hue stays (clipping the red of a yellow skin alone turns a brightened cheek
+// grey-blue) and a brightened highlight keeps its gradient instead of going flat. A pixel the
+// ratio does not brighten is left as it is. `v` is in 1/256 grey levels.
+constexpr unsigned kKnee = 224;
 inline void rollOff(unsigned v[3], unsigned before) {
     const unsigned m = std::max({v[0], v[1], v[2]});
-    const double base = std::max(kKnee, static_cast<double>(before));
-    const double mv = m / 256.0;
-    if (mv <= base) return;
-    const double room = 255.0 - base;
-    const double out = room > 0 ? base + room * (1.0 - std::exp(-(mv - base) / room)) : 255.0;
-    const double k = out / mv;
-    for (int c = 0; c < 3; ++c) v[c] = static_cast<unsigned>(v[c] * k);
+    const unsigned base = std::max(kKnee, before);
+    if (m <= base << 8) return;
+    const float room = static_cast<float>(255 - base) * 256.0f;
+    const float over = static_cast<float>(m - (base << 8));
+    const float out = static_cast<float>(base << 8) + (room > 0 ? room * over / (room + over) : 0.0f);
+    const float k = out / static_cast<float>(m);
+    for (int c = 0; c < 3; ++c) v[c] = static_cast<unsigned>(static_cast<float>(v[c]) * k);
 }
 
-// B' = Btemp * R inside `box` (the rest of `out` already holds Btemp), alpha kept. The ratio is
-// in 8.8 fixed point (R <= 16 fits in 16 bits), so a pixel costs integer work only.
-void multiplyRatio(const cv::Mat &btemp, const cv::Mat &ratio16, const cv::Rect &box, cv::Mat &out) {
+// B' = Btemp * R along the spans (the rest of `out` already holds Btemp), alpha kept. The ratio
+// is in 8.8 fixed point (R <= 16 fits in 16 bits), so a pixel costs integer work only.
+void multiplyRatio(const cv::Mat &btemp, const cv::Mat &ratio16, const std::vector<cv::Vec3i> &spans, cv::Mat &out) {
     const int ch = ratio16.channels();
-    for (int y = box.y; y < box.y + box.height; ++y) {
+    for (const cv::Vec3i &sp : spans) {
+        const int y = sp[0];
         const uchar *b = btemp.ptr<uchar>(y);
         const std::uint16_t *r = ratio16.ptr<std::uint16_t>(y);
         uchar *o = out.ptr<uchar>(y);
-        for (int x = box.x; x < box.x + box.width; ++x) {
+        for (int x = sp[1]; x <= sp[2]; ++x) {
             unsigned v[3];  // 1/256 grey levels
             for (int c = 0; c < 3; ++c) v[c] = b[3 * x + c] * unsigned{r[ch == 1 ? x : 3 * x + c]};
             rollOff(v, std::max({b[3 * x], b[3 * x + 1], b[3 * x + 2]}));
@@ -140,14 +142,21 @@ Result<Synthesizer> Synthesizer::create(std::shared_ptr<const texture::FtdModel>
         auto t = RatioTransfer::create(m, o.transfer);
         if (!t) return t.error();
         s.transfer_ = std::move(*t);
-        const cv::Mat nz = s.transfer_->mask() > 1e-4f;
-        const cv::Rect eri = cv::boundingRect(nz);
-        const double fx = static_cast<double>(size.width) / s.transfer_->size().width;
-        const double fy = static_cast<double>(size.height) / s.transfer_->size().height;
-        const cv::Rect box(cv::Point(static_cast<int>(std::floor(eri.x * fx)) - 2, static_cast<int>(std::floor(eri.y * fy)) - 2),
-                           cv::Point(static_cast<int>(std::ceil(eri.br().x * fx)) + 2, static_cast<int>(std::ceil(eri.br().y * fy)) + 2));
-        s.ratioBox_ = box & cv::Rect(cv::Point(0, 0), size);
-        s.frame4roi_ = s.frame4_(s.ratioBox_);
+        // Per row of Btemp, the span where the ratio may differ from 1 (its support, resized,
+        // grown by a pixel for the interpolation).
+        cv::Mat support = s.transfer_->mask() > 1e-4f, big;
+        cv::resize(support, big, size, 0, 0, cv::INTER_LINEAR);
+        cv::dilate(big, big, cv::Mat::ones(3, 3, CV_8UC1));
+        for (int y = 0; y < size.height; ++y) {
+            const uchar *row = big.ptr<uchar>(y);
+            int x0 = -1, x1 = -1;
+            for (int x = 0; x < size.width; ++x) {
+                if (!row[x]) continue;
+                if (x0 < 0) x0 = x;
+                x1 = x;
+            }
+            if (x0 >= 0) s.ratioSpans_.push_back({y, x0, x1});
+        }
         s.coefficients_.resize(static_cast<std::size_t>(m.pca.components()));
     }
     if (o.method == Method::Liu) {
@@ -183,9 +192,9 @@ Result<void> Synthesizer::setPerformerNeutral(const PerformerFrame &neutral) {
 void Synthesizer::renderFtd(const mpeg4::FapVector &faps) {
     model_->predictCoefficients(faps, coefficients_.data());
     transfer_->ratio(coefficients_.data(), ratio_);
-    cv::resize(ratio_, ratioBig_, btemp_.size(), 0, 0, cv::INTER_LINEAR);
-    ratioBig_(ratioBox_).convertTo(ratio16_, CV_16U, 256.0);
-    multiplyRatio(btemp_(ratioBox_), ratio16_, cv::Rect(cv::Point(0, 0), ratioBox_.size()), frame4roi_);
+    ratio_.convertTo(ratioEri16_, CV_16U, 256.0);
+    cv::resize(ratioEri16_, ratio16_, btemp_.size(), 0, 0, cv::INTER_LINEAR);
+    multiplyRatio(btemp_, ratio16_, ratioSpans_, frame4_);
 }
 
 Result<void> Synthesizer::renderLiu(const PerformerFrame &current) {

@@ -106,7 +106,7 @@ private:
     CachedMaps source_;        // the model's shape in Btemp -> the target region
     CachedMaps targetSelf_;    // the target image -> its region (Liu)
     std::optional<RatioTransfer> transfer_;
-    cv::Rect ratioBox_;        // where in Btemp the ratio may differ from 1
+    std::vector<cv::Vec3i> ratioSpans_;  // per Btemp row (y, x0, x1) where the ratio may differ from 1
     std::optional<MouthCavity> mouth_;
     // Liu: the performer's neutral.
     std::optional<PerformerFrame> performerNeutral_;
@@ -114,7 +114,7 @@ private:
     CachedMaps performer_;
     // Per-frame scratch.
     std::vector<float> coefficients_;
-    cv::Mat ratio_, ratioBig_, ratio16_, frame4_, frame4roi_, mapX_, mapY_, warped_;
+    cv::Mat ratio_, ratioEri16_, ratio16_, frame4_, mapX_, mapY_, warped_;
     cv::Mat liuA_, liuA1_, liuB_, liuMasks_;
     std::vector<Point> control_;
 };

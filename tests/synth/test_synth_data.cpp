@@ -149,8 +149,9 @@ TEST(SynthData, ZeroFapsGiveBackTheMonaLisa) {
     ASSERT_TRUE(s.ok()) << s.error().message;
     auto f = s->render(mpeg4::FapVector{});
     ASSERT_TRUE(f.ok());
-    // The regressor's prediction at zero FAPs is the neutral's ratio (near 1); the face is
-    // resampled twice. Measured 41.0 dB over the region (33.6 dB without Btemp oversampling).
+    // The regressor's prediction at zero FAPs is the neutral's ratio (near 1, not exactly); the
+    // face is resampled twice. Measured 40.2 dB over the region (geometry-only 41.0 dB; 33.6 dB
+    // without Btemp oversampling).
     EXPECT_GT(psnr((*f)(t->region), t->image(t->region)), 38.0);
     cv::Mat outside = cv::Mat::ones(t->image.size(), CV_8UC1);
     outside(t->region).setTo(0);
@@ -182,8 +183,8 @@ TEST(SynthData, FrancksFapsOnTheMonaLisaChangeHerFaceAndNothingElse) {
         ASSERT_EQ(cv::countNonZero(greyDiff(*f, t->image) & outside), 0) << "frame " << i;
         // The ratio pushes few pixels to the ends of the range: against geometry-only (the same
         // motion), the count of channel values at 0 or 255 in the region (231k values) grows by
-        // at most 244 over these frames, all from pixels already at 250 or more (a hard clip
-        // gave 792; the highlight roll-off keeps the rest below 255).
+        // at most 113 over these frames, from pixels already near 255 (a hard clip gave 792; the
+        // highlight roll-off keeps the rest below 255).
         const cv::Mat g = *geo->render(d.faps[i]);
         auto ends = [&](const cv::Mat &m) {
             const cv::Mat roi = m(t->region);
@@ -207,7 +208,7 @@ TEST(SynthData, FrancksFapsOnTheMonaLisaChangeHerFaceAndNothingElse) {
     // against geometry-only, measured 3.8). Thresholds at about half.
     EXPECT_GT(mostFace, 8.0);
     EXPECT_GT(mostRatio, 1.9);
-    EXPECT_LE(worstEnds, 400);
+    EXPECT_LE(worstEnds, 250) << worstEnds;
 }
 
 TEST(SynthData, LiuRunsOnTheSameFramesAndCostsMoreWarps) {
