@@ -34,11 +34,25 @@ double eyeDistance(const std::vector<Point> &control) {
 }
 
 // The face hull (FPs, forehead, cheeks) filled, grown by one feather sigma and feathered, so the
-// composite is fully opaque on the hull and fades out beyond it.
+// composite is fully opaque on the hull and fades out beyond it. Below the mouth the hull would
+// run straight from the jaw-side cheek points to the chin and cut a V-shaped chin out of the
+// portrait when the jaw drops; it follows a rounded jaw instead (a quadratic from each jaw point
+// to the chin, halfway between the straight edge and the corner below the jaw point).
 cv::Mat compositeAlpha(const std::vector<Point> &control, cv::Size size, double sigma) {
     const std::size_t n = mpeg4::kFpCount + texture::kForeheadCount + texture::kCheekCount;
     std::vector<cv::Point> pts, hull;
     for (std::size_t i = 0; i < n; ++i) pts.emplace_back(cvRound(control[i].x), cvRound(control[i].y));
+    const Point chin = control[*mpeg4::productIndex({2, 1})];
+    for (std::size_t j : {mpeg4::kFpCount + texture::kForeheadCount + 2, mpeg4::kFpCount + texture::kForeheadCount + 5}) {
+        const Point jaw = control[j];
+        const Point corner{jaw.x, chin.y};
+        const Point q = 0.5 * corner + 0.25 * (jaw + chin);
+        for (int k = 1; k < 8; ++k) {
+            const double t = k / 8.0;
+            const Point p = (1 - t) * (1 - t) * jaw + 2 * t * (1 - t) * q + t * t * chin;
+            pts.emplace_back(cvRound(p.x), cvRound(p.y));
+        }
+    }
     cv::convexHull(pts, hull);
     cv::Mat a(size, CV_8UC1, cv::Scalar(0));
     cv::fillConvexPoly(a, hull, cv::Scalar(255), cv::LINE_AA);
@@ -57,31 +71,45 @@ cv::Mat compositeAlpha(const std::vector<Point> &control, cv::Size size, double 
 // grey-blue) and a brightened highlight keeps its gradient instead of going flat. A pixel the
 // ratio does not brighten is left as it is. `v` is in 1/256 grey levels.
 constexpr unsigned kKnee = 224;
-inline void rollOff(unsigned v[3], unsigned before) {
-    const unsigned m = std::max({v[0], v[1], v[2]});
+inline void rollOff(unsigned &v0, unsigned &v1, unsigned &v2, unsigned before) {
+    const unsigned m = std::max({v0, v1, v2});
     const unsigned base = std::max(kKnee, before);
-    if (m <= base << 8) return;
+    if (m <= base << 8) return;  // the common case: one compare
     const float room = static_cast<float>(255 - base) * 256.0f;
     const float over = static_cast<float>(m - (base << 8));
     const float out = static_cast<float>(base << 8) + (room > 0 ? room * over / (room + over) : 0.0f);
     const float k = out / static_cast<float>(m);
-    for (int c = 0; c < 3; ++c) v[c] = static_cast<unsigned>(static_cast<float>(v[c]) * k);
+    v0 = static_cast<unsigned>(static_cast<float>(v0) * k);
+    v1 = static_cast<unsigned>(static_cast<float>(v1) * k);
+    v2 = static_cast<unsigned>(static_cast<float>(v2) * k);
+}
+
+inline void store(uchar *o, unsigned v0, unsigned v1, unsigned v2) {
+    o[0] = static_cast<uchar>(std::min(255u, (v0 + 128) >> 8));
+    o[1] = static_cast<uchar>(std::min(255u, (v1 + 128) >> 8));
+    o[2] = static_cast<uchar>(std::min(255u, (v2 + 128) >> 8));
 }
 
 // B' = Btemp * R along the spans (the rest of `out` already holds Btemp), alpha kept. The ratio
 // is in 8.8 fixed point (R <= 16 fits in 16 bits), so a pixel costs integer work only.
 void multiplyRatio(const cv::Mat &btemp, const cv::Mat &ratio16, const std::vector<cv::Vec3i> &spans, cv::Mat &out) {
-    const int ch = ratio16.channels();
+    const bool luma = ratio16.channels() == 1;
     for (const cv::Vec3i &sp : spans) {
         const int y = sp[0];
         const uchar *b = btemp.ptr<uchar>(y);
         const std::uint16_t *r = ratio16.ptr<std::uint16_t>(y);
         uchar *o = out.ptr<uchar>(y);
         for (int x = sp[1]; x <= sp[2]; ++x) {
-            unsigned v[3];  // 1/256 grey levels
-            for (int c = 0; c < 3; ++c) v[c] = b[3 * x + c] * unsigned{r[ch == 1 ? x : 3 * x + c]};
-            rollOff(v, std::max({b[3 * x], b[3 * x + 1], b[3 * x + 2]}));
-            for (int c = 0; c < 3; ++c) o[4 * x + c] = static_cast<uchar>(std::min(255u, (v[c] + 128) >> 8));
+            const unsigned b0 = b[3 * x], b1 = b[3 * x + 1], b2 = b[3 * x + 2];
+            unsigned v0, v1, v2;  // 1/256 grey levels
+            if (luma) {
+                const unsigned k = r[x];
+                v0 = b0 * k, v1 = b1 * k, v2 = b2 * k;
+            } else {
+                v0 = b0 * r[3 * x], v1 = b1 * r[3 * x + 1], v2 = b2 * r[3 * x + 2];
+            }
+            rollOff(v0, v1, v2, std::max({b0, b1, b2}));
+            store(o + 4 * x, v0, v1, v2);
         }
     }
 }
@@ -236,8 +264,8 @@ Result<void> Synthesizer::renderLiu(const PerformerFrame &current) {
                 const float k = std::min(16.0f, r[ch == 1 ? x : 3 * x + c]);
                 v[c] = b[3 * x + c] * static_cast<unsigned>(k * 256.0f + 0.5f);
             }
-            rollOff(v, std::max({b[3 * x], b[3 * x + 1], b[3 * x + 2]}));
-            for (int c = 0; c < 3; ++c) o[4 * x + c] = static_cast<uchar>(std::min(255u, (v[c] + 128) >> 8));
+            rollOff(v[0], v[1], v[2], std::max({b[3 * x], b[3 * x + 1], b[3 * x + 2]}));
+            store(o + 4 * x, v[0], v[1], v[2]);
             o[4 * x + 3] = al[3 * x + 2];
         }
     }

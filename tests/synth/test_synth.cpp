@@ -302,10 +302,15 @@ TEST(Synthesizer, PixelsBeyondTheFeatherAreUntouched) {
     ASSERT_TRUE(s.ok());
     cv::Mat frame;
     ASSERT_TRUE(s->render(expression(), frame).ok());
-    // The moved face hull grown by the feather's reach (alpha is 0 beyond it).
+    // The moved face hull, with the corners below the jaw points that bound the rounded jaw,
+    // grown by the feather's reach (alpha is 0 beyond it).
     const std::size_t hullCount = mpeg4::kFpCount + texture::kForeheadCount + texture::kCheekCount;
+    const std::vector<Point> &c = s->lastControl();
     std::vector<cv::Point> pts, hull;
-    for (std::size_t i = 0; i < hullCount; ++i) pts.emplace_back(cvRound(s->lastControl()[i].x), cvRound(s->lastControl()[i].y));
+    for (std::size_t i = 0; i < hullCount; ++i) pts.emplace_back(cvRound(c[i].x), cvRound(c[i].y));
+    for (std::size_t j : {hullCount - 4, hullCount - 1}) {  // the jaw-side cheek points
+        pts.emplace_back(cvRound(c[j].x), cvRound(c[*mpeg4::productIndex({2, 1})].y));
+    }
     cv::convexHull(pts, hull);
     cv::Mat reach(t.image.size(), CV_8UC1, cv::Scalar(0));
     cv::fillConvexPoly(reach, hull, cv::Scalar(255));
