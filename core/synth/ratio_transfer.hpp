@@ -11,8 +11,12 @@
 //      so that exposure and lighting drift of the performer's clip do not transfer, only local
 //      shading does;
 //   4. faded to 1 by the transfer mask: the model's face mask with wider, feathered holes at the
-//      eyes and the mouth interior;
+//      eyes and the mouth interior, a fade in from the face outline (hair and background move in
+//      and out there), and a skin weight that drops where the performer's neutral is much darker
+//      than its face (hair over the forehead, brows, nostrils);
 //   5. limited to [minRatio, maxRatio].
+// Each choice was measured on contact sheets and on the frame-to-frame flicker of the face's mean
+// intensity (franck and d3 driving the Mona Lisa): see the options' comments.
 // Steps 1-2 are linear in the eigenERI coefficients, so RatioTransfer folds them into the basis
 // once and a frame costs one small matrix-vector product. conditionRatio() does the same on
 // images (Liu's method measures its ratio on images every frame).
@@ -42,9 +46,15 @@ Result<RatioMode> parseRatioMode(const std::string &text);
 
 struct TransferOptions {
     RatioMode mode = RatioMode::Luma;
-    double blurSigma = 2.0;     // px at crop resolution; 0 = no smoothing
+    // px at crop resolution; 0 = no smoothing. At 2 d3's frown lines still transfer (softened);
+    // at 4 they wash out.
+    double blurSigma = 2.0;
+    // Flicker of the Mona Lisa's face driven by franck: 0.00098 without, 0.00066 with
+    // (geometry-only: 0.00056).
     bool normaliseGain = true;
-    double minRatio = 0.5;      // limits of the applied ratio
+    // Limits of the applied ratio: a safety net. With the steps above 99% of face pixels stay
+    // within [0.76, 1.24] on d3 and [0.82, 1.10] on franck, and the limits are never reached.
+    double minRatio = 0.5;
     double maxRatio = 2.0;
     // The transfer mask's holes, grown beyond the model mask's by these fractions of the eye
     // distance and feathered: eyelid and lip-edge ratios are mostly the performer's own

@@ -3,22 +3,25 @@
 // and the two baselines it is compared with, on the same code paths.
 //
 //   Step 1 (once, at create): the target B is warped to the model's neutral shape: Btemp. It is
-//     built at the target's own scale (the model's shape scaled so its pupils are as far apart as
-//     B's), so a large portrait keeps its detail; with a target the size of the model crop this
-//     is the paper's Btemp exactly.
+//     built at the target's scale (the model's shape scaled so its pupils are as far apart as
+//     B's) times options.oversample (2 by default, against the blur of resampling twice), so a
+//     large portrait keeps its detail; at oversample 1 with a target the size of the model crop
+//     this is the paper's Btemp exactly.
 //   Step 2: FAPs -> SVR bank -> eigenERI coefficients -> R' (conditioned for another face; see
 //     ratio_transfer.hpp).
-//   Step 3: B' = R' * Btemp.
+//   Step 3: B' = R' * Btemp, highlights rolled off rather than clipped (hue kept).
 //   Step 4: B's new FPs from the FAPs in B's own FAPUs; B' is warped once, from the model's shape
 //     straight into B's face region at the new FPs.
-//   Step 5: B' is composited into the full portrait with the feathered face hull (hair, neck and
-//     background keep their pixels), and an opened mouth gets its cavity (mouth.hpp).
+//   Step 5: B' is composited into the full portrait with the feathered face hull, rounded along
+//     the jaw (hair, neck and background keep their pixels), and an opened mouth gets its cavity
+//     (mouth.hpp).
 //
 // Method::Geometry is step 4-5 with R' = 1. Method::Liu is the expression ratio mapping of Liu,
 // Shan and Zhang (2001): the performer's neutral A and current frame A' and the target B are each
 // warped to B's new geometry, R = A'/A is conditioned like R', and B' = R * warped B. It needs
 // the performer's frames (setPerformerNeutral, and the current frame per render) and costs three
-// image warps and a full-resolution ratio per frame where FTD costs one warp.
+// image warps (and one of its masks) and a full-resolution ratio per frame where FTD costs one
+// warp and a ratio at the ERI's resolution.
 //
 // Ownership: the model is shared (immutable); the synthesizer owns its target and scratch.
 // Thread-safety: not thread-safe (per-frame scratch); use one synthesizer per thread.
