@@ -262,12 +262,18 @@ int main(int argc, char **argv) {
     if (opts.method == synth::Method::Liu && !args.has("drive")) {
         return fail("--method liu needs the performer's frames: use --drive VIDEO", kExitUsage);
     }
+    {
+        const std::string out = args.get("out"), ext = extension(out);
+        if (!ext.empty() && ext != ".mp4" && ext != ".avi" && ext != ".mkv" && ext != ".mov" && !isDirectory(out)) {
+            return fail("--out " + out + ": expected a video (.mp4, .avi, .mkv, .mov) or a folder for PNGs", kExitUsage);
+        }
+    }
     const bool compare = args.isSet("compare");
     const auto start = std::chrono::steady_clock::now();
 
     // ---- model and target
     auto model = loadModel(args.get("model"));
-    if (!model) return fail(model.error().message);
+    if (!model) return fail("--model: " + model.error().message);
     const std::string targetPath = args.get("target");
     const cv::Mat portrait = cv::imread(targetPath, cv::IMREAD_COLOR);
     if (portrait.empty()) return fail(targetPath + ": cannot read as an image");
