@@ -186,8 +186,12 @@ TEST(Daemon, WaitsForACameraAbsentAtBoot) {
         std::this_thread::sleep_for(10ms);
     }
     EXPECT_EQ((*d)->metrics().state(), DeviceState::SourceLost);
+    // The target at rest is still shown while waiting for the camera (rendered every 100 ms
+    // while the source is lost, so wait for a second frame rather than expect it at once).
+    while ((*d)->metrics().framesOutput.load() < 2 && std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(10ms);
+    }
     EXPECT_EQ((*d)->metrics().framesCaptured.load(), 0u);
-    // The target at rest is still shown while waiting for the camera.
     EXPECT_GT((*d)->metrics().framesOutput.load(), 1u);
     const auto t = std::chrono::steady_clock::now();
     ASSERT_TRUE((*d)->stop());
