@@ -116,7 +116,7 @@ int run(int argc, char **argv) {
         "Runs the live face tracker on a clip, frame by frame, and writes the FAP stream of the "
         "visitor\n(31 FAPs plus head roll as FAP 50; a frame without FAPs - no face, a poor fit, "
         "a visitor\nnot yet calibrated - is written with an empty mask).");
-    args.option("source", "URI", "a clip path, or replay:PATH[?realtime=0]");
+    args.option("source", "URI", "a clip path, or any source URI (replay:PATH?realtime=1, v4l2:/dev/video0, libcamera:0, auto)");
     args.option("out-fap", "F.fap", "the FAP stream");
     args.option("out-json", "F.json", "every frame's tracker state, FPs and FAPs");
     args.option("overlay", "OUT.mp4", "a video of the frames with the 32 FPs and the tracker state");
