@@ -494,7 +494,7 @@ int main(int argc, char **argv) {
             const double aspect = static_cast<double>(region.height) / region.width;
             for (auto &c : row) c = letterbox(c, aspect);
             cells.push_back(std::move(row));
-            labels.push_back((r == neutralRow ? "neutral " : "#") + std::to_string(r));
+            labels.push_back((r == neutralRow ? "n. #" : "#") + std::to_string(r));  // "n." the neutral
         }
         const double aspect = static_cast<double>(region.height) / region.width;
         const cv::Size cell(220, static_cast<int>(std::lround(220 * aspect)));
