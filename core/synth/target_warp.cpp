@@ -94,6 +94,15 @@ void compositeRegion(const cv::Mat &warped, const cv::Mat &base, cv::Mat &out) {
         uchar *o = out.ptr<uchar>(y);
         for (int x = 0; x < base.cols; ++x) {
             const unsigned a = w[4 * x + 3];
+            // Most of the region is outside the face (0) or inside it (255).
+            if (a == 0) {
+                o[3 * x] = b[3 * x], o[3 * x + 1] = b[3 * x + 1], o[3 * x + 2] = b[3 * x + 2];
+                continue;
+            }
+            if (a == 255) {
+                o[3 * x] = w[4 * x], o[3 * x + 1] = w[4 * x + 1], o[3 * x + 2] = w[4 * x + 2];
+                continue;
+            }
             for (int c = 0; c < 3; ++c) {
                 // (v + 128 + ((v + 128) >> 8)) >> 8 is v / 255 rounded, exactly, for v <= 65025.
                 const unsigned v = b[3 * x + c] * (255 - a) + w[4 * x + c] * a + 128;
