@@ -7,11 +7,14 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
+#include "drivers/camera/source_uri.hpp"
 #include "drivers/files/file_io.hpp"
+#include "firmware/fap_outputs.hpp"
 
 namespace ftd::firmware {
 namespace {
@@ -211,6 +214,20 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
                                               std::to_string(c.source.retryMaxMs));
     }
     if (c.source.uri.empty()) return bad("source.uri", "expected a source URI, got \"\"");
+    {
+        std::optional<Error> e;
+        if (isUdpSourceUri(c.source.uri)) {
+            if (auto u = parseUdpSourceUri(c.source.uri); !u) e = u.error();
+        } else if (auto u = drivers::parseSourceUri(c.source.uri); !u) {
+            e = u.error();
+        }
+        if (e) {
+            // Both parsers begin with "source: ", which the key path already says.
+            std::string why = e->message;
+            if (why.rfind("source: ", 0) == 0) why.erase(0, 8);
+            return bad("source.uri", why);
+        }
+    }
     c.avatar.model = resolve(c.avatar.model, baseDir);
     c.avatar.target = resolve(c.avatar.target, baseDir);
     c.tracker.landmarks = resolve(c.tracker.landmarks, baseDir);
@@ -223,14 +240,9 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
         if (!isFile(*path)) return bad(key, "no such file: " + *path);
     }
     if (!c.output.udp.empty()) {
-        const auto colon = c.output.udp.rfind(':');
-        bool ok = colon != std::string::npos && colon > 0 && colon + 1 < c.output.udp.size();
-        if (ok) {
-            const std::string port = c.output.udp.substr(colon + 1);
-            ok = port.find_first_not_of("0123456789") == std::string::npos && port.size() <= 5 &&
-                 std::stoi(port) >= 1 && std::stoi(port) <= 65535;
+        if (!parseUdpEndpoint(c.output.udp)) {
+            return bad("output.udp", "expected HOST:PORT, got " + shown(json(c.output.udp)));
         }
-        if (!ok) return bad("output.udp", "expected HOST:PORT, got " + shown(json(c.output.udp)));
     }
     return c;
 }

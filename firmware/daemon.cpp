@@ -40,6 +40,16 @@ std::string jpeg(const cv::Mat &image, int quality) {
     return std::string(buf.begin(), buf.end());
 }
 
+// The time a frame was taken, for the latency: its driver time stamp when that is on this
+// clock (V4L2 and libcamera stamp CLOCK_MONOTONIC, which steady_clock is on Linux, and so does a
+// real-time replay), else `arrival`. A stamp on another time base (a clip's media time, a test
+// clock) is not within a few seconds before `arrival`, so it is recognised and not used.
+Clock::time_point captureTime(std::chrono::nanoseconds stamp, Clock::time_point arrival) {
+    const Clock::time_point t{std::chrono::duration_cast<Clock::duration>(stamp)};
+    if (t <= arrival && arrival - t < std::chrono::seconds(2)) return t;
+    return arrival;
+}
+
 // Sleeps up to `d`, waking early when `stop` turns true.
 void sleepUnless(const std::atomic<bool> &stop, std::chrono::milliseconds d) {
     const auto end = Clock::now() + d;
@@ -85,21 +95,10 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const Config &config, RendererFac
     d->setup_ = std::move(*setup);
     d->avatarSize_ = d->setup_.renderer->size();
 
-    auto uri = drivers::parseSourceUri(config.source.uri);
-    if (!uri) return makeError(uri.error().code, "source.uri: " + uri.error().message);
-    auto source = drivers::openSource(config.source.uri, d->env_);
-    if (source) {
-        d->source_ = std::move(*source);
-    } else {
-        // A camera absent at boot (not plugged in yet, busy) is waited for by the capture
-        // thread, with the same backoff as an unplug; a missing clip is a setup error.
-        const ErrorCode c = source.error().code;
-        const bool camera = uri->kind != drivers::SourceKind::Replay;
-        if (!camera || (c != ErrorCode::NotFound && c != ErrorCode::Disconnected &&
-                        c != ErrorCode::Busy)) {
-            return source.error();
-        }
-        log::warn(source.error().message + "; waiting for the camera");
+    if (isUdpSourceUri(config.source.uri)) {
+        if (auto r = d->openFapInput(); !r) return r.error();
+    } else if (auto r = d->openFrameSource(); !r) {
+        return r.error();
     }
 
     if (!config.output.video.empty()) {
@@ -115,7 +114,11 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const Config &config, RendererFac
         }
         d->video_ = std::move(*sink);
     }
-    if (!config.output.fap.empty()) d->fapRecorder_.emplace(config.output.fap, config.output.videoFps);
+    if (!config.output.fap.empty()) {
+        auto recorder = FapRecorder::open(config.output.fap, config.output.videoFps);
+        if (!recorder) return makeError(recorder.error().code, "output.fap: " + recorder.error().message);
+        d->fapRecorder_.emplace(std::move(*recorder));
+    }
     if (!config.output.udp.empty()) {
         auto udp = UdpFapSender::open(config.output.udp);
         if (!udp) return makeError(udp.error().code, "output.udp: " + udp.error().message);
@@ -133,6 +136,36 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const Config &config, RendererFac
         d->http_ = std::move(*http);
     }
     return d;
+}
+
+Result<void> Daemon::openFapInput() {
+    auto local = parseUdpSourceUri(config_.source.uri);
+    if (!local) return makeError(local.error().code, "source.uri: " + local.error().message);
+    auto rx = UdpFapReceiver::open(*local);
+    if (!rx) return makeError(rx.error().code, "source.uri: " + rx.error().message);
+    fapInput_.emplace(std::move(*rx));
+    log::info("source: listening for FAP packets on udp " + local->host + ":" +
+              std::to_string(fapInput_->port()));
+    return {};
+}
+
+Result<void> Daemon::openFrameSource() {
+    auto uri = drivers::parseSourceUri(config_.source.uri);
+    if (!uri) return makeError(uri.error().code, "source.uri: " + uri.error().message);
+    auto source = drivers::openSource(config_.source.uri, env_);
+    if (source) {
+        source_ = std::move(*source);
+        return {};
+    }
+    // A camera absent at boot (not plugged in yet, busy) is waited for by the capture thread,
+    // with the same backoff as an unplug; a missing clip is a setup error.
+    const ErrorCode c = source.error().code;
+    const bool camera = uri->kind != drivers::SourceKind::Replay;
+    if (!camera || (c != ErrorCode::NotFound && c != ErrorCode::Disconnected && c != ErrorCode::Busy)) {
+        return source.error();
+    }
+    log::warn(source.error().message + "; waiting for the camera");
+    return {};
 }
 
 double Daemon::now() const {
@@ -186,6 +219,10 @@ void Daemon::start() {
 }
 
 void Daemon::captureLoop() {
+    if (fapInput_) {
+        receiveLoop();
+        return;
+    }
     bool running = false;
     bool lost = false;
     auto backoff = std::chrono::milliseconds(config_.source.retryInitialMs);
@@ -258,11 +295,57 @@ void Daemon::captureLoop() {
         }
         ++metrics_.framesCaptured;
         metrics_.framesSourceDropped += next->dropped();
-        if (captureQueue_.push(Captured{std::move(*next), Clock::now()})) {
+        const Clock::time_point taken = captureTime(next->timestamp(), Clock::now());
+        if (captureQueue_.push(Captured{std::move(*next), std::nullopt, taken})) {
             ++metrics_.framesQueueDropped;
         }
     }
     if (source_) source_->stop();
+    captureDone_ = true;
+    captureQueue_.close();
+}
+
+void Daemon::receiveLoop() {
+    const auto stallAfter = std::chrono::milliseconds(config_.source.frameTimeoutMs);
+    auto last = Clock::now();
+    std::optional<std::uint64_t> lastSequence;
+    bool lost = false;
+    std::uint64_t ignoredSeen = 0;
+    while (!stopping_) {
+        auto packet = fapInput_->receive(100);
+        const auto t = Clock::now();
+        metrics_.fapPacketsIgnored += fapInput_->ignored() - ignoredSeen;
+        ignoredSeen = fapInput_->ignored();
+        if (!packet) {
+            if (!lost && t - last >= stallAfter) {
+                lost = true;
+                sourceLost_ = true;
+                ++metrics_.sourceLosses;
+                log::warn("source: no FAP packet for " +
+                          std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(t - last).count()) +
+                          " ms; waiting for the sender");
+            }
+            continue;
+        }
+        // UDP may reorder or repeat: an older packet would show the past. A sender that
+        // restarted counts from 0 again, which is taken after a second of silence.
+        if (lastSequence && packet->sequence <= *lastSequence && t - last < std::chrono::seconds(1)) {
+            ++metrics_.fapPacketsIgnored;
+            continue;
+        }
+        lastSequence = packet->sequence;
+        last = t;
+        if (lost) {
+            lost = false;
+            sourceLost_ = false;
+            ++metrics_.reconnects;
+            log::info("source: FAP packets again");
+        }
+        ++metrics_.framesCaptured;
+        if (captureQueue_.push(Captured{drivers::Frame(), std::move(packet), t})) {
+            ++metrics_.framesQueueDropped;
+        }
+    }
     captureDone_ = true;
     captureQueue_.close();
 }
@@ -323,6 +406,14 @@ void Daemon::processLoop() {
                 metrics_.setFaps(faps);
                 emitOutput(faps, nullptr, nullptr, Clock::now(), false);
             }
+            continue;
+        }
+        if (item->packet) {
+            const auto faps = machine_.onRemote(*parseDeviceState(item->packet->state), item->packet->faps);
+            setState(machine_.state());
+            metrics_.setFaps(faps);
+            ++metrics_.framesProcessed;
+            emitOutput(faps, nullptr, nullptr, item->arrival, true);
             continue;
         }
         auto bgr = item->frame.bgr();

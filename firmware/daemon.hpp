@@ -14,6 +14,11 @@
 // from source.retry_initial_ms to source.retry_max_ms. While no frames come, the processing
 // thread keeps rendering a few frames a second so the avatar eases to rest and viewers see it.
 //
+// With source.uri = "udp:[HOST:]PORT" the device renders FAPs another device sends (its
+// output.udp): the capture thread receives the datagrams instead of frames, the processing
+// thread shows the sender's state and FAPs (no tracking), and when the packets stop for
+// source.frame_timeout_ms the device reports SourceLost and the avatar eases to rest.
+//
 // Life cycle: create() (setup; may fail with a one-line Error), start(), then any of
 // requestReload() / finished() / health(), and stop() (within about a second: every wait is
 // sliced at 100-200 ms; the video and .fap files are finished). Exceptions never leave a thread:
@@ -82,11 +87,15 @@ class Daemon {
     std::pair<bool, std::string> health() const;
     Metrics &metrics() { return metrics_; }
     int httpPort() const { return http_ ? http_->port() : 0; }
+    int fapInputPort() const { return fapInput_ ? fapInput_->port() : 0; }  // a udp: source
     const Config &config() const { return config_; }
 
   private:
     struct Captured {
-        drivers::Frame frame;
+        drivers::Frame frame;  // empty for a FAP packet
+        std::optional<FapPacket> packet;
+        // When the frame was taken: the driver's time stamp when it is on this clock (cameras,
+        // real-time replay), else the time it reached the capture thread. Latency counts from it.
         std::chrono::steady_clock::time_point arrival;
     };
     struct Output {
@@ -100,7 +109,10 @@ class Daemon {
     };
 
     Daemon(const Config &config, RendererFactory factory, drivers::SourceEnvironment env);
+    Result<void> openFapInput();     // create(): a udp: source
+    Result<void> openFrameSource();  // create(): any other source
     void captureLoop();
+    void receiveLoop();  // the capture thread of a udp: source
     void processLoop();
     void outputLoop();
     void guarded(const char *name, void (Daemon::*body)());
@@ -114,6 +126,7 @@ class Daemon {
     RendererFactory factory_;
     drivers::SourceEnvironment env_;
     std::unique_ptr<drivers::FrameSource> source_;
+    std::optional<UdpFapReceiver> fapInput_;  // a udp: source, instead of source_
     Setup setup_;
     std::mutex pendingMutex_;
     std::optional<Setup> pending_;  // a reloaded setup, taken by the processing thread

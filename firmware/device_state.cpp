@@ -17,6 +17,15 @@ const char *toString(DeviceState state) {
     return "?";
 }
 
+std::optional<DeviceState> parseDeviceState(std::string_view name) {
+    for (DeviceState s : {DeviceState::Starting, DeviceState::Waiting, DeviceState::Calibrating,
+                          DeviceState::Driving, DeviceState::FaceLost, DeviceState::SourceLost,
+                          DeviceState::Stopping}) {
+        if (name == toString(s)) return s;
+    }
+    return std::nullopt;
+}
+
 void FapEaser::start(const mpeg4::FapVector &from, double now) {
     from_ = from;
     start_ = now;
@@ -75,8 +84,19 @@ mpeg4::FapVector StateMachine::onFrame(const track::TrackResult &r, double now) 
     return last_;
 }
 
+mpeg4::FapVector StateMachine::onRemote(DeviceState sender, const mpeg4::FapVector &faps) {
+    state_ = sender == DeviceState::Starting || sender == DeviceState::Stopping ? DeviceState::Waiting
+                                                                                : sender;
+    easing_ = false;
+    last_ = faps;
+    return last_;
+}
+
 mpeg4::FapVector StateMachine::onSourceLost(double now) {
-    if (state_ == DeviceState::Driving) startEase(now);
+    // From driving, or from the middle of a remote sender's ease (not easing here): ease to rest
+    // from what is shown. A local ease already running just continues.
+    const bool shown = std::any_of(last_.begin(), last_.end(), [](double v) { return v != 0.0; });
+    if (state_ == DeviceState::Driving || (!easing_ && shown)) startEase(now);
     state_ = DeviceState::SourceLost;
     return idle(now);
 }

@@ -6,6 +6,7 @@
 // published through Metrics for the page, /metrics and the log.
 
 #include <optional>
+#include <string_view>
 
 #include "core/mpeg4/faps.hpp"
 #include "core/track/face_tracker.hpp"
@@ -22,6 +23,8 @@ enum class DeviceState {
     Stopping,
 };
 const char *toString(DeviceState state);
+// The state named as toString() names it; nullopt for anything else.
+std::optional<DeviceState> parseDeviceState(std::string_view name);
 
 // Eases from the last driven FAPs to zero: weight 1 at the start, 0 after `seconds`, with a
 // smoothstep so that neither end has a kink.
@@ -49,6 +52,10 @@ class StateMachine {
     mpeg4::FapVector onFrame(const track::TrackResult &result, double now);
     // The source stalled or went away at `now`: the avatar eases to neutral meanwhile.
     mpeg4::FapVector onSourceLost(double now);
+    // A renderer fed by another device (source.uri = udp:...): the sender's state and the FAPs it
+    // shows (already eased there) are taken as they are. Starting and Stopping read as Waiting.
+    // When the packets stop, onSourceLost() eases from the last FAPs to rest.
+    mpeg4::FapVector onRemote(DeviceState senderState, const mpeg4::FapVector &faps);
     // While the source is lost, the FAPs to show at `now`.
     mpeg4::FapVector idle(double now) const;
     void onStopping() { state_ = DeviceState::Stopping; }

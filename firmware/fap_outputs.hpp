@@ -1,36 +1,55 @@
 #pragma once
-// The FAP outputs: a .fap recorder (MPEG-4 FAP text file, core/mpeg4/fap_file.hpp) and a UDP FAP
-// stream, so that one device can capture and another render.
+// The FAP streams of the device: a .fap recorder (MPEG-4 FAP text file, core/mpeg4/fap_file.hpp),
+// and the UDP FAP stream, sent by one device (output.udp) and received by another that renders
+// it (source.uri = "udp:[HOST:]PORT"), so that one device can capture and another render.
 //
 // UDP datagram (one per frame, ASCII, one line, at most ~400 bytes):
-//   FTDFAP1 <sequence> <capture time s> <state> <31 product FAP values in FAPU, kProductFaps order>
-// A receiver (UdpFapReceiver) parses it back; anything else is ignored.
-// Thread-safety: each object is used from one thread (the output thread; a receiver from its own).
+//   FTDFAP1 <sequence> <sender time s> <state> <31 product FAP values in FAPU, kProductFaps order>
+// <state> is a DeviceState name (device_state.hpp). The datagram is not authenticated: a receiver
+// takes FAPs from whoever can reach its port, which is why it binds 127.0.0.1 unless told
+// otherwise. decodeFapPacket() refuses anything else, and values beyond kMaxPacketFap.
+// Thread-safety: each object is used from one thread (the output thread; a receiver from the
+// capture thread).
 
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "core/common/result.hpp"
 #include "core/mpeg4/fap_file.hpp"
 
 namespace ftd::firmware {
 
-// Keeps the frames in memory (a few hundred bytes each) and writes the file atomically on
-// close(), so the path never holds half a recording.
+// Streams the frames to "PATH.part" as they come (memory stays flat however long the run), and
+// on close() writes the header with the final frame count and renames the file to PATH, so the
+// path never holds half a recording. A crash leaves only the .part file.
 class FapRecorder {
   public:
-    FapRecorder(std::string path, double fps);
-    // `faps` null: a frame without FAPs (written with an empty mask).
+    // Creates PATH.part now: IoError naming it when it cannot.
+    static Result<FapRecorder> open(std::string path, double fps);
+    FapRecorder(FapRecorder &&other) noexcept;
+    FapRecorder &operator=(FapRecorder &&other) = delete;
+    ~FapRecorder();  // without close(): the .part file is removed
+    // `faps` null: a frame without FAPs (written with an empty mask). A failed write is kept and
+    // returned by close().
     void add(const mpeg4::FapVector *faps);
-    Result<void> close();  // writes the file; a no-op once closed or without frames
-    std::int64_t frames() const { return static_cast<std::int64_t>(sequence_.frames.size()); }
+    // Finishes the file; a no-op once closed. Without frames nothing is written.
+    Result<void> close();
+    std::int64_t frames() const { return frames_; }
 
   private:
-    std::string path_;
-    mpeg4::FapSequence sequence_;
-    bool closed_ = false;
+    FapRecorder() = default;
+    std::string path_, partPath_;
+    double fps_ = 25.0;
+    int fd_ = -1;
+    std::int64_t frames_ = 0;
+    int writeErrno_ = 0;
 };
+
+// The largest |FAP| a datagram may carry: head rotation FAPs are in 1e-5 rad, so this is about
+// one radian; translations never come near it.
+constexpr double kMaxPacketFap = 100000.0;
 
 struct FapPacket {
     std::uint64_t sequence = 0;
@@ -39,7 +58,27 @@ struct FapPacket {
     mpeg4::FapVector faps{};
 };
 std::string encodeFapPacket(const FapPacket &packet);
+// Nullopt unless `datagram` is exactly one well-formed packet: the magic, a state name, a finite
+// time, 31 integers within kMaxPacketFap, nothing after them.
 std::optional<FapPacket> decodeFapPacket(const std::string &datagram);
+
+// An IPv4 UDP endpoint, HOST:PORT. HOST is an address or a name (resolved when a socket opens).
+struct UdpEndpoint {
+    std::string host;
+    int port = 0;
+    std::string text() const { return host + ":" + std::to_string(port); }
+};
+// "HOST:PORT"; when `defaultHost` is given, "PORT" alone too. PORT 1..65535, or 0 with
+// `allowAnyPort` (a receiver then takes a free port: tests). InvalidArgument "expected
+// HOST:PORT, got 'TEXT'" otherwise.
+Result<UdpEndpoint> parseUdpEndpoint(std::string_view text, std::string_view defaultHost = {},
+                                     bool allowAnyPort = false);
+
+// The source URI of a renderer fed by another device: "udp:[HOST:]PORT", HOST the local address
+// to listen on (default 127.0.0.1; 0.0.0.0 = every interface).
+constexpr std::string_view kUdpSourceScheme = "udp:";
+bool isUdpSourceUri(std::string_view uri);
+Result<UdpEndpoint> parseUdpSourceUri(std::string_view uri);  // errors name the URI
 
 class UdpFapSender {
   public:
@@ -58,20 +97,25 @@ class UdpFapSender {
     std::uint64_t failures_ = 0;
 };
 
-// Listens on 127.0.0.1:port (0 = any; see port()) for FAP datagrams.
+// Listens for FAP datagrams on a local IPv4 endpoint (port 0 = any free port; see port()).
 class UdpFapReceiver {
   public:
-    static Result<UdpFapReceiver> open(int port);
+    // IoError naming the endpoint when it cannot bind (in use, not a local address).
+    static Result<UdpFapReceiver> open(const UdpEndpoint &local);
+    static Result<UdpFapReceiver> open(int port);  // on 127.0.0.1
     UdpFapReceiver(UdpFapReceiver &&other) noexcept;
     ~UdpFapReceiver();
     int port() const { return port_; }
-    // The next valid packet within `timeoutMs`, or nullopt.
+    // The next valid packet within `timeoutMs`, or nullopt. Invalid datagrams are skipped and
+    // counted, and do not extend the wait.
     std::optional<FapPacket> receive(int timeoutMs);
+    std::uint64_t ignored() const { return ignored_; }
 
   private:
     UdpFapReceiver() = default;
     int fd_ = -1;
     int port_ = 0;
+    std::uint64_t ignored_ = 0;
 };
 
 }  // namespace ftd::firmware

@@ -71,7 +71,8 @@ std::string Metrics::prometheus() const {
         o << "# HELP ftd_" << name << " " << help << "\n# TYPE ftd_" << name << " counter\nftd_"
           << name << " " << v << "\n";
     };
-    counter("frames_captured_total", "Frames delivered by the source.", framesCaptured);
+    counter("frames_captured_total", "Frames (or UDP FAP packets) delivered by the source.",
+            framesCaptured);
     counter("frames_source_dropped_total", "Frames the source lost (sequence gaps).",
             framesSourceDropped);
     counter("frames_queue_dropped_total", "Frames dropped by a full queue (oldest first).",
@@ -79,6 +80,8 @@ std::string Metrics::prometheus() const {
     counter("frames_processed_total", "Frames tracked and rendered.", framesProcessed);
     counter("frames_output_total", "Avatar frames sent to the outputs.", framesOutput);
     counter("bad_frames_total", "Frames that could not be decoded.", badFrames);
+    counter("fap_packets_ignored_total", "UDP FAP datagrams refused: malformed or out of order.",
+            fapPacketsIgnored);
     counter("source_losses_total", "Times the source stalled or went away.", sourceLosses);
     counter("source_reconnects_total", "Successful reconnections of the source.", reconnects);
     counter("config_reloads_total", "Successful SIGHUP reloads.", reloads);

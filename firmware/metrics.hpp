@@ -21,12 +21,13 @@ const char *toString(Stage stage);
 class Metrics {
   public:
     // Counters.
-    std::atomic<std::uint64_t> framesCaptured{0};    // frames the source delivered
+    std::atomic<std::uint64_t> framesCaptured{0};    // frames (or UDP FAP packets) delivered
     std::atomic<std::uint64_t> framesSourceDropped{0};  // sequence gaps reported by the source
     std::atomic<std::uint64_t> framesQueueDropped{0};   // dropped by a full queue (oldest first)
     std::atomic<std::uint64_t> framesProcessed{0};
     std::atomic<std::uint64_t> framesOutput{0};
     std::atomic<std::uint64_t> badFrames{0};          // frames that could not be converted
+    std::atomic<std::uint64_t> fapPacketsIgnored{0};  // UDP FAP datagrams malformed or late
     std::atomic<std::uint64_t> sourceLosses{0};       // times the source stalled or went away
     std::atomic<std::uint64_t> reconnects{0};
     std::atomic<std::uint64_t> reloads{0};

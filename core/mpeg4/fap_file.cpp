@@ -198,25 +198,35 @@ Result<FapSequence> readFap(std::istream &in, std::string_view sourceName) {
     return parseFap(text, sourceName);
 }
 
-void writeFap(std::ostream &out, const FapSequence &seq) {
-    out << seq.version << ' ' << seq.name << ' ' << seq.fps << ' ' << seq.frames.size() << '\n';
-    for (const FapFrame &f : seq.frames) {
-        for (int i = 0; i < kFapCount; ++i) {
-            out << (i ? " " : "") << (f.mask.test(static_cast<std::size_t>(i)) ? '1' : '0');
-        }
-        out << '\n' << f.number;
-        for (int id = 1; id <= kFapCount; ++id) {
-            if (!f.mask.test(static_cast<std::size_t>(id - 1))) continue;
-            if (id == 1) {
-                for (int x : f.viseme) out << ' ' << x;
-            } else if (id == 2) {
-                for (int x : f.expression) out << ' ' << x;
-            } else {
-                out << ' ' << f.values[static_cast<std::size_t>(id - 1)];
-            }
-        }
-        out << '\n';
+void writeFapHeader(std::ostream &out, const FapSequence &seq, long long frames, int countWidth) {
+    std::string count = std::to_string(frames);
+    if (static_cast<int>(count.size()) < countWidth) {
+        count.insert(0, static_cast<std::size_t>(countWidth) - count.size(), '0');
     }
+    out << seq.version << ' ' << seq.name << ' ' << seq.fps << ' ' << count << '\n';
+}
+
+void writeFapFrame(std::ostream &out, const FapFrame &f) {
+    for (int i = 0; i < kFapCount; ++i) {
+        out << (i ? " " : "") << (f.mask.test(static_cast<std::size_t>(i)) ? '1' : '0');
+    }
+    out << '\n' << f.number;
+    for (int id = 1; id <= kFapCount; ++id) {
+        if (!f.mask.test(static_cast<std::size_t>(id - 1))) continue;
+        if (id == 1) {
+            for (int x : f.viseme) out << ' ' << x;
+        } else if (id == 2) {
+            for (int x : f.expression) out << ' ' << x;
+        } else {
+            out << ' ' << f.values[static_cast<std::size_t>(id - 1)];
+        }
+    }
+    out << '\n';
+}
+
+void writeFap(std::ostream &out, const FapSequence &seq) {
+    writeFapHeader(out, seq, static_cast<long long>(seq.frames.size()));
+    for (const FapFrame &f : seq.frames) writeFapFrame(out, f);
 }
 
 FapFrame toFapFrame(int number, const FapVector &faps, const double *headRollAu) {

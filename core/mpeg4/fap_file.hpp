@@ -59,6 +59,12 @@ Result<FapSequence> parseFap(std::string_view text, std::string_view sourceName)
 
 // Requires a valid sequence (version 2.0/2.1, a one-token name, 0 < fps <= kMaxFapFps).
 void writeFap(std::ostream &out, const FapSequence &sequence);
+// The same file in pieces, for a writer that streams frames as they come: the header line (the
+// frame count right-aligned with zeros to `countWidth` digits, so that it can be rewritten in
+// place once the count is known; readers take leading zeros), then one frame at a time.
+void writeFapHeader(std::ostream &out, const FapSequence &sequence, long long frames,
+                    int countWidth = 0);
+void writeFapFrame(std::ostream &out, const FapFrame &frame);
 
 // Between a frame of the file and the product's FapVector: values round to the nearest integer;
 // FAPs outside the product's 31 are left masked off; roll, when given, is written as FAP 50.

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # ftd-puppet as a user (and systemd) runs it: bad configs each give their one line and exit 2;
 # a run on a looping replay of cap13 serves its routes, survives a bad SIGHUP (keeps running,
-# logs why), applies a good one, and stops on SIGTERM within a second with its video finished.
+# logs why), applies a good one, and stops on SIGTERM within a second with its video finished;
+# then two processes, one capturing cap13 and sending its FAPs over UDP, one rendering them.
 # Usage: ftd_puppet.sh BIN_DIR DATA_DIR MODEL WORK_DIR
 set -euo pipefail
 bin=$(realpath "$1")/ftd-puppet; data=$(realpath "$2"); model=$(realpath "$3"); work=$(realpath -m "$4")
@@ -31,6 +32,7 @@ check_bad "--set tracker.redetectevery=3" "config: tracker.redetectevery: unknow
 check_bad "--set http.port=\"80\"" "config: http.port: expected an integer in [0, 65535], got \"80\""
 check_bad "--port 99999" "config: http.port: expected an integer in [0, 65535], got 99999"
 check_bad "--model $work/none.ftd" "config: avatar.model: no such file: $work/none.ftd"
+check_bad "--source udp:localhost:x" "config: source.uri: udp:localhost:x: expected [HOST:]PORT, got 'localhost:x'"
 check_bad "--set avatar.method=liu" "config: avatar.method: expected one of ftd, geometry, got \"liu\""
 set +e; out=$("$bin" --config "$work/absent.json" 2>&1); code=$?; set -e
 [ "$code" = 2 ] && [[ "$out" == "config: $work/absent.json: cannot read"* ]] || fail "absent file: $code $out"
@@ -89,3 +91,46 @@ frames=$(ffprobe -v error -count_frames -select_streams v -show_entries stream=n
 [ "$frames" -gt 10 ] || fail "video has $frames frames"
 head -c 200 "$work/avatar.fap" | grep -q "^2.1 ftd-puppet" || fail ".fap header"
 echo "ok: SIGTERM in $ms ms, video $frames frames"
+
+# Two devices: B renders what A captures. B listens on a free port it logs; A replays 8 s of cap13
+# (a face all along) in real time and sends its FAPs to B.
+"$bin" --config "$good" --source udp:127.0.0.1:0 --video "$work/rx.mp4" --fap "$work/rx.fap" \
+    --set source.frame_timeout_ms=500 >"$work/rx-log.txt" 2>&1 &
+rx=$!
+trap 'kill $rx 2>/dev/null || true' EXIT
+rport=""; rhttp=""
+for _ in $(seq 150); do
+    rport=$(sed -n 's|.*listening for FAP packets on udp 127.0.0.1:\([0-9]*\).*|\1|p' "$work/rx-log.txt")
+    rhttp=$(sed -n 's|.*status page: http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$work/rx-log.txt")
+    [ -n "$rport" ] && [ -n "$rhttp" ] && break; sleep 0.1
+done
+[ -n "$rport" ] && [ -n "$rhttp" ] || { cat "$work/rx-log.txt"; fail "the renderer logged no UDP port or page"; }
+"$bin" --config "$good" --source "replay:$data/cap13_edit2.mp4?realtime=1&last=199" \
+    --udp "127.0.0.1:$rport" --set http.enabled=false --video "" --fap "$work/tx.fap" >"$work/tx-log.txt" 2>&1 \
+    || { cat "$work/tx-log.txt"; fail "the capturing process failed"; }
+# A has ended: B notices the silence (500 ms), eases to rest and keeps serving.
+# (B was source_lost once already, before A started.) Then 0.5 s of ease and a few idle frames.
+for _ in $(seq 50); do [ "$(grep -c -- '-> source_lost' "$work/rx-log.txt")" -ge 2 ] && break; sleep 0.1; done
+sleep 1
+rxm=$(curl -sf --max-time 5 "http://127.0.0.1:$rhttp/metrics") || fail "renderer /metrics"
+curl -sf --max-time 5 "http://127.0.0.1:$rhttp/healthz" | grep -q '^ok' || fail "renderer /healthz"
+kill -TERM $rx; wait $rx || fail "renderer exit $?"
+trap - EXIT
+cat "$work/rx-log.txt"
+got=$(echo "$rxm" | sed -n 's/^ftd_frames_captured_total //p')
+sent=$(head -1 "$work/tx.fap" | awk '{print $4 + 0}')  # every frame A output, one datagram each
+echo "renderer got $got packets, the capturing process sent $sent frames"
+[ "$sent" -ge 150 ] || fail "the capturing process sent only $sent frames"
+# Loopback loses nothing (a datagram or two of slack for a busy machine).
+[ "$got" -le "$sent" ] && [ "$got" -ge $((sent - 2)) ] || fail "renderer got $got of $sent packets"
+grep -q "state: .* -> driving" "$work/rx-log.txt" || fail "the renderer never drove the target"
+grep -q "state: driving -> source_lost" "$work/rx-log.txt" || fail "no source_lost after the sender ended"
+# B drove the target while A sent, and came to rest after: the last recorded frame is all zeros.
+moved=$(awk 'NR > 1 && NR % 2 == 1 { for (i = 2; i <= NF; i++) if ($i != 0) { n++; break } } END { print n + 0 }' "$work/rx.fap")
+last=$(tail -1 "$work/rx.fap" | awk '{ for (i = 2; i <= NF; i++) if ($i != 0) { print "moving"; exit } print "rest" }')
+[ "$moved" -ge 50 ] || fail "only $moved received frames moved the target"
+[ "$last" = rest ] || fail "the target did not ease to rest after the sender ended"
+echo "$rxm" | grep -q '^ftd_fap_packets_ignored_total 0' || fail "packets were refused on loopback"
+rxframes=$(ffprobe -v error -count_frames -select_streams v -show_entries stream=nb_read_frames -of csv=p=0 "$work/rx.mp4")
+[ "$rxframes" -ge "$sent" ] || fail "the renderer's video has $rxframes frames for $sent packets"
+echo "ok: two processes, $got packets rendered into $rxframes frames"

@@ -198,4 +198,90 @@ TEST(Daemon, WaitsForACameraAbsentAtBoot) {
     EXPECT_LT(std::chrono::steady_clock::now() - t, 1s);
 }
 
+// One device captures, another renders: a daemon on "udp:127.0.0.1:0" fed by a hand-made sender
+// (the real capture-to-render pair on a real clip is in test_daemon_clip.cpp).
+TEST(Daemon, RendersTheFapsAnotherDeviceSends) {
+    ftd::test::TempDir dir;
+    Config c = baseConfig("udp:127.0.0.1:0");
+    c.output.fap = dir / "received.fap";
+    auto d = Daemon::create(c, ftd::testing::fakeRendererFactory());
+    ASSERT_TRUE(d) << d.error().message;
+    ASSERT_GT((*d)->fapInputPort(), 0);
+    (*d)->start();
+    Metrics &m = (*d)->metrics();
+    auto tx = UdpFapSender::open("127.0.0.1:" + std::to_string((*d)->fapInputPort()));
+    ASSERT_TRUE(tx) << tx.error().message;
+    auto waitFor = [&](auto done, std::chrono::seconds limit) {
+        const auto end = std::chrono::steady_clock::now() + limit;
+        while (!done() && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(2ms);
+        return done();
+    };
+
+    FapPacket p;
+    p.state = "waiting";
+    std::uint64_t seq = 0;
+    for (int i = 0; i < 3; ++i, ++seq) {
+        p.sequence = seq;
+        ASSERT_TRUE(tx->send(p));
+        std::this_thread::sleep_for(10ms);
+    }
+    ASSERT_TRUE(waitFor([&] { return m.state() == DeviceState::Waiting; }, 5s));
+    p.state = "driving";
+    p.faps[0] = 400;
+    for (int i = 0; i < 20; ++i, ++seq) {
+        p.sequence = seq;
+        ASSERT_TRUE(tx->send(p));
+        std::this_thread::sleep_for(10ms);
+    }
+    ASSERT_TRUE(waitFor([&] { return m.framesProcessed.load() >= 23; }, 5s))
+        << m.framesProcessed.load();
+    EXPECT_EQ(m.state(), DeviceState::Driving);
+    EXPECT_EQ(m.faps()[0], 400.0);
+    // A late (reordered) packet and garbage are refused and counted; nothing else changes.
+    p.sequence = 5;
+    p.faps[0] = -400;
+    ASSERT_TRUE(tx->send(p));
+    ASSERT_TRUE(waitFor([&] { return m.fapPacketsIgnored.load() >= 1; }, 5s));
+    EXPECT_EQ(m.faps()[0], 400.0);
+    EXPECT_EQ(m.framesCaptured.load(), 23u);
+
+    // The sender goes quiet: source lost after frame_timeout_ms (300), and the avatar eases
+    // from 400 to rest, through values in between.
+    double between = -1;
+    ASSERT_TRUE(waitFor(
+        [&] {
+            const double v = m.faps()[0];
+            if (v > 0 && v < 400) between = v;
+            return m.state() == DeviceState::SourceLost && v == 0.0;
+        },
+        5s));
+    EXPECT_GT(between, 0.0);
+    EXPECT_EQ(m.sourceLosses.load(), 1u);
+    EXPECT_TRUE((*d)->health().first);
+
+    // The sender restarts (its sequence from 0 again, after more than a second of silence).
+    std::this_thread::sleep_for(1100ms);
+    p.sequence = 0;
+    p.faps[0] = 100;
+    ASSERT_TRUE(tx->send(p));
+    ASSERT_TRUE(waitFor([&] { return m.state() == DeviceState::Driving; }, 5s));
+    EXPECT_EQ(m.reconnects.load(), 1u);
+    EXPECT_EQ(m.faps()[0], 100.0);
+    ASSERT_TRUE((*d)->stop());
+
+    std::ifstream fap(dir / "received.fap");
+    auto rec = mpeg4::readFap(fap, "received.fap");
+    ASSERT_TRUE(rec) << rec.error().message;
+    EXPECT_EQ(rec->frames.size(), m.framesOutput.load());
+}
+
+TEST(Daemon, AUdpSourceOnABusyPortIsASetupError) {
+    auto first = UdpFapReceiver::open(0);
+    ASSERT_TRUE(first);
+    Config c = baseConfig("udp:127.0.0.1:" + std::to_string(first->port()));
+    auto d = Daemon::create(c, ftd::testing::fakeRendererFactory());
+    ASSERT_FALSE(d);
+    EXPECT_EQ(d.error().message.rfind("source.uri: udp: bind 127.0.0.1:", 0), 0u) << d.error().message;
+}
+
 }  // namespace

@@ -1,6 +1,12 @@
 // The pipeline's parts without a camera: the drop-oldest queue, the state machine and its
 // easing, the metrics text, and the FAP packet format.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -194,20 +200,176 @@ TEST(FapPacket, UdpOnLoopback) {
     EXPECT_EQ(got->faps[2], 250.0);
 }
 
-TEST(FapRecorder, WritesAParsableFileOnClose) {
+TEST(FapRecorder, StreamsFramesAndFinishesTheFileOnClose) {
     const std::string path = ::testing::TempDir() + "rec.fap";
+    const std::string part = path + ".part";
     std::remove(path.c_str());
-    FapRecorder r(path, 25);
+    auto r = FapRecorder::open(path, 25);
+    ASSERT_TRUE(r) << r.error().message;
     mpeg4::FapVector f{};
     f[0] = 120;
-    r.add(&f);
-    r.add(nullptr);
-    ASSERT_TRUE(r.close());
+    for (int i = 0; i < 100; ++i) r->add(i % 2 ? nullptr : &f);
+    // The frames are on disk as they come, not held in memory; the path itself is not there yet.
+    EXPECT_FALSE(std::ifstream(path).good());
+    EXPECT_GT(std::filesystem::file_size(part), 100u * 69u);
+    EXPECT_EQ(r->frames(), 100);
+    ASSERT_TRUE(r->close());
+    EXPECT_FALSE(std::filesystem::exists(part));
     std::ifstream in(path);
     auto seq = mpeg4::readFap(in, path);
     ASSERT_TRUE(seq) << seq.error().message;
-    ASSERT_EQ(seq->frames.size(), 2u);
+    ASSERT_EQ(seq->frames.size(), 100u);
+    EXPECT_EQ(seq->fps, 25.0);
     EXPECT_EQ(mpeg4::toFapVector(seq->frames[0])[0], 120.0);
+    EXPECT_EQ(seq->frames[1].mask.count(), 0u);
+    EXPECT_EQ(seq->frames[99].number, 99);
+    ASSERT_TRUE(r->close());  // a second close is a no-op
+}
+
+TEST(FapRecorder, WithoutCloseOrFramesLeavesNoFile) {
+    const std::string path = ::testing::TempDir() + "rec-abandoned.fap";
+    std::remove(path.c_str());
+    {
+        auto r = FapRecorder::open(path, 25);
+        ASSERT_TRUE(r);
+        mpeg4::FapVector f{};
+        r->add(&f);
+    }
+    EXPECT_FALSE(std::filesystem::exists(path));
+    EXPECT_FALSE(std::filesystem::exists(path + ".part"));
+    auto empty = FapRecorder::open(path, 25);
+    ASSERT_TRUE(empty);
+    ASSERT_TRUE(empty->close());
+    EXPECT_FALSE(std::filesystem::exists(path));
+    EXPECT_FALSE(std::filesystem::exists(path + ".part"));
+}
+
+TEST(FapRecorder, AnUnwritablePathIsNamed) {
+    auto r = FapRecorder::open("/nonexistent-dir/rec.fap", 25);
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.error().message.find("/nonexistent-dir/rec.fap.part"), std::string::npos)
+        << r.error().message;
+}
+
+TEST(FapPacket, RefusesUnknownStatesHugeValuesAndBadTimes) {
+    FapPacket p;
+    p.state = "driving";
+    const std::string good = encodeFapPacket(p);
+    ASSERT_TRUE(decodeFapPacket(good));
+    std::string s = good;
+    s.replace(s.find("driving"), 7, "dancing");
+    EXPECT_FALSE(decodeFapPacket(s));
+    p.faps[4] = kMaxPacketFap;
+    EXPECT_TRUE(decodeFapPacket(encodeFapPacket(p)));
+    p.faps[4] = kMaxPacketFap + 1;
+    EXPECT_FALSE(decodeFapPacket(encodeFapPacket(p)));
+    p.faps[4] = 0;
+    s = encodeFapPacket(p);
+    s.replace(s.find("0.000000"), 8, "nan");
+    EXPECT_FALSE(decodeFapPacket(s));
+    EXPECT_FALSE(decodeFapPacket(""));
+    EXPECT_FALSE(decodeFapPacket(std::string("FTDFAP1 1 0 driving") + std::string(31, '\0')));
+}
+
+TEST(UdpEndpoint, ParsesHostPortAndThePortAlone) {
+    auto e = parseUdpEndpoint("10.0.0.2:9000");
+    ASSERT_TRUE(e);
+    EXPECT_EQ(e->host, "10.0.0.2");
+    EXPECT_EQ(e->port, 9000);
+    EXPECT_FALSE(parseUdpEndpoint("9000"));
+    e = parseUdpEndpoint("9000", "127.0.0.1");
+    ASSERT_TRUE(e);
+    EXPECT_EQ(e->text(), "127.0.0.1:9000");
+    for (const char *bad : {"", ":9000", "host:", "host:0", "host:65536", "host:12a", "host:+1",
+                            "host:123456", "a b:1"}) {
+        SCOPED_TRACE(bad);
+        EXPECT_FALSE(parseUdpEndpoint(bad));
+    }
+    EXPECT_TRUE(parseUdpEndpoint("host:0", {}, true));
+    auto u = parseUdpSourceUri("udp:0.0.0.0:7000");
+    ASSERT_TRUE(u);
+    EXPECT_EQ(u->host, "0.0.0.0");
+    EXPECT_EQ(u->port, 7000);
+    u = parseUdpSourceUri("udp:7000");
+    ASSERT_TRUE(u);
+    EXPECT_EQ(u->host, "127.0.0.1");
+    EXPECT_TRUE(isUdpSourceUri("udp:1"));
+    EXPECT_FALSE(isUdpSourceUri("replay:udp:1"));
+    auto bad = parseUdpSourceUri("udp:x:y");
+    ASSERT_FALSE(bad);
+    EXPECT_EQ(bad.error().message, "source: udp:x:y: expected [HOST:]PORT, got 'x:y'");
+}
+
+TEST(FapPacket, TheReceiverSkipsAndCountsWhatIsNotAPacket) {
+    auto rx = UdpFapReceiver::open(0);
+    ASSERT_TRUE(rx) << rx.error().message;
+    const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+    ASSERT_GE(fd, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(rx->port()));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    auto sendRaw = [&](const std::string &d) {
+        ASSERT_EQ(::sendto(fd, d.data(), d.size(), 0, reinterpret_cast<sockaddr *>(&a), sizeof a),
+                  static_cast<ssize_t>(d.size()));
+    };
+    FapPacket p;
+    p.sequence = 3;
+    p.state = "driving";
+    p.faps[0] = 77;
+    const std::string good = encodeFapPacket(p);
+    sendRaw("GET / HTTP/1.0\r\n\r\n");
+    sendRaw(good + std::string(2000, ' '));  // oversized: truncated by recv, so refused
+    sendRaw(good);
+    auto got = rx->receive(2000);
+    ::close(fd);
+    ASSERT_TRUE(got);
+    EXPECT_EQ(got->sequence, 3u);
+    EXPECT_EQ(got->faps[0], 77.0);
+    EXPECT_EQ(rx->ignored(), 2u);
+    EXPECT_FALSE(rx->receive(50));
+}
+
+TEST(FapPacket, ABusyPortIsNamed) {
+    auto first = UdpFapReceiver::open(0);
+    ASSERT_TRUE(first);
+    auto second = UdpFapReceiver::open(first->port());
+    ASSERT_FALSE(second);
+    EXPECT_NE(second.error().message.find("udp: bind 127.0.0.1:" + std::to_string(first->port())),
+              std::string::npos)
+        << second.error().message;
+}
+
+TEST(StateMachine, ARemoteSenderIsMirroredAndEasedToRestWhenItGoesQuiet) {
+    StateMachine m(0.5);
+    mpeg4::FapVector f{};
+    f[3] = 400;
+    EXPECT_EQ(m.onRemote(DeviceState::Starting, {}), mpeg4::FapVector{});
+    EXPECT_EQ(m.state(), DeviceState::Waiting);
+    EXPECT_EQ(m.onRemote(DeviceState::Driving, f), f);
+    EXPECT_EQ(m.state(), DeviceState::Driving);
+    f[3] = 200;  // the sender's own ease, half way
+    EXPECT_EQ(m.onRemote(DeviceState::FaceLost, f)[3], 200.0);
+    EXPECT_EQ(m.state(), DeviceState::FaceLost);
+    // The packets stop: from what was shown down to rest, without a jump.
+    EXPECT_NEAR(m.onSourceLost(10.0)[3], 200.0, 1e-9);
+    EXPECT_EQ(m.state(), DeviceState::SourceLost);
+    const double mid = m.idle(10.25)[3];
+    EXPECT_GT(mid, 0.0);
+    EXPECT_LT(mid, 200.0);
+    EXPECT_EQ(m.idle(10.6)[3], 0.0);
+    EXPECT_EQ(m.onRemote(DeviceState::Driving, f)[3], 200.0);
+    EXPECT_EQ(m.state(), DeviceState::Driving);
+}
+
+TEST(DeviceStateNames, RoundTrip) {
+    for (DeviceState s : {DeviceState::Starting, DeviceState::Waiting, DeviceState::Calibrating,
+                          DeviceState::Driving, DeviceState::FaceLost, DeviceState::SourceLost,
+                          DeviceState::Stopping}) {
+        EXPECT_EQ(parseDeviceState(toString(s)), s);
+    }
+    EXPECT_FALSE(parseDeviceState("Driving"));
+    EXPECT_FALSE(parseDeviceState(""));
 }
 
 }  // namespace

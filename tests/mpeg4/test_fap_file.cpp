@@ -80,6 +80,25 @@ TEST(FapFile, RoundTripIsExact) {
     EXPECT_EQ(again.str(), out.str());
 }
 
+TEST(FapFile, AHeaderWrittenWideForRewritingReadsBack) {
+    FapSequence seq;
+    seq.name = "rec";
+    seq.fps = 30;
+    FapVector v{};
+    v[1] = -12;
+    seq.frames = {toFapFrame(0, v), toFapFrame(1, {})};
+    std::ostringstream out;
+    writeFapHeader(out, seq, 2, 8);
+    for (const FapFrame &f : seq.frames) writeFapFrame(out, f);
+    EXPECT_EQ(out.str().substr(0, out.str().find('\n')), "2.1 rec 30 00000002");
+    auto back = parseFap(out.str(), "wide");
+    ASSERT_TRUE(back) << back.error().message;
+    EXPECT_EQ(*back, seq);
+    std::ostringstream whole;
+    writeFap(whole, seq);
+    EXPECT_EQ(whole.str().substr(whole.str().find('\n')), out.str().substr(out.str().find('\n')));
+}
+
 TEST(FapFile, ProductVectorsRoundTripThroughFrames) {
     FapVector v{};
     for (std::size_t i = 0; i < v.size(); ++i) v[i] = double(i) * 10.4 - 100;
