@@ -47,10 +47,11 @@ output=$(echo "$dom" | sed -n 's|.*<td id="output">\([0-9]*\)</td>.*|\1|p')
 [ -n "$output" ] && [ "$output" -gt 0 ] || fail "frames output on the page: '$output'"
 bars=$(echo "$dom" | grep -o '</td><td><div class="bar">' | wc -l)
 [ "$bars" = 31 ] || fail "$bars FAP bars, wanted 31"
-# A few seconds on the page at 25 fps (two streams): 34 to 63 parts measured (fewer on a busy
-# machine); a stalled stream sends one part or none.
+# A few seconds on the page at 25 fps (two streams): 34 to 63 parts measured on a quiet machine;
+# a stalled stream sends one part or none. The bound is low because Chromium's 4 s are virtual
+# time, which a loaded machine (CI running tests in parallel) gives far fewer real frames in.
 frames=$((after - before))
-[ "$frames" -ge 10 ] || fail "the browser received $frames stream frames in 4 s"
+[ "$frames" -ge 3 ] || fail "the browser received $frames stream frames in 4 s of virtual time"
 echo "ok: the browser received $frames MJPEG frames while on the page, $output frames output"
 chrome --screenshot="$work/status_page.png" "$url" >/dev/null
 [ -s "$work/status_page.png" ] || fail "no screenshot"

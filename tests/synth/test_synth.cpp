@@ -378,6 +378,29 @@ TEST(Synthesizer, LiuWithThePerformerAsItsOwnNeutralIsGeometryOnly) {
     EXPECT_GT(psnr((*fl)(t.region), (*geo->render(expression()))(t.region)), 48.0);
 }
 
+// FAPs from the network are bounded (firmware's kMaxPacketFap = 1e5) but absurd for a face: the
+// warp folds and flies off the image, and the render must still be a frame of the right size
+// with everything outside the face region untouched.
+TEST(Synthesizer, AbsurdFapsStillRenderInsideTheRegion) {
+    const synth::TargetFace t = portraitTarget();
+    auto s = synth::Synthesizer::create(test::syntheticLinearModel(), t);
+    ASSERT_TRUE(s.ok());
+    for (double big : {1e5, -1e5, 1e9}) {
+        SCOPED_TRACE(big);
+        FapVector f{};
+        for (std::size_t i = 0; i < f.size(); ++i) f[i] = i % 2 ? big : -big / 3;
+        auto frame = s->render(f);
+        ASSERT_TRUE(frame.ok()) << frame.error().message;
+        ASSERT_EQ(frame->size(), t.image.size());
+        cv::Mat outside = cv::Mat::ones(t.image.size(), CV_8U);
+        outside(t.region).setTo(0);
+        cv::Mat diff;
+        cv::absdiff(*frame, t.image, diff);
+        cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+        EXPECT_EQ(cv::countNonZero(diff & outside), 0);
+    }
+}
+
 TEST(Synthesizer, RejectsBadOptionsAndFaps) {
     const synth::TargetFace t = portraitTarget();
     synth::SynthOptions o;
