@@ -1,6 +1,6 @@
 // ftd_bench_firmware: the whole daemon pipeline (replay -> tracker -> FTD synthesis of the Mona
 // Lisa -> JPEG for the page, video sink off) on a 640x480 replay of cap13 (upscaled), live at
-// 30 fps (realtime=1): per-frame cost of each stage, latency from the frame's arrival to the end
+// 30 fps (realtime=1): per-frame cost of each stage, latency from the frame's capture stamp to the end
 // of the output stage, frames dropped, the share of one core the process used, the peak RSS.
 // (An as-fast-as-possible replay says little here: decoding outruns the pipeline, the queues
 // drop nearly every frame and the tracker mostly searches.)
@@ -111,7 +111,7 @@ int main(int argc, char **argv) {
                 mean(live->track) * 1e3, mean(live->render) * 1e3, mean(live->output) * 1e3,
                 (mean(live->track) + mean(live->render) + mean(live->output)) * 1e3,
                 live->track.max * 1e3, live->render.max * 1e3);
-    std::printf("  latency (arrival -> output done): mean %.1f ms, max %.1f ms\n",
+    std::printf("  latency (capture stamp -> output done): mean %.1f ms, max %.1f ms\n",
                 mean(live->e2e) * 1e3, live->e2e.max * 1e3);
     std::printf("  CPU: %.2f s over %.2f s = %.0f%% of one core\n", live->cpu, live->wall,
                 100.0 * live->cpu / live->wall);

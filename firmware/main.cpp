@@ -60,8 +60,8 @@ int run(int argc, char **argv) {
     args.option("config", "FILE", "the JSON configuration (e.g. /etc/ftd-puppet/ftd-puppet.json)");
     args.option("set", "SECTION.KEY=VALUE", "override one key (repeatable; VALUE is JSON or a word)");
     args.option("source", "URI",
-                "shortcut for --set source.uri=URI: auto, v4l2:DEV, libcamera:N, replay:CLIP, or\n"
-                "udp:[HOST:]PORT to render the FAPs another ftd-puppet sends (its --udp)");
+                "shortcut for --set source.uri=URI: auto, v4l2:DEV, libcamera:N,\n"
+                "replay:CLIP, or udp:[HOST:]PORT to render the FAPs another ftd-puppet\nsends (its --udp)");
     args.option("model", "F.ftd", "shortcut for --set avatar.model=...");
     args.option("target", "IMAGE", "shortcut for --set avatar.target=...");
     args.option("port", "N", "shortcut for --set http.port=N");

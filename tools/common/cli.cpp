@@ -128,7 +128,11 @@ std::string Parser::help() const {
         os << left;
         if (left.size() < 28) os << std::string(28 - left.size(), ' ');
         else os << "\n" << std::string(28, ' ');
-        os << s.help;
+        // A help text's own line breaks continue in the help column.
+        for (char c : s.help) {
+            os << c;
+            if (c == '\n') os << std::string(28, ' ');
+        }
         if (s.def) os << " (default: " << *s.def << ")";
         if (s.repeatable) os << " (repeatable)";
         os << "\n";

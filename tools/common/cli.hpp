@@ -15,6 +15,7 @@ public:
     Parser(std::string program, std::string synopsis, std::string description);
 
     // An option with a value (--name VALUE or --name=VALUE); repeatable ones collect every value.
+    // `help` may hold line breaks: --help indents the lines after them under the first.
     void option(const std::string &name, const std::string &metavar, const std::string &help,
                 std::optional<std::string> defaultValue = std::nullopt, bool repeatable = false);
     void flag(const std::string &name, const std::string &help);  // --name, no value
