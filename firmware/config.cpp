@@ -7,6 +7,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <set>
 #include <optional>
 #include <sstream>
 
@@ -164,7 +165,9 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
     }
     if (!root.is_object()) return bad(name, "expected a JSON object at the top, got " + shown(root));
 
-    // Overrides go into the tree first, so they are checked exactly like the file's keys.
+    // Overrides go into the tree first, so they are checked exactly like the file's keys. A
+    // relative path given on the command line means the current folder, as in any command.
+    std::set<std::string> overridden;
     for (const std::string &o : overrides) {
         const auto eq = o.find('=');
         const auto dot = o.find('.');
@@ -182,6 +185,7 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
         if (!root.contains(section)) root[section] = json::object();
         if (!root[section].is_object()) return bad(section, "expected an object, got " + shown(root[section]));
         root[section][key] = v;
+        overridden.insert(section + "." + key);
     }
 
     Config c;
@@ -228,9 +232,13 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
             return bad("source.uri", why);
         }
     }
-    c.avatar.model = resolve(c.avatar.model, baseDir);
-    c.avatar.target = resolve(c.avatar.target, baseDir);
-    c.tracker.landmarks = resolve(c.tracker.landmarks, baseDir);
+    for (auto [key, path] : {std::pair<const char *, std::string *>{"avatar.model", &c.avatar.model},
+                             {"avatar.target", &c.avatar.target},
+                             {"tracker.landmarks", &c.tracker.landmarks},
+                             {"output.video", &c.output.video},
+                             {"output.fap", &c.output.fap}}) {
+        *path = resolve(*path, overridden.count(key) ? std::string() : baseDir);
+    }
     const std::pair<const char *, const std::string *> files[] = {
         {"avatar.model", &c.avatar.model},
         {"avatar.target", &c.avatar.target},

@@ -73,7 +73,9 @@ struct Config {
 
 // Parses and validates. `text` is the file's JSON; `overrides` are "path=value" strings whose
 // value is JSON when it parses as JSON and a string otherwise; `name` names the file in errors.
-// Relative file paths are taken relative to `baseDir` (the config file's folder; "" = as given).
+// Relative file paths (avatar.model, avatar.target, tracker.landmarks, output.video,
+// output.fap) in `text` are taken relative to `baseDir` (the config file's folder; "" = as given);
+// in `overrides` they are left as given (the command line's current folder).
 // Checks that the model, target and landmark files exist. All errors: InvalidArgument (or
 // ParseError for malformed JSON), message starting with "config: ".
 Result<Config> parseConfig(std::string_view text, const std::vector<std::string> &overrides,

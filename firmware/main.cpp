@@ -58,7 +58,7 @@ int run(int argc, char **argv) {
                      "The FTD kiosk daemon: camera -> tracker -> FAPs -> FTD synthesis -> outputs.\n"
                      "Keys: config/README.md. SIGHUP reloads; SIGINT/SIGTERM stop.");
     args.option("config", "FILE", "the JSON configuration (e.g. /etc/ftd-puppet/ftd-puppet.json)");
-    args.option("set", "SECTION.KEY=VALUE", "override one key (repeatable; VALUE is JSON or a word)");
+    args.option("set", "SECTION.KEY=VALUE", "override one key (VALUE is JSON or a word)", std::nullopt, true);
     args.option("source", "URI",
                 "shortcut for --set source.uri=URI: auto, v4l2:DEV, libcamera:N,\n"
                 "replay:CLIP, or udp:[HOST:]PORT to render the FAPs another ftd-puppet\nsends (its --udp)");

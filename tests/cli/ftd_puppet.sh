@@ -40,6 +40,9 @@ echo '{"http": {"port": 1,}}' >"$work/broken.json"
 set +e; out=$("$bin" --config "$work/broken.json" 2>&1); code=$?; set -e
 [ "$code" = 2 ] && [[ "$out" == "config: $work/broken.json: parse error at line 1"* ]] || fail "broken json: $code $out"
 "$bin" --config "$good" --check | grep -q ": ok$" || fail "--check"
+# --set repeats, and the last of the same key wins.
+"$bin" --config "$good" --set http.port=1 --set http.port=0 --set tracker.redetect_every=3 --check | grep -q ": ok$" \
+    || fail "repeated --set"
 
 # A run: routes, reloads, SIGTERM.
 "$bin" --config "$good" >"$work/log.txt" 2>&1 &

@@ -1,4 +1,5 @@
 // The config: defaults, overrides, and a table of bad configs, each with the one line it gives.
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -51,6 +52,25 @@ TEST_F(ConfigTest, OverridesWinAndAreChecked) {
     auto bad = parse(base(), {"tracker.redetect_every=-3"});
     ASSERT_FALSE(bad);
     EXPECT_EQ(bad.error().message, "config: tracker.redetect_every: expected an integer >= 1, got -3");
+}
+
+TEST_F(ConfigTest, RelativePathsOnTheCommandLineMeanTheCurrentFolder) {
+    // In the file: relative to the file's folder. Given as overrides: as given (the shell's
+    // folder), like any command's arguments.
+    const std::string here = ::testing::TempDir() + "ftd_config_cwd_model.ftd";
+    std::ofstream(here) << "x";
+    const std::string rel = std::filesystem::relative(here).string();
+    auto c = parse(base(), {"avatar.model=" + rel, "output.fap=out/run.fap",
+                            R"(output.video="clip.mp4")"});
+    ASSERT_TRUE(c) << c.error().message;
+    EXPECT_EQ(c->avatar.model, rel);
+    EXPECT_EQ(c->output.fap, "out/run.fap");
+    EXPECT_EQ(c->output.video, "clip.mp4");
+    EXPECT_EQ(c->avatar.target, dir_ + "/t.jpg");
+    auto f = parse(R"({"avatar": {"model": "m.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat"},
+                       "output": {"fap": "rec.fap"}})");
+    ASSERT_TRUE(f) << f.error().message;
+    EXPECT_EQ(f->output.fap, dir_ + "/rec.fap");
 }
 
 struct BadCase {
