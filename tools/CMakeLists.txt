@@ -8,9 +8,14 @@ target_link_libraries(ftd-fap PRIVATE ftd_drivers ftd_cli ftd_warnings)
 
 install(TARGETS ftd-fap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
+# Charts and contact sheets, for every tool that writes pictures.
+add_library(ftd_plot STATIC common/plot.cpp)
+target_include_directories(ftd_plot PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ftd_plot PUBLIC opencv_core opencv_imgproc PRIVATE ftd_warnings)
+
 # What ftd-train and ftd-eval share: reading performer clips and the learning options.
-add_library(ftd_learning_tools STATIC common/performer_clip.cpp common/train_options.cpp common/plot.cpp)
-target_link_libraries(ftd_learning_tools PUBLIC ftd_core ftd_drivers ftd_cli opencv_videoio
+add_library(ftd_learning_tools STATIC common/performer_clip.cpp common/train_options.cpp)
+target_link_libraries(ftd_learning_tools PUBLIC ftd_core ftd_drivers ftd_cli ftd_plot opencv_videoio
                       opencv_imgcodecs nlohmann_json::nlohmann_json PRIVATE ftd_warnings)
 
 add_executable(ftd-train ftd_train.cpp)
@@ -30,7 +35,7 @@ install(TARGETS ftd-probe RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 find_package(nlohmann_json 3 REQUIRED)
 add_library(ftd_track_draw STATIC common/track_draw.cpp)
 target_include_directories(ftd_track_draw PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ftd_track_draw PUBLIC ftd_core opencv_imgproc PRIVATE ftd_warnings)
+target_link_libraries(ftd_track_draw PUBLIC ftd_core ftd_plot opencv_imgproc PRIVATE ftd_warnings)
 
 add_executable(ftd-track ftd_track.cpp)
 target_link_libraries(ftd-track PRIVATE ftd_core ftd_drivers ftd_cli ftd_track_draw

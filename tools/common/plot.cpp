@@ -78,7 +78,7 @@ cv::Mat lineChart(const std::string &title, const std::string &xLabel, const std
 cv::Mat contactSheet(const std::vector<std::vector<cv::Mat>> &rows,
                      const std::vector<std::string> &titles, const std::vector<std::string> &labels,
                      cv::Size cell) {
-    const int head = 24, side = 96;
+    const int head = titles.empty() ? 0 : 24, side = labels.empty() ? 0 : 96;
     std::size_t cols = titles.size();
     for (const auto &r : rows) cols = std::max(cols, r.size());
     cv::Mat m(head + static_cast<int>(rows.size()) * cell.height, side + static_cast<int>(cols) * cell.width, CV_8UC3,
@@ -100,6 +100,27 @@ cv::Mat contactSheet(const std::vector<std::vector<cv::Mat>> &rows,
         }
     }
     return m;
+}
+
+void ContactSheet::add(const cv::Mat &image) {
+    cv::Mat tile;
+    const double s = static_cast<double>(tileWidth_) / image.cols;
+    cv::resize(image, tile, cv::Size(tileWidth_, std::max(1, static_cast<int>(image.rows * s))), 0,
+               0, cv::INTER_AREA);
+    tiles_.push_back(tile);
+}
+
+cv::Mat ContactSheet::render() const {
+    if (tiles_.empty()) return {};
+    int tileHeight = 0;
+    for (const auto &t : tiles_) tileHeight = std::max(tileHeight, t.rows);
+    const std::size_t cols = static_cast<std::size_t>(std::max(1, columns_));
+    std::vector<std::vector<cv::Mat>> rows;
+    for (std::size_t i = 0; i < tiles_.size(); ++i) {
+        if (i % cols == 0) rows.emplace_back();
+        rows.back().push_back(tiles_[i]);
+    }
+    return contactSheet(rows, {}, {}, {tileWidth_, tileHeight});
 }
 
 cv::Mat stackVertical(const std::vector<cv::Mat> &images) {

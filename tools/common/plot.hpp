@@ -21,10 +21,25 @@ cv::Mat lineChart(const std::string &title, const std::string &xLabel, const std
                   bool yFromZero = true);
 
 // Images in a grid (rows x columns, each cell resized to `cell`), with column headings and
-// row labels.
+// row labels (no margin for either when there are none).
 cv::Mat contactSheet(const std::vector<std::vector<cv::Mat>> &rows,
                      const std::vector<std::string> &columnTitles,
                      const std::vector<std::string> &rowLabels, cv::Size cell);
+
+// A contactSheet() filled one frame at a time, `columns` across, each frame scaled to
+// `tileWidth` pixels wide (keeping its aspect; the cells take the tallest).
+class ContactSheet {
+  public:
+    ContactSheet(int columns, int tileWidth) : columns_(columns), tileWidth_(tileWidth) {}
+    void add(const cv::Mat &image);
+    bool empty() const { return tiles_.empty(); }
+    cv::Mat render() const;  // one image; white where the last row is short; empty if no frames
+
+  private:
+    int columns_;
+    int tileWidth_;
+    std::vector<cv::Mat> tiles_;
+};
 
 // Stacks images vertically (widths padded to the widest).
 cv::Mat stackVertical(const std::vector<cv::Mat> &images);

@@ -53,27 +53,4 @@ void drawTrackOverlay(cv::Mat &image, const track::TrackResult &r, long frameNum
     }
 }
 
-void ContactSheet::add(const cv::Mat &image) {
-    cv::Mat tile;
-    const double s = static_cast<double>(tileWidth_) / image.cols;
-    cv::resize(image, tile, cv::Size(tileWidth_, std::max(1, static_cast<int>(image.rows * s))), 0,
-               0, cv::INTER_AREA);
-    tiles_.push_back(tile);
-}
-
-cv::Mat ContactSheet::render() const {
-    if (tiles_.empty()) return {};
-    int tileHeight = 0;
-    for (const auto &t : tiles_) tileHeight = std::max(tileHeight, t.rows);
-    const int cols = std::max(1, std::min<int>(columns_, static_cast<int>(tiles_.size())));
-    const int rows = (static_cast<int>(tiles_.size()) + cols - 1) / cols;
-    cv::Mat sheet(rows * tileHeight, cols * tileWidth_, tiles_.front().type(), cv::Scalar::all(0));
-    for (std::size_t i = 0; i < tiles_.size(); ++i) {
-        const int r = static_cast<int>(i) / cols, c = static_cast<int>(i) % cols;
-        tiles_[i].copyTo(sheet(cv::Rect(c * tileWidth_, r * tileHeight, tiles_[i].cols,
-                                        tiles_[i].rows)));
-    }
-    return sheet;
-}
-
 }  // namespace ftd::tools
