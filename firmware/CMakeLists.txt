@@ -7,6 +7,7 @@ add_library(ftd_firmware STATIC
   device_state.cpp
   metrics.cpp
   log.cpp
+  http_request.cpp
   http_server.cpp
   status_page.cpp
   fap_outputs.cpp

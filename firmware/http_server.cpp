@@ -11,6 +11,7 @@
 #include <cstring>
 #include <sstream>
 
+#include "firmware/http_request.hpp"
 #include "firmware/status_page.hpp"
 
 namespace ftd::firmware {
@@ -180,43 +181,40 @@ void HttpServer::acceptLoop() {
 }
 
 void HttpServer::serve(int fd) {
-    // The request head: up to maxRequestBytes, ending at the blank line. Bodies are not read
-    // (no route takes one).
-    std::string request;
+    // The request head: received until parseHttpRequest() has an answer (http_request.hpp holds
+    // the size limit and the request-line rules). Bodies are not read (no route takes one).
+    const auto limit = static_cast<std::size_t>(settings_.maxRequestBytes);
+    std::string received;
+    HttpRequest request = parseHttpRequest(received, limit);
     char buf[1024];
-    while (request.find("\r\n\r\n") == std::string::npos) {
-        if (request.size() > static_cast<std::size_t>(settings_.maxRequestBytes)) {
+    while (request.outcome == HttpOutcome::NeedMore) {
+        const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return;  // closed, timed out, or shut down by stop()
+        received.append(buf, static_cast<std::size_t>(n));
+        request = parseHttpRequest(received, limit);
+    }
+    switch (request.outcome) {
+        case HttpOutcome::TooLarge:
             ++metrics_.httpRejected;
             sendAll(fd, response(431, "Request Header Fields Too Large", "text/plain",
                                  "request too large\n", false));
             return;
-        }
-        const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) return;  // closed, timed out, or shut down by stop()
-        request.append(buf, static_cast<std::size_t>(n));
-    }
-    if (request.size() > static_cast<std::size_t>(settings_.maxRequestBytes)) {
-        ++metrics_.httpRejected;
-        sendAll(fd, response(431, "Request Header Fields Too Large", "text/plain",
-                             "request too large\n", false));
-        return;
-    }
-    std::istringstream line(request.substr(0, request.find("\r\n")));
-    std::string method, target, version;
-    line >> method >> target >> version;
-    if (version.rfind("HTTP/1.", 0) != 0) {
-        ++metrics_.httpRejected;
-        sendAll(fd, response(400, "Bad Request", "text/plain", "bad request\n", false));
-        return;
+        case HttpOutcome::BadRequest:
+            ++metrics_.httpRejected;
+            sendAll(fd, response(400, "Bad Request", "text/plain", "bad request\n", false));
+            return;
+        case HttpOutcome::MethodNotAllowed:
+            ++metrics_.httpRequests;
+            sendAll(fd, response(405, "Method Not Allowed", "text/plain", "GET or HEAD only\n", false));
+            return;
+        case HttpOutcome::NeedMore:  // not after the loop
+        case HttpOutcome::Ok:
+            break;
     }
     ++metrics_.httpRequests;
-    const bool head = method == "HEAD";
-    if (method != "GET" && !head) {
-        sendAll(fd, response(405, "Method Not Allowed", "text/plain", "GET or HEAD only\n", false));
-        return;
-    }
-    const std::string path = target.substr(0, target.find('?'));
+    const bool head = request.head();
+    const std::string &path = request.path;
     if (path == "/") {
         sendAll(fd, response(200, "OK", "text/html; charset=utf-8", statusPageHtml(), head));
     } else if (path == "/status.json") {

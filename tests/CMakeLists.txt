@@ -177,6 +177,7 @@ set_tests_properties(ftd_track.franck_fap_summary PROPERTIES LABELS data FIXTURE
 add_executable(ftd_firmware_tests
   firmware/test_config.cpp
   firmware/test_pipeline_parts.cpp
+  firmware/test_http_request.cpp
   firmware/test_http_server.cpp
   firmware/test_daemon.cpp
 )
