@@ -77,10 +77,7 @@ void writePayload(BinaryWriter &w, const FtdModel &m) {
 
 }  // namespace
 
-std::string serialiseModel(const FtdModel &m) {
-    std::string payload;
-    BinaryWriter pw(payload);
-    writePayload(pw, m);
+std::string wrapModelPayload(std::string_view payload) {
     std::string out;
     BinaryWriter w(out);
     w.bytes(kModelMagic, sizeof kModelMagic);
@@ -89,6 +86,13 @@ std::string serialiseModel(const FtdModel &m) {
     w.u32(crc(payload));
     out += payload;
     return out;
+}
+
+std::string serialiseModel(const FtdModel &m) {
+    std::string payload;
+    BinaryWriter pw(payload);
+    writePayload(pw, m);
+    return wrapModelPayload(payload);
 }
 
 void writeModel(std::ostream &out, const FtdModel &m) {

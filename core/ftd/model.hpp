@@ -63,6 +63,11 @@ private:
 
 // Serialises the model (magic, version, size, checksum, payload).
 std::string serialiseModel(const FtdModel &model);
+
+// The .ftd envelope around a payload: magic, version, size and CRC-32 of `payload`, then the
+// payload. serialiseModel() is this around the serialised fields; it is public so that tests and
+// the fuzz target can hand parseModel() arbitrary payloads that pass the checksum.
+std::string wrapModelPayload(std::string_view payload);
 void writeModel(std::ostream &out, const FtdModel &model);
 
 // `what` names the source (the file path) in error messages.
