@@ -14,6 +14,9 @@ option(FTD_WERROR "Treat warnings in the project's own code as errors" ON)
 option(FTD_BUILD_TESTS "Build the unit and integration tests" ON)
 option(FTD_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(FTD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# libFuzzer (clang only, the `fuzz` preset): everything is instrumented for coverage and built
+# with ASan+UBSan; the fuzz targets in tests/fuzz link libFuzzer's main. tests/fuzz/README.md.
+option(FTD_FUZZ "Build the libFuzzer targets of tests/fuzz (clang)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -28,6 +31,16 @@ target_compile_options(ftd_warnings INTERFACE -Wall -Wextra -Wpedantic
                        $<$<BOOL:${FTD_WERROR}>:-Werror>)
 if(FTD_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(FTD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "FTD_FUZZ needs clang (libFuzzer): use the fuzz preset")
+  endif()
+  # fuzzer-no-link: coverage instrumentation without libFuzzer's main(); the fuzz targets alone
+  # link -fsanitize=fuzzer. UBSan findings abort, so the fuzzer reports them as crashes.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
@@ -59,6 +72,8 @@ add_subdirectory(tools)
 if(FTD_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+elseif(FTD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(FTD_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)

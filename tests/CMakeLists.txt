@@ -250,3 +250,4 @@ add_test(NAME ftd_synth.drive_video_to_avi COMMAND sh -c
 set_tests_properties(ftd_synth.drive_video_to_avi PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
                      PASS_REGULAR_EXPRESSION "48 frames at 24.00 fps")
 file(MAKE_DIRECTORY "${SYNTH_OUT}")
+add_subdirectory(fuzz)
