@@ -18,9 +18,16 @@ namespace {
 
 using nlohmann::json;
 
+// A value as it appears in an error message: JSON, at most 60 bytes. Strings from overrides are
+// the command line's bytes, not necessarily UTF-8: dump() would throw on them, so invalid bytes
+// show as U+FFFD; the cut backs off to a character boundary so the message stays valid UTF-8.
 std::string shown(const json &v) {
-    std::string s = v.dump();
-    if (s.size() > 60) s = s.substr(0, 57) + "...";
+    std::string s = v.dump(-1, ' ', false, json::error_handler_t::replace);
+    if (s.size() > 60) {
+        std::size_t n = 57;
+        while (n > 0 && (static_cast<unsigned char>(s[n]) & 0xC0) == 0x80) --n;
+        s = s.substr(0, n) + "...";
+    }
     return s;
 }
 
@@ -153,8 +160,10 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
     json root;
     try {
         root = json::parse(text.begin(), text.end());
-    } catch (const json::parse_error &e) {
-        // nlohmann's message is one line: "[json.exception.parse_error.101] parse error at ...".
+    } catch (const json::exception &e) {
+        // Malformed text is a parse_error; a number too large for a double ("1e999") is an
+        // out_of_range (406) from the same parser. nlohmann's message is one line:
+        // "[json.exception.parse_error.101] parse error at ...".
         std::string what = e.what();
         if (const auto p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
         return makeError(ErrorCode::ParseError, "config: " + name + ": " + what);
@@ -173,7 +182,7 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
         json v;
         try {
             v = json::parse(value);
-        } catch (const json::parse_error &) {
+        } catch (const json::exception &) {  // parse_error, or out_of_range for "1e999"
             v = value;  // a bare word is a string
         }
         if (!root.contains(section)) root[section] = json::object();

@@ -139,3 +139,36 @@ TEST(ConfigFile, TheShippedDefaultsAreValidApartFromTheirFiles) {
 }
 
 }  // namespace
+
+// Found by the config fuzz target (tests/fuzz/regressions/config/): both used to throw out of
+// parseConfig (std::terminate in the daemon) instead of giving the one-line error.
+TEST_F(ConfigTest, OverrideBytesThatAreNotUtf8) {
+    auto c = parse(base(), {"http.port=\x92", "avatar.method=g\xe9om\xc3"});
+    ASSERT_FALSE(c);
+    EXPECT_EQ(c.error().message,
+              "config: http.port: expected an integer in [0, 65535], got \"\xef\xbf\xbd\"");
+}
+
+TEST_F(ConfigTest, NumbersTooLargeForADouble) {
+    auto c = parse(R"({"tracker": {"search_width": 1e999}})");
+    ASSERT_FALSE(c);
+    EXPECT_EQ(c.error().code, ErrorCode::ParseError);
+    EXPECT_EQ(c.error().message.rfind("config: test.json: number overflow parsing '1e999'", 0), 0u)
+        << c.error().message;
+    auto o = parse(base(), {"http.port=1e999"});  // not a JSON number: a string, then checked
+    ASSERT_FALSE(o);
+    EXPECT_EQ(o.error().message,
+              "config: http.port: expected an integer in [0, 65535], got \"1e999\"");
+}
+
+TEST_F(ConfigTest, LongValuesAreCutOnACharacterBoundary) {
+    const std::string e = "\xc3\xa9";  // é, two bytes
+    std::string value;
+    for (int i = 0; i < 40; ++i) value += e;
+    auto c = parse(base(), {"avatar.method=" + value});
+    ASSERT_FALSE(c);
+    const std::string &m = c.error().message;
+    const std::string tail = m.substr(m.find("got ") + 4);
+    // "\"" + 28 whole characters (56 bytes) then "..." : never half of one.
+    EXPECT_EQ(tail, "\"" + value.substr(0, 56) + "...");
+}
