@@ -197,6 +197,40 @@ TEST(ConvertTest, RejectsBuffersThatCannotHoldTheFrame) {
           "MJPEG 64x48 frame: the JPEG decodes to 32x16");
 }
 
+// Found by the frame fuzz target (tests/fuzz/regressions/frame/): the decoder allocated what a
+// JPEG's header claims (2.7 GB) before the size check. The header is now read first.
+TEST(ConvertTest, MjpegHeaderSizeIsCheckedBeforeDecoding) {
+    std::vector<std::uint8_t> jpeg;
+    cv::imencode(".jpg", simulatedScene({32, 16}, 0), jpeg);
+    cv::Mat out;
+    ASSERT_TRUE(convertToBgr({PixelFormat::Mjpeg, 32, 16, 0, jpeg.data(), jpeg.size(), nullptr}, out));
+    EXPECT_EQ(out.size(), cv::Size(32, 16));
+    // The same JPEG with its frame header saying 60000 x 50000.
+    std::size_t sof = 2;
+    while (!(jpeg[sof] == 0xFF && jpeg[sof + 1] == 0xC0)) sof += 2 + (jpeg[sof + 2] << 8 | jpeg[sof + 3]);
+    auto big = jpeg;
+    big[sof + 5] = 50000 >> 8;
+    big[sof + 6] = 50000 & 255;
+    big[sof + 7] = 60000 >> 8;
+    big[sof + 8] = 60000 & 255;
+    auto r = convertToBgr({PixelFormat::Mjpeg, 32, 16, 0, big.data(), big.size(), nullptr}, out);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().message, "MJPEG 32x16 frame: the JPEG decodes to 60000x50000");
+    EXPECT_TRUE(out.empty());
+    // Cut before the frame header: not a JPEG we can use.
+    r = convertToGrey({PixelFormat::Mjpeg, 32, 16, 0, jpeg.data(), sof + 4, nullptr}, out);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().message, "MJPEG 32x16 frame: " + std::to_string(sof + 4) +
+                                     " bytes do not decode as JPEG");
+    // Another format imdecode knows (PNG) is not taken for a JPEG.
+    std::vector<std::uint8_t> png;
+    cv::imencode(".png", simulatedScene({32, 16}, 0), png);
+    r = convertToBgr({PixelFormat::Mjpeg, 32, 16, 0, png.data(), png.size(), nullptr}, out);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().message,
+              "MJPEG 32x16 frame: " + std::to_string(png.size()) + " bytes do not decode as JPEG");
+}
+
 TEST(ConvertTest, ReusesTheOutputButNeverOneThatIsShared) {
     std::vector<std::uint8_t> grey(64 * 48, 50);
     const ImageView v{PixelFormat::Grey, 64, 48, 64, grey.data(), grey.size(), nullptr};
