@@ -33,6 +33,7 @@ bool BinaryReader::bytes(void *p, std::size_t n) {
              " left");
         return false;
     }
+    if (n == 0) return true;  // p may be null then (an empty Eigen matrix); memcpy forbids it
     std::memcpy(p, in_.data() + pos_, n);
     pos_ += n;
     return true;
