@@ -80,10 +80,11 @@ for t in "${targets[@]}"; do
         -artifact_prefix="$dir/crashes/" "$dir/corpus" "${seeds[@]}" >"$log" 2>&1
     rc=$?
     set -e
+    # (|| true: a run that crashed at once prints no coverage line; grep then fails.)
     execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n1)
     rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -n1)
-    cov=$(grep -o 'cov: [0-9]*' "$log" | tail -n1 | cut -d' ' -f2)
-    ft=$(grep -o 'ft: [0-9]*' "$log" | tail -n1 | cut -d' ' -f2)
+    cov=$(grep -o 'cov: [0-9]*' "$log" | tail -n1 | cut -d' ' -f2 || true)
+    ft=$(grep -o 'ft: [0-9]*' "$log" | tail -n1 | cut -d' ' -f2 || true)
     corp=$(ls "$dir/corpus" | wc -l)
     result=ok
     if [ $rc -ne 0 ]; then
