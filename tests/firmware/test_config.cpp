@@ -143,10 +143,14 @@ TEST(ConfigFile, TheShippedDefaultsAreValidApartFromTheirFiles) {
 // Found by the config fuzz target (tests/fuzz/regressions/config/): both used to throw out of
 // parseConfig (std::terminate in the daemon) instead of giving the one-line error.
 TEST_F(ConfigTest, OverrideBytesThatAreNotUtf8) {
-    auto c = parse(base(), {"http.port=\x92", "avatar.method=g\xe9om\xc3"});
+    auto c = parse(base(), {"http.port=\x92"});
     ASSERT_FALSE(c);
     EXPECT_EQ(c.error().message,
               "config: http.port: expected an integer in [0, 65535], got \"\xef\xbf\xbd\"");
+    c = parse(base(), {"avatar.method=g\xe9om\xc3"});  // U+FFFD for each bad byte
+    ASSERT_FALSE(c);
+    EXPECT_EQ(c.error().message, "config: avatar.method: expected one of ftd, geometry, got "
+                                 "\"g\xef\xbf\xbdom\xef\xbf\xbd\"");
 }
 
 TEST_F(ConfigTest, NumbersTooLargeForADouble) {
