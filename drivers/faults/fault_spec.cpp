@@ -41,18 +41,22 @@ bool endsWith(std::string_view s, std::string_view suffix) {
     return s.size() >= suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
 }
 
+// One limit for every way of writing a duration: toString() writes whole seconds as "Ns", so a
+// longer limit for milliseconds would print specs that do not parse back.
+constexpr std::int64_t kMaxDurationMs = 1'000'000'000;  // 1,000,000 s, over 11 days
+
 bool parseDuration(std::string_view s, std::chrono::milliseconds &out) {
     std::int64_t v = 0;
     if (endsWith(s, "ms")) {
         if (!parseIndex(s.substr(0, s.size() - 2), v)) return false;
-        out = std::chrono::milliseconds(v);
     } else if (endsWith(s, "s")) {
-        if (!parseIndex(s.substr(0, s.size() - 1), v) || v > 1000000) return false;
-        out = std::chrono::seconds(v);
+        if (!parseIndex(s.substr(0, s.size() - 1), v) || v > kMaxDurationMs / 1000) return false;
+        v *= 1000;
     } else {
         if (!parseIndex(s, v)) return false;
-        out = std::chrono::milliseconds(v);
     }
+    if (v > kMaxDurationMs) return false;
+    out = std::chrono::milliseconds(v);
     return true;
 }
 

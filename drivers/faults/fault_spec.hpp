@@ -15,7 +15,7 @@
 //   seed=S            seeds the random draws of drop= and dup= (default 1: runs repeat exactly)
 //
 //   N  a frame index: frames pulled from the wrapped source since the injector was made, from 0
-//   T  a duration: milliseconds ("500" or "500ms") or seconds ("2s")
+//   T  a duration: milliseconds ("500" or "500ms") or seconds ("2s"); at most 1000000s
 //   B  a duration as T, or frames ("50f"): that many frame periods at the negotiated rate
 //
 // Items that take @N may be repeated (drop@3,drop@7). Example: drop=0.1,stall=500@120,

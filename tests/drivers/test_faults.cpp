@@ -50,10 +50,30 @@ TEST(FaultSpecParse, EmptyMeansNoFaults) {
     EXPECT_EQ(s->toString(), "");
 }
 
+TEST(FaultSpecParse, TheLongestDurationPrintsAndParsesBack) {
+    auto s = parseFaultSpec("stall=1000000000ms@1,disconnect=2+1000000000");
+    ASSERT_TRUE(s) << s.error().message;
+    EXPECT_EQ(s->toString(), "stall=1000000s@1,disconnect=2+1000000s");
+    auto again = parseFaultSpec(s->toString());
+    ASSERT_TRUE(again) << again.error().message;
+    EXPECT_EQ(again->toString(), s->toString());
+}
+
 TEST(FaultSpecParse, ErrorsNameTheItemAndThePart) {
     const std::pair<const char *, const char *> cases[] = {
         {"stall=abc@3",
          "faults: 'stall=abc@3': 'stall' expects a duration (500, 500ms or 2s), got 'abc'"},
+        // Found by the fault_spec fuzz target: milliseconds had no limit, so toString() wrote
+        // "1500000000000s", beyond the seconds' limit, and the spec did not parse back.
+        {"stall=1000000001@3",
+         "faults: 'stall=1000000001@3': 'stall' expects a duration (500, 500ms or 2s), got "
+         "'1000000001'"},
+        {"disconnect=300+1500000000000000ms",
+         "faults: 'disconnect=300+1500000000000000ms': 'disconnect' expects how long it stays "
+         "away (50f, 500ms or 2s), got '1500000000000000ms'"},
+        {"stall=1000001s@3",
+         "faults: 'stall=1000001s@3': 'stall' expects a duration (500, 500ms or 2s), got "
+         "'1000001s'"},
         {"stall=500",
          "faults: 'stall=500': 'stall' needs '@FRAME' after the duration (e.g. stall=500@120)"},
         {"stall=500@x", "faults: 'stall=500@x': 'stall' expects a frame index after '@', got 'x'"},
