@@ -71,13 +71,17 @@ for t in "${targets[@]}"; do
     echo "== fuzz: $t for ${seconds}s (log: $log)"
     seeds=(tests/fuzz/corpus/"$t")
     [ -d tests/fuzz/regressions/"$t" ] && seeds+=(tests/fuzz/regressions/"$t")
+    # libjpeg warns on stderr about every corrupt JPEG (gigabytes of log, a third of the speed);
+    # with stderr closed libFuzzer still reports on its own copy of it.
+    quiet=()
+    [ "$t" = frame ] && quiet=(-close_fd_mask=2)
     before=$(ls "$dir/crashes" | wc -l)
     set +e
     # New inputs go to the first folder only; the seed folders after it are read.
     # -rss_limit_mb: a frame or model that makes the code allocate gigabytes is a finding.
     LIBCAMERA_LOG_LEVELS='*:ERROR' "$bin/fuzz_$t" -max_total_time="$seconds" \
         -max_len="$(max_len "$t")" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
-        -artifact_prefix="$dir/crashes/" "$dir/corpus" "${seeds[@]}" >"$log" 2>&1
+        "${quiet[@]}" -artifact_prefix="$dir/crashes/" "$dir/corpus" "${seeds[@]}" >"$log" 2>&1
     rc=$?
     set -e
     # (|| true: a run that crashed at once prints no coverage line; grep then fails.)
