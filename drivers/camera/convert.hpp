@@ -32,7 +32,9 @@ Result<void> checkView(const ImageView &view);
 
 // Converts to 8-bit BGR (CV_8UC3). `out` is reused when it already has the right size and type
 // and is not shared (so a loop converting into the same Mat does not allocate), and reallocated
-// otherwise. MJPEG must decode to the view's width and height (ParseError otherwise).
+// otherwise. MJPEG must decode to the view's width and height (ParseError otherwise); the size
+// is read from the JPEG's frame header before decoding, so a frame claiming another size costs
+// no allocation, and only JPEG data (SOI, then a frame header) goes to the decoder.
 Result<void> convertToBgr(const ImageView &view, cv::Mat &out);
 
 // Converts to 8-bit grey (CV_8UC1): the Y plane for YUV formats, a greyscale decode for MJPEG.
