@@ -177,6 +177,7 @@ set_tests_properties(ftd_track.franck_fap_summary PROPERTIES LABELS data FIXTURE
 add_executable(ftd_firmware_tests
   firmware/test_config.cpp
   firmware/test_pipeline_parts.cpp
+  firmware/test_http_request.cpp
   firmware/test_http_server.cpp
   firmware/test_daemon.cpp
 )
@@ -249,3 +250,4 @@ add_test(NAME ftd_synth.drive_video_to_avi COMMAND sh -c
 set_tests_properties(ftd_synth.drive_video_to_avi PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
                      PASS_REGULAR_EXPRESSION "48 frames at 24.00 fps")
 file(MAKE_DIRECTORY "${SYNTH_OUT}")
+add_subdirectory(fuzz)
