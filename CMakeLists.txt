@@ -13,7 +13,10 @@ endif()
 option(FTD_WERROR "Treat warnings in the project's own code as errors" ON)
 option(FTD_BUILD_TESTS "Build the unit and integration tests" ON)
 option(FTD_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
-option(FTD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# FTD_SANITIZE: OFF, address (ASan+UBSan; ON is the same, kept for old build folders) or thread
+# (TSan). ASan and TSan cannot be combined in one binary, hence one choice.
+set(FTD_SANITIZE OFF CACHE STRING "Sanitizer build: OFF, address (ASan+UBSan, also ON) or thread")
+set_property(CACHE FTD_SANITIZE PROPERTY STRINGS OFF address thread)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -26,10 +29,18 @@ include(GNUInstallDirs)
 add_library(ftd_warnings INTERFACE)
 target_compile_options(ftd_warnings INTERFACE -Wall -Wextra -Wpedantic
                        $<$<BOOL:${FTD_WERROR}>:-Werror>)
-if(FTD_SANITIZE)
+string(TOLOWER "${FTD_SANITIZE}" _ftd_sanitize)
+if(_ftd_sanitize STREQUAL "address" OR _ftd_sanitize STREQUAL "on")
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+elseif(_ftd_sanitize STREQUAL "thread")
+  # -O1: TSan slows code 5-15x, and -O0 on top of that makes the daemon tests miss their
+  # deadlines; -O1 keeps line-exact stacks.
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer -O1 -g)
+  add_link_options(-fsanitize=thread)
+elseif(NOT _ftd_sanitize STREQUAL "off" AND NOT _ftd_sanitize STREQUAL "")
+  message(FATAL_ERROR "FTD_SANITIZE=${FTD_SANITIZE}: expected OFF, address or thread")
 endif()
 
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)

@@ -187,6 +187,18 @@ target_compile_definitions(ftd_firmware_tests PRIVATE FTD_DLIB_LANDMARKS="${FTD_
 gtest_discover_tests(ftd_firmware_tests DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS unit ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 
+# The tests that run threads of our own (the daemon's stages, the HTTP server, the queues, the
+# sources' reader threads) also carry the label threads: the ThreadSanitizer preset runs those.
+# gtest_discover_tests flattens a list given in PROPERTIES, so the second label is added by a
+# CTest include run after the discovered tests' own.
+file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/threads_label.cmake" [=[
+foreach(t IN LISTS ftd_firmware_tests_TESTS ftd_driver_tests_TESTS)
+  set_tests_properties("${t}" PROPERTIES LABELS "unit;threads")
+endforeach()
+]=])
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
+             "${CMAKE_CURRENT_BINARY_DIR}/threads_label.cmake")
+
 # The daemon with the real synthesis on the real clips (label data): the state sequence on cap13
 # with the camera covered, and ftd-puppet as a user and systemd run it (bad configs, routes,
 # SIGHUP, SIGTERM), and the status page in headless Chromium.
