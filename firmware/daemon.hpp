@@ -143,7 +143,9 @@ class Daemon {
     cv::Size avatarSize_;
     std::uint64_t outputSequence_ = 0;
     double lastTrackTime_ = -1.0;
-    bool started_ = false;
+    // Written by start()/stop() on the control thread, read by health() from the HTTP threads
+    // (and the watchdog): atomic, or /healthz during a stop is a data race (TSan saw it).
+    std::atomic<bool> started_{false};
 };
 
 }  // namespace ftd::firmware

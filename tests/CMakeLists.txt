@@ -179,6 +179,7 @@ add_executable(ftd_firmware_tests
   firmware/test_pipeline_parts.cpp
   firmware/test_http_server.cpp
   firmware/test_daemon.cpp
+  firmware/test_daemon_threads.cpp
 )
 target_link_libraries(ftd_firmware_tests PRIVATE ftd_firmware opencv_videoio GTest::gtest_main
                       ftd_warnings)
