@@ -140,11 +140,12 @@ double Daemon::now() const {
 }
 
 void Daemon::setState(DeviceState s) {
-    const DeviceState before = metrics_.state();
-    if (before == s) return;
-    // Frames still in flight while stopping do not take the state back.
-    if (before == DeviceState::Stopping) return;
-    metrics_.setState(s);
+    DeviceState before = metrics_.state();
+    // Frames still in flight while stopping do not take the state back. A compare-and-swap:
+    // stop() sets Stopping on the control thread while the processing thread may be here.
+    do {
+        if (before == s || before == DeviceState::Stopping) return;
+    } while (!metrics_.changeState(before, s));
     log::info(std::string("state: ") + toString(before) + " -> " + toString(s));
 }
 

@@ -26,6 +26,12 @@ void Metrics::setState(DeviceState state) {
     if (state_.exchange(state) != state) ++stateChanges_;
 }
 
+bool Metrics::changeState(DeviceState &expected, DeviceState state) {
+    if (!state_.compare_exchange_strong(expected, state)) return false;
+    if (expected != state) ++stateChanges_;
+    return true;
+}
+
 void Metrics::addTiming(Stage stage, double seconds) {
     std::lock_guard<std::mutex> lock(mutex_);
     StageStats &s = stages_[static_cast<std::size_t>(stage)];

@@ -37,6 +37,9 @@ class Metrics {
     std::atomic<std::uint64_t> streamFramesSent{0};  // JPEG parts sent to MJPEG viewers
 
     void setState(DeviceState state);
+    // Sets `state` only if the state is still `expected` (else `expected` becomes the current
+    // one and false is returned): for a change that must not overwrite another thread's.
+    bool changeState(DeviceState &expected, DeviceState state);
     DeviceState state() const { return state_.load(); }
     std::uint64_t stateChanges() const { return stateChanges_.load(); }
 
