@@ -166,8 +166,9 @@ TEST(ConfigFile, TheShippedDefaultsAreValidApartFromTheirFiles) {
 
 }  // namespace
 
-// Found by the config fuzz target (tests/fuzz/regressions/config/): both used to throw out of
-// parseConfig (std::terminate in the daemon) instead of giving the one-line error.
+// Both used to throw out of parseConfig (std::terminate in the daemon) instead of giving the
+// one-line error; inputs in tests/fuzz/regressions/config/. The first was found by the config
+// fuzz target, the second by reading the code while fixing the first.
 TEST_F(ConfigTest, OverrideBytesThatAreNotUtf8) {
     auto c = parse(base(), {"http.port=\x92"});
     ASSERT_FALSE(c);
