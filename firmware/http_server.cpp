@@ -19,6 +19,9 @@ namespace {
 
 constexpr auto kStreamWait = std::chrono::milliseconds(500);
 constexpr int kIoTimeoutMs = 3000;
+// The whole request head must arrive within this: a per-recv timeout alone lets a client that
+// trickles a byte every few seconds hold one of the few connections for hours.
+constexpr auto kHeadDeadline = std::chrono::milliseconds(5000);
 constexpr const char *kBoundary = "ftdframe";
 
 void setTimeouts(int fd) {
@@ -187,7 +190,16 @@ void HttpServer::serve(int fd) {
     std::string received;
     HttpRequest request = parseHttpRequest(received, limit);
     char buf[1024];
+    const auto deadline = std::chrono::steady_clock::now() + kHeadDeadline;
     while (request.outcome == HttpOutcome::NeedMore) {
+        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+            deadline - std::chrono::steady_clock::now());
+        pollfd p{fd, POLLIN, 0};
+        if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) == 0) {
+            ++metrics_.httpRejected;
+            sendAll(fd, response(408, "Request Timeout", "text/plain", "request timeout\n", false));
+            return;
+        }
         const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
         if (n < 0 && errno == EINTR) continue;
         if (n <= 0) return;  // closed, timed out, or shut down by stop()

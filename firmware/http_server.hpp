@@ -1,6 +1,7 @@
 #pragma once
 // HttpServer: the device's small web server, for the kiosk's operators on the local network.
-// Routes (GET and HEAD only; everything else is 404, or 405 for another method):
+// Routes (GET and HEAD only; everything else is 404, or 405 for another method; a request head
+// that takes longer than 5 s to arrive gets 408):
 //   /             the status page (status_page.hpp): live avatar, camera preview, state, FAP bars
 //   /stream.mjpg  the avatar as MJPEG (multipart/x-mixed-replace), several viewers at once
 //   /preview.mjpg the camera with the 32 FPs as MJPEG (404 when the preview is off)

@@ -1,5 +1,10 @@
 // The HTTP server on 127.0.0.1 with a port of its choosing: routes, MJPEG to several viewers,
 // the limits (request size, connection count), and a prompt stop.
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -66,6 +71,31 @@ TEST_F(HttpTest, RefusesLongRequests) {
     start();
     const std::string big = "GET / HTTP/1.1\r\nX: " + std::string(4000, 'a') + "\r\n\r\n";
     EXPECT_EQ(httpExchange(port_, big).rfind("HTTP/1.1 431", 0), 0u);
+    EXPECT_GE(metrics_.httpRejected.load(), 1u);
+}
+
+// Slowloris: a client that sends its head a byte a second never trips the 3 s receive timeout;
+// the 5 s deadline on the whole head ends it with a 408, freeing its connection.
+TEST_F(HttpTest, ATricklingClientIsCutOffAtTheHeadDeadline) {
+    start();
+    const int fd = ftd::testing::connectLocal(port_);
+    ASSERT_GE(fd, 0);
+    const std::string head = "GET / HTTP/1.1\r\nX-Slow: aaaaaaaaaaaaaaaaaaaaaaaa\r\n\r\n";
+    std::string reply;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::size_t i = 0; i < head.size() && reply.empty(); ++i) {
+        if (::send(fd, &head[i], 1, MSG_NOSIGNAL) != 1) break;
+        pollfd p{fd, POLLIN, 0};
+        if (::poll(&p, 1, 1000) > 0) {
+            char buf[512];
+            const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+            if (n > 0) reply.assign(buf, static_cast<std::size_t>(n));
+        }
+    }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ::close(fd);
+    EXPECT_EQ(reply.rfind("HTTP/1.1 408", 0), 0u) << reply;
+    EXPECT_LT(seconds, 20.0);  // the head would have taken ~50 s at this pace
     EXPECT_GE(metrics_.httpRejected.load(), 1u);
 }
 
