@@ -34,6 +34,8 @@ void Metrics::addTiming(Stage stage, double seconds) {
     s.sum += seconds;
     s.last = seconds;
     s.max = std::max(s.max, seconds);
+    const auto bound = std::lower_bound(kBuckets.begin(), kBuckets.end(), seconds);
+    ++s.buckets[static_cast<std::size_t>(bound - kBuckets.begin())];
 }
 
 void Metrics::setFaps(const mpeg4::FapVector &faps) {
@@ -78,7 +80,12 @@ std::string Metrics::prometheus() const {
             framesQueueDropped);
     counter("frames_processed_total", "Frames tracked and rendered.", framesProcessed);
     counter("frames_output_total", "Avatar frames sent to the outputs.", framesOutput);
-    counter("bad_frames_total", "Frames that could not be decoded.", badFrames);
+    counter("bad_frames_total", "Frames not used: undecodable, of the wrong size, or failed tracking.",
+            badFrames);
+    counter("frames_wrong_size_total", "Frames rejected for not being the stream's size (in bad_frames_total too).",
+            framesWrongSize);
+    counter("frames_duplicate_total", "Frames the source delivered twice (skipped, not counted as captured).",
+            framesDuplicate);
     counter("source_losses_total", "Times the source stalled or went away.", sourceLosses);
     counter("source_reconnects_total", "Successful reconnections of the source.", reconnects);
     counter("config_reloads_total", "Successful SIGHUP reloads.", reloads);
@@ -98,11 +105,22 @@ std::string Metrics::prometheus() const {
                           DeviceState::Stopping}) {
         o << "ftd_state{state=\"" << toString(s) << "\"} " << (s == now ? 1 : 0) << "\n";
     }
-    o << "# HELP ftd_stage_seconds Time per frame in each stage (end_to_end: capture time "
-         "stamp to output).\n# TYPE ftd_stage_seconds summary\n";
+    o << "# HELP ftd_stage_seconds Time per frame in each stage (end_to_end: frame arrival "
+         "to output).\n# TYPE ftd_stage_seconds histogram\n";
     for (std::size_t i = 0; i < static_cast<std::size_t>(Stage::kCount); ++i) {
         const StageStats s = stage(static_cast<Stage>(i));
         const char *n = toString(static_cast<Stage>(i));
+        std::uint64_t cumulative = 0;
+        for (std::size_t b = 0; b < s.buckets.size(); ++b) {
+            cumulative += s.buckets[b];
+            o << "ftd_stage_seconds_bucket{stage=\"" << n << "\",le=\"";
+            if (b < kBuckets.size()) {
+                o << kBuckets[b];
+            } else {
+                o << "+Inf";
+            }
+            o << "\"} " << cumulative << "\n";
+        }
         o << "ftd_stage_seconds_sum{stage=\"" << n << "\"} " << s.sum << "\n"
           << "ftd_stage_seconds_count{stage=\"" << n << "\"} " << s.count << "\n";
     }

@@ -26,7 +26,9 @@ class Metrics {
     std::atomic<std::uint64_t> framesQueueDropped{0};   // dropped by a full queue (oldest first)
     std::atomic<std::uint64_t> framesProcessed{0};
     std::atomic<std::uint64_t> framesOutput{0};
-    std::atomic<std::uint64_t> badFrames{0};          // frames that could not be converted
+    std::atomic<std::uint64_t> badFrames{0};  // not used: not convertible, wrong size, tracker error
+    std::atomic<std::uint64_t> framesWrongSize{0};  // of badFrames: not the stream's size
+    std::atomic<std::uint64_t> framesDuplicate{0};  // delivered twice by the source (skipped)
     std::atomic<std::uint64_t> sourceLosses{0};       // times the source stalled or went away
     std::atomic<std::uint64_t> reconnects{0};
     std::atomic<std::uint64_t> reloads{0};
@@ -46,9 +48,16 @@ class Metrics {
     // Output frames per second, as an exponential average over about a second.
     void tickOutput(double now);
 
+    // Upper bounds (seconds) of the per-stage latency histogram (/metrics
+    // ftd_stage_seconds_bucket), fine around a 25-30 fps frame period, so that a scraper (the
+    // soak, scripts/soak.sh) can take percentiles over any window from two scrapes.
+    static constexpr std::array<double, 14> kBuckets = {0.005, 0.01, 0.02, 0.03, 0.04, 0.05, 0.075,
+                                                        0.1,   0.15, 0.2,  0.3,  0.5,  1.0,  2.5};
     struct StageStats {
         std::uint64_t count = 0;
         double sum = 0.0, last = 0.0, max = 0.0, ewma = 0.0;
+        // Samples <= kBuckets[i] (not cumulative); the last one counts those above every bound.
+        std::array<std::uint64_t, kBuckets.size() + 1> buckets{};
     };
     StageStats stage(Stage stage) const;
     double outputFps() const;

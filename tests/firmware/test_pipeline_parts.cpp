@@ -147,6 +147,11 @@ TEST(Metrics, PrometheusTextHasTheCountersAndTheState) {
     EXPECT_NE(t.find("ftd_state{state=\"waiting\"} 0\n"), std::string::npos);
     EXPECT_NE(t.find("ftd_stage_seconds_count{stage=\"track\"} 2\n"), std::string::npos);
     EXPECT_NE(t.find("ftd_stage_seconds_max{stage=\"track\"} 0.006\n"), std::string::npos);
+    // The histogram's buckets are cumulative, as Prometheus reads them.
+    EXPECT_NE(t.find("ftd_stage_seconds_bucket{stage=\"track\",le=\"0.005\"} 1\n"), std::string::npos);
+    EXPECT_NE(t.find("ftd_stage_seconds_bucket{stage=\"track\",le=\"0.01\"} 2\n"), std::string::npos);
+    EXPECT_NE(t.find("ftd_stage_seconds_bucket{stage=\"track\",le=\"+Inf\"} 2\n"), std::string::npos);
+    EXPECT_NE(t.find("ftd_stage_seconds_bucket{stage=\"render\",le=\"+Inf\"} 0\n"), std::string::npos);
     // Every sample line is "name[{labels}] value".
     std::istringstream lines(t);
     for (std::string line; std::getline(lines, line);) {
