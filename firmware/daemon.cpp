@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "drivers/camera/source_uri.hpp"
+#include "firmware/frame_screen.hpp"
 #include "firmware/log.hpp"
 
 namespace ftd::firmware {
@@ -192,6 +193,7 @@ void Daemon::captureLoop() {
     const auto maxBackoff = std::chrono::milliseconds(config_.source.retryMaxMs);
     const auto stallAfter = std::chrono::milliseconds(config_.source.frameTimeoutMs);
     auto waited = std::chrono::milliseconds(0);
+    FrameScreen screen;
     auto markLost = [&](const std::string &why) {
         if (!lost) {
             lost = true;
@@ -228,6 +230,7 @@ void Daemon::captureLoop() {
             }
             running = true;
             waited = std::chrono::milliseconds(0);
+            screen.restart();
         }
         auto next = source_->nextFrame(std::min(stallAfter, std::chrono::milliseconds(200)));
         if (!next) {
@@ -256,8 +259,27 @@ void Daemon::captureLoop() {
             backoff = std::chrono::milliseconds(config_.source.retryInitialMs);
             log::info("source: " + source_->name() + ": frames again");
         }
+        const auto verdict = screen.check(next->sequence(), next->timestamp(), next->size());
+        if (verdict == FrameScreen::Verdict::Duplicate) {
+            ++metrics_.framesDuplicate;
+            continue;
+        }
         ++metrics_.framesCaptured;
         metrics_.framesSourceDropped += next->dropped();
+        if (verdict == FrameScreen::Verdict::WrongSize) {
+            ++metrics_.framesWrongSize;
+            ++metrics_.badFrames;
+            const cv::Size got = next->size(), want = screen.size().value_or(got);
+            log::debug("frame " + std::to_string(next->sequence()) + ": " + std::to_string(got.width) +
+                       "x" + std::to_string(got.height) + " in a stream of " +
+                       std::to_string(want.width) + "x" + std::to_string(want.height) + ": rejected");
+            continue;
+        }
+        if (verdict == FrameScreen::Verdict::Resized) {
+            log::info("source: " + source_->name() + ": frames of " +
+                      std::to_string(next->size().width) + "x" + std::to_string(next->size().height) +
+                      " from now on");
+        }
         if (captureQueue_.push(Captured{std::move(*next), Clock::now()})) {
             ++metrics_.framesQueueDropped;
         }

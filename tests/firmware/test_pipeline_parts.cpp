@@ -1,5 +1,5 @@
-// The pipeline's parts without a camera: the drop-oldest queue, the state machine and its
-// easing, the metrics text, and the FAP packet format.
+// The pipeline's parts without a camera: the drop-oldest queue, the frame screen, the state
+// machine and its easing, the metrics text, and the FAP packet format.
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -10,6 +10,7 @@
 #include "firmware/bounded_queue.hpp"
 #include "firmware/device_state.hpp"
 #include "firmware/fap_outputs.hpp"
+#include "firmware/frame_screen.hpp"
 #include "firmware/metrics.hpp"
 
 using namespace ftd;
@@ -63,6 +64,48 @@ track::TrackResult noFace() {
     track::TrackResult r;
     r.state = track::TrackState::Searching;
     return r;
+}
+
+using std::chrono::milliseconds;
+
+TEST(FrameScreen, SkipsAFrameDeliveredTwice) {
+    FrameScreen s;
+    EXPECT_EQ(s.check(7, milliseconds(280), {64, 48}), FrameScreen::Verdict::Accept);
+    EXPECT_EQ(s.check(7, milliseconds(280), {64, 48}), FrameScreen::Verdict::Duplicate);
+    EXPECT_EQ(s.check(8, milliseconds(320), {64, 48}), FrameScreen::Verdict::Accept);
+    // The same sequence number with another time stamp is not the same frame.
+    EXPECT_EQ(s.check(8, milliseconds(360), {64, 48}), FrameScreen::Verdict::Accept);
+    // After a restart sequence numbers start afresh: nothing before it is a duplicate.
+    s.restart();
+    EXPECT_EQ(s.check(8, milliseconds(360), {64, 48}), FrameScreen::Verdict::Accept);
+}
+
+TEST(FrameScreen, RejectsAFrameOfAnotherSizeAndFollowsARealChange) {
+    FrameScreen s;
+    EXPECT_EQ(s.check(0, milliseconds(0), {64, 48}), FrameScreen::Verdict::Accept);
+    EXPECT_EQ(s.check(1, milliseconds(40), {32, 24}), FrameScreen::Verdict::WrongSize);
+    EXPECT_EQ(s.check(2, milliseconds(80), {64, 48}), FrameScreen::Verdict::Accept);
+    // A camera that changed size: kSettle frames in a row of the new size.
+    EXPECT_EQ(s.check(3, milliseconds(120), {32, 24}), FrameScreen::Verdict::WrongSize);
+    EXPECT_EQ(s.check(4, milliseconds(160), {32, 24}), FrameScreen::Verdict::WrongSize);
+    EXPECT_EQ(s.check(5, milliseconds(200), {32, 24}), FrameScreen::Verdict::Resized);
+    EXPECT_EQ(s.size(), cv::Size(32, 24));
+    EXPECT_EQ(s.check(6, milliseconds(240), {32, 24}), FrameScreen::Verdict::Accept);
+    // Runs of another size that are broken up do not add up.
+    EXPECT_EQ(s.check(7, milliseconds(280), {64, 48}), FrameScreen::Verdict::WrongSize);
+    EXPECT_EQ(s.check(8, milliseconds(320), {32, 24}), FrameScreen::Verdict::Accept);
+    EXPECT_EQ(s.check(9, milliseconds(360), {64, 48}), FrameScreen::Verdict::WrongSize);
+    EXPECT_EQ(s.check(10, milliseconds(400), {64, 48}), FrameScreen::Verdict::WrongSize);
+    EXPECT_EQ(s.check(11, milliseconds(440), {32, 24}), FrameScreen::Verdict::Accept);
+}
+
+TEST(FrameScreen, ACorruptFirstFrameCostsTheFramesOfTheSettling) {
+    FrameScreen s;
+    EXPECT_EQ(s.check(0, milliseconds(0), {32, 24}), FrameScreen::Verdict::Accept);  // unknowable
+    EXPECT_EQ(s.check(1, milliseconds(40), {64, 48}), FrameScreen::Verdict::WrongSize);
+    EXPECT_EQ(s.check(2, milliseconds(80), {64, 48}), FrameScreen::Verdict::WrongSize);
+    EXPECT_EQ(s.check(3, milliseconds(120), {64, 48}), FrameScreen::Verdict::Resized);
+    EXPECT_EQ(s.size(), cv::Size(64, 48));
 }
 
 TEST(StateMachine, WaitingCalibratingDrivingLostWaiting) {
