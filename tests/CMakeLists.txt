@@ -199,6 +199,15 @@ if(EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
   gtest_discover_tests(ftd_firmware_data_tests DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS data FIXTURES_REQUIRED franck_model ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 
+  # The fault matrix: each fault of the injector under the daemon on cap13 (the real tracker,
+  # the Renderer test double), with its expected behaviour (tests/firmware/README.md).
+  add_executable(ftd_fault_matrix_tests firmware/test_fault_matrix.cpp)
+  target_link_libraries(ftd_fault_matrix_tests PRIVATE ftd_firmware GTest::gtest_main ftd_warnings)
+  target_compile_definitions(ftd_fault_matrix_tests PRIVATE FTD_DATA_DIR="${FTD_DATA_DIR}"
+                             FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}")
+  gtest_discover_tests(ftd_fault_matrix_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "fault_matrix."
+    PROPERTIES LABELS "data;fault" TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+
   add_test(NAME cli.ftd_puppet
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/ftd_puppet.sh $<TARGET_FILE_DIR:ftd-puppet>
                    ${FTD_DATA_DIR} ${FTD_TEST_MODEL} ${CMAKE_BINARY_DIR}/test-work/ftd_puppet)
