@@ -16,15 +16,8 @@ bin="$root/build/dev"
 data="${FTD_DATA_DIR:-$root/.cache/data}"
 cd "$root"
 out="$root/out/demo"
-mkdir -p "$out" "$root/.cache/models"
-model="$root/.cache/models/franck-demo.ftd"
-
-if [ -f "$model" ] && [ "$model" -nt "$bin/tools/ftd-train" ]; then
-    echo "== ftd-train: reusing $model"
-else
-    echo "== ftd-train: learning the FTD model from franck.mp4 (first 600 frames)"
-    "$bin/tools/ftd-train" --clip "$data/franck.mp4" --out "$model" --max-frames 600
-fi
+mkdir -p "$out"
+model=$("$root/scripts/demo-model.sh" "$bin")
 
 uri="replay:$data/cap13_edit2.mp4?realtime=1"
 [ "$live" = 1 ] && uri="$uri&loop=1"

@@ -215,6 +215,28 @@ if(EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
                        TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 endif()
 
+# The soak (scripts/soak.sh), short: ftd-puppet for 90 s on a looping cap13 with mild faults;
+# RSS, fds, threads and latency must not grow after the warm-up. Run alone, so that the other
+# tests' load does not move its latency (a long soak is run by hand: scripts/soak.sh 8h).
+if(EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
+  add_test(NAME soak.ftd_puppet_90s
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh 90s --build-dir ${CMAKE_BINARY_DIR}
+                   --model ${FTD_TEST_MODEL} --out ${CMAKE_BINARY_DIR}/test-work/soak)
+  set_tests_properties(soak.ftd_puppet_90s PROPERTIES LABELS "data;soak" FIXTURES_REQUIRED franck_model
+                       RUN_SERIAL TRUE TIMEOUT 180 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+endif()
+# Its judgement on recorded CSVs: a steady run passes, one where everything grows fails on each.
+add_test(NAME soak.judge_steady
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh --check ${CMAKE_CURRENT_SOURCE_DIR}/data/soak/steady.csv --warmup 10)
+add_test(NAME soak.judge_growth
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh --check ${CMAKE_CURRENT_SOURCE_DIR}/data/soak/grows.csv --warmup 10)
+set_tests_properties(soak.judge_steady soak.judge_growth PROPERTIES LABELS "unit;soak")
+set_tests_properties(soak.judge_growth PROPERTIES WILL_FAIL TRUE)
+add_test(NAME soak.judge_growth_reasons
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh --check ${CMAKE_CURRENT_SOURCE_DIR}/data/soak/grows.csv --warmup 10)
+set_tests_properties(soak.judge_growth_reasons PROPERTIES LABELS "unit;soak" PASS_REGULAR_EXPRESSION
+  "FAIL: RSS grew by 21.9 MiB.*FAIL: open fds grew from 9 to 10.*FAIL: threads grew from 10 to 11.*FAIL: latency p99 drifted from 45.0 ms to 290.0 ms")
+
 if(EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
   add_test(NAME cli.status_page
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/status_page.sh $<TARGET_FILE_DIR:ftd-puppet>

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The FTD model the demo and the soak run on: learned by ftd-train from franck.mp4 (the first 600
+# frames) into .cache/models/franck-demo.ftd, and reused while it is newer than the ftd-train
+# that would make it. Prints the model's path on stdout (ftd-train's progress goes to stderr).
+# Usage: scripts/demo-model.sh BUILD_DIR     (e.g. build/dev; needs BUILD_DIR/tools/ftd-train)
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+[ $# -eq 1 ] || { echo "usage: scripts/demo-model.sh BUILD_DIR" >&2; exit 2; }
+train="$1/tools/ftd-train"
+[ -x "$train" ] || { echo "demo-model: no $train (build first: scripts/build.sh)" >&2; exit 1; }
+data="${FTD_DATA_DIR:-$root/.cache/data}"
+model="$root/.cache/models/franck-demo.ftd"
+mkdir -p "$root/.cache/models"
+if [ -f "$model" ] && [ "$model" -nt "$train" ]; then
+    echo "== ftd-train: reusing $model" >&2
+else
+    echo "== ftd-train: learning the FTD model from franck.mp4 (first 600 frames)" >&2
+    tmp="$root/.cache/models/.franck-demo.$$.ftd"
+    # Written aside and renamed, so a run that is reading the cached model never sees half a file.
+    "$train" --clip "$data/franck.mp4" --out "$tmp" --max-frames 600 >&2
+    mv -f "$tmp" "$model"
+fi
+echo "$model"
