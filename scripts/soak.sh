@@ -18,7 +18,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 usage() {
     cat <<'EOF'
 usage: scripts/soak.sh DURATION [options]
-       scripts/soak.sh --check CSV [bound options]
+       scripts/soak.sh --check CSV [--warmup S] [bound options] [--out DIR: plot there too]
 
 Runs ftd-puppet on a looping real-time replay of cap13 for DURATION (90s, 10m, 8h; a bare number
 is seconds), sampling RSS, fds, threads, health and /metrics, and fails (exit 1) when, after the
@@ -67,7 +67,7 @@ number() {  # NAME VALUE: a non-negative number or die
 }
 
 duration="" check_csv="" preset=dev build_dir="" model="" faults="default" interval="" warmup=""
-out="$root/out/soak" rss_mb=10 rss_pct=5 p99_factor=2 p99_slack_ms=20 plot=1
+out="$root/out/soak" out_given=0 rss_mb=10 rss_pct=5 p99_factor=2 p99_slack_ms=20 plot=1
 while [ $# -gt 0 ]; do
     case $1 in
     -h | --help) usage; exit 0 ;;
@@ -81,7 +81,7 @@ while [ $# -gt 0 ]; do
     --no-faults) faults="" ;;
     --interval) [ $# -ge 2 ] || die "--interval needs seconds"; interval=$(number --interval "$2"); shift ;;
     --warmup) [ $# -ge 2 ] || die "--warmup needs seconds"; warmup=$(number --warmup "$2"); shift ;;
-    --out) [ $# -ge 2 ] || die "--out needs a folder"; out=$(realpath -m "$2"); shift ;;
+    --out) [ $# -ge 2 ] || die "--out needs a folder"; out=$(realpath -m "$2"); out_given=1; shift ;;
     --rss-mb) [ $# -ge 2 ] || die "--rss-mb needs MiB"; rss_mb=$(number --rss-mb "$2"); shift ;;
     --rss-pct) [ $# -ge 2 ] || die "--rss-pct needs a percentage"; rss_pct=$(number --rss-pct "$2"); shift ;;
     --p99-factor) [ $# -ge 2 ] || die "--p99-factor needs a number"; p99_factor=$(number --p99-factor "$2"); shift ;;
@@ -185,9 +185,49 @@ judge() {
     }' "$1"
 }
 
+# plot CSV DIR WARMUP_S TITLE: DIR/soak.png (and DIR/plot.dat, its data) with gnuplot.
+plot() {
+    # Per-interval latency percentiles for the plot, from the histogram deltas between rows.
+    awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) { c[$i] = i; if ($i ~ /^e2e_le_/) { nb++; bc[nb] = i; b = substr($i, 8); ub[nb] = (b == "inf") ? 1e9 : b + 0 } } next }
+    function q(p,    i, tot, tg, lo, prev, x) {
+        tot = cur[nb] - old[nb]; if (tot <= 0) return "NaN"
+        tg = p * tot; lo = 0; prev = 0
+        for (i = 1; i <= nb; i++) { x = cur[i] - old[i]; if (x >= tg) return (i == nb ? ub[nb - 1] : lo + (ub[i] - lo) * (x > prev ? (tg - prev) / (x - prev) : 1)) * 1000; prev = x; lo = ub[i] }
+    }
+    { for (i = 1; i <= nb; i++) cur[i] = $(bc[i])
+      dt = $(c["t_s"]) - t0
+      if (NR > 2) printf "%s %s %s %s %s %s %s %s %s\n", $(c["t_s"]) / 60, $(c["rss_kb"]) / 1024, $(c["hwm_kb"]) / 1024, $(c["fds"]), $(c["threads"]), q(0.5), q(0.99), ($(c["output"]) - out0) / dt, ($(c["source_dropped"]) + $(c["queue_dropped"]) - drop0) / dt
+      for (i = 1; i <= nb; i++) old[i] = cur[i]
+      t0 = $(c["t_s"]); out0 = $(c["output"]); drop0 = $(c["source_dropped"]) + $(c["queue_dropped"]) }' "$1" >"$2/plot.dat"
+    gnuplot <<EOF || echo "soak: gnuplot failed; no plot" >&2
+set terminal pngcairo size 1100,900 font ",10"
+set output "$2/soak.png"
+set multiplot layout 4,1 title "ftd-puppet soak: $4" noenhanced
+set grid
+set key outside right
+set rmargin 20
+set xlabel "minutes"
+set arrow from $3/60.0, graph 0 to $3/60.0, graph 1 nohead dt 2
+set ylabel "MiB"
+plot "$2/plot.dat" using 1:2 with lines lw 2 title "VmRSS", "" using 1:3 with lines title "VmHWM"
+set ylabel "count"
+set yrange [0:*]
+plot "$2/plot.dat" using 1:4 with steps lw 2 title "open fds", "" using 1:5 with steps lw 2 title "threads"
+set ylabel "ms"
+plot "$2/plot.dat" using 1:6 with lines title "latency p50", "" using 1:7 with lines title "latency p99"
+set ylabel "frames/s"
+plot "$2/plot.dat" using 1:8 with lines lw 2 title "avatar out", "" using 1:9 with lines title "dropped"
+unset multiplot
+EOF
+}
+
 if [ -n "$check_csv" ]; then
     [ -z "$duration" ] || die "--check takes no DURATION"
     [ -f "$check_csv" ] || die "--check: no such file: $check_csv"
+    if [ "$out_given" = 1 ] && [ "$plot" = 1 ]; then
+        mkdir -p "$out"
+        plot "$check_csv" "$out" "${warmup:-0}" "$(basename "$check_csv")"
+    fi
     judge "$check_csv" "${warmup:-0}"
     exit $?
 fi
@@ -305,37 +345,7 @@ else
 fi
 trap - EXIT
 
-if [ "$plot" = 1 ]; then
-    # Per-interval latency percentiles for the plot, from the histogram deltas between rows.
-    awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) { c[$i] = i; if ($i ~ /^e2e_le_/) { nb++; bc[nb] = i; b = substr($i, 8); ub[nb] = (b == "inf") ? 1e9 : b + 0 } } next }
-    function q(p,    i, tot, tg, lo, prev, x) {
-        tot = cur[nb] - old[nb]; if (tot <= 0) return "NaN"
-        tg = p * tot; lo = 0; prev = 0
-        for (i = 1; i <= nb; i++) { x = cur[i] - old[i]; if (x >= tg) return (i == nb ? ub[nb - 1] : lo + (ub[i] - lo) * (x > prev ? (tg - prev) / (x - prev) : 1)) * 1000; prev = x; lo = ub[i] }
-    }
-    { for (i = 1; i <= nb; i++) cur[i] = $(bc[i])
-      if (NR > 2) printf "%s %s %s %s %s %s %s %s\n", $(c["t_s"]) / 60, $(c["rss_kb"]) / 1024, $(c["hwm_kb"]) / 1024, $(c["fds"]), $(c["threads"]), q(0.5), q(0.99), $(c["fps"])
-      for (i = 1; i <= nb; i++) old[i] = cur[i] }' "$csv" >"$out/plot.dat"
-    gnuplot <<EOF || echo "soak: gnuplot failed; no plot" >&2
-set terminal pngcairo size 1100,900 font ",10"
-set output "$out/soak.png"
-set multiplot layout 4,1 title "ftd-puppet soak: ${duration}s on a looping cap13 replay (faults: ${faults:-none})" noenhanced
-set grid
-set key outside right
-set xlabel "minutes"
-set arrow from $warmup/60.0, graph 0 to $warmup/60.0, graph 1 nohead dt 2
-set ylabel "MiB"
-plot "$out/plot.dat" using 1:2 with lines lw 2 title "VmRSS", "" using 1:3 with lines title "VmHWM"
-set ylabel "count"
-set yrange [0:*]
-plot "$out/plot.dat" using 1:4 with steps lw 2 title "open fds", "" using 1:5 with steps lw 2 title "threads"
-set ylabel "ms"
-plot "$out/plot.dat" using 1:6 with lines title "latency p50", "" using 1:7 with lines title "latency p99"
-set ylabel "fps"
-plot "$out/plot.dat" using 1:8 with lines title "output fps"
-unset multiplot
-EOF
-fi
+[ "$plot" = 0 ] || plot "$csv" "$out" "$warmup" "${duration}s on a looping cap13 replay (faults: ${faults:-none})"
 
 set +e
 judge "$csv" "$warmup" | tee "$out/summary.txt"
