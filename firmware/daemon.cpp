@@ -317,7 +317,7 @@ void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
     out.time = now();
     out.arrival = arrival;
     out.fromFrame = fromFrame;
-    if (outputQueue_.push(std::move(out))) ++metrics_.framesQueueDropped;
+    if (outputQueue_.push(std::move(out))) ++metrics_.avatarFramesDropped;
 }
 
 void Daemon::processLoop() {

@@ -76,8 +76,10 @@ std::string Metrics::prometheus() const {
     counter("frames_captured_total", "Frames delivered by the source.", framesCaptured);
     counter("frames_source_dropped_total", "Frames the source lost (sequence gaps).",
             framesSourceDropped);
-    counter("frames_queue_dropped_total", "Frames dropped by a full queue (oldest first).",
+    counter("frames_queue_dropped_total", "Camera frames dropped by the full capture queue (oldest first).",
             framesQueueDropped);
+    counter("avatar_frames_dropped_total", "Avatar frames dropped by the full output queue (oldest first).",
+            avatarFramesDropped);
     counter("frames_processed_total", "Frames tracked and rendered.", framesProcessed);
     counter("frames_output_total", "Avatar frames sent to the outputs.", framesOutput);
     counter("bad_frames_total", "Frames not used: undecodable, of the wrong size, or failed tracking.",

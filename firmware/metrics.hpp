@@ -23,7 +23,8 @@ class Metrics {
     // Counters.
     std::atomic<std::uint64_t> framesCaptured{0};    // frames the source delivered
     std::atomic<std::uint64_t> framesSourceDropped{0};  // sequence gaps reported by the source
-    std::atomic<std::uint64_t> framesQueueDropped{0};   // dropped by a full queue (oldest first)
+    std::atomic<std::uint64_t> framesQueueDropped{0};   // camera frames dropped by the full capture queue
+    std::atomic<std::uint64_t> avatarFramesDropped{0};  // avatar frames dropped by the full output queue
     std::atomic<std::uint64_t> framesProcessed{0};
     std::atomic<std::uint64_t> framesOutput{0};
     std::atomic<std::uint64_t> badFrames{0};  // not used: not convertible, wrong size, tracker error

@@ -142,9 +142,10 @@ judge() {
         for (i = 1; i <= n; i++) if (val[i, T] >= warmup) { first = i; break }
         last = n
         printf "samples   %d over %.0f s (warm-up %.0f s)\n", n, val[n, T], warmup
-        printf "frames    captured %d, processed %d, output %d; dropped: source %d, queue %d; bad %d, duplicates %d\n",
+        printf "frames    captured %d, processed %d, output %d; dropped: source %d, capture queue %d, output queue %d; bad %d, duplicates %d\n",
             val[n, col["captured"]], val[n, col["processed"]], val[n, col["output"]],
-            val[n, col["source_dropped"]], val[n, col["queue_dropped"]], val[n, col["bad"]], val[n, col["duplicates"]]
+            val[n, col["source_dropped"]], val[n, col["queue_dropped"]], val[n, col["avatar_dropped"]],
+            val[n, col["bad"]], val[n, col["duplicates"]]
         printf "source    losses %d, reconnects %d\n", val[n, col["source_losses"]], val[n, col["reconnects"]]
         # Liveness over the whole run: always healthy, always some output.
         for (i = 1; i <= n; i++) {
@@ -287,7 +288,7 @@ echo "soak: writing $csv"
 # daemon), and the end_to_end histogram (count, sum, cumulative buckets in bound order). One awk,
 # so that a sample costs a few processes however loaded the machine is.
 fields() {
-    awk -v names="ftd_frames_captured_total ftd_frames_processed_total ftd_frames_output_total ftd_frames_source_dropped_total ftd_frames_queue_dropped_total ftd_bad_frames_total ftd_frames_duplicate_total ftd_source_losses_total ftd_source_reconnects_total ftd_output_fps" '
+    awk -v names="ftd_frames_captured_total ftd_frames_processed_total ftd_frames_output_total ftd_frames_source_dropped_total ftd_frames_queue_dropped_total ftd_avatar_frames_dropped_total ftd_bad_frames_total ftd_frames_duplicate_total ftd_source_losses_total ftd_source_reconnects_total ftd_output_fps" '
         BEGIN { n = split(names, name, " ") }
         /^ftd_state\{/ && $2 == 1 { split($1, q, "\""); state = q[2] }
         /^ftd_stage_seconds_bucket\{stage="end_to_end"/ { b = b "," $2 }
@@ -304,7 +305,7 @@ m=$(curl -sf --max-time 5 "$url/metrics") || { echo "soak: FAIL: /metrics" >&2; 
 bounds=$(grep -F 'ftd_stage_seconds_bucket{stage="end_to_end"' <<<"$m" |
     sed 's/.*le="\([^"]*\)".*/\1/; s/+Inf/inf/' | sed 's/^/e2e_le_/' | paste -sd,)
 [ -n "$bounds" ] || die "/metrics has no end_to_end latency histogram (an old ftd-puppet?)"
-echo "t_s,rss_kb,hwm_kb,fds,threads,healthy,state,captured,processed,output,source_dropped,queue_dropped,bad,duplicates,source_losses,reconnects,fps,e2e_count,e2e_sum_s,$bounds" >"$csv"
+echo "t_s,rss_kb,hwm_kb,fds,threads,healthy,state,captured,processed,output,source_dropped,queue_dropped,avatar_dropped,bad,duplicates,source_losses,reconnects,fps,e2e_count,e2e_sum_s,$bounds" >"$csv"
 
 start=$(date +%s.%N)
 died=0 k=0

@@ -128,10 +128,8 @@ TEST_P(FaultMatrix, Behaves) {
 
     EXPECT_EQ(unhealthy, "");
     EXPECT_NE(healthz.find("200 OK"), std::string::npos) << healthz;
-    // Every frame captured is processed, counted bad, or dropped by the capture queue (the queue
-    // drops also count the avatar frames the output queue dropped: hence >=, not ==).
-    EXPECT_LE(m.framesProcessed.load() + m.badFrames.load(), m.framesCaptured.load());
-    EXPECT_GE(m.framesProcessed.load() + m.framesQueueDropped.load() + m.badFrames.load(),
+    // Every frame captured is processed, counted bad, or dropped by the capture queue, once.
+    EXPECT_EQ(m.framesProcessed.load() + m.framesQueueDropped.load() + m.badFrames.load(),
               m.framesCaptured.load());
     if (row.duplicates != kSome) {
         EXPECT_EQ(m.framesDuplicate.load(), row.duplicates);
