@@ -66,6 +66,17 @@ number() {  # NAME VALUE: a non-negative number or die
     echo "$2"
 }
 
+# The default bounds, from runs on the project's 2-core machine shared with other builds
+# (2026-12-12, the real synthesis, 25 fps, faults as by default):
+#  - RSS: ~198 MiB at start, +8 MiB over the first pass of the clip and its loop back (the first
+#    41 s), then within +1.8 MiB over 28 min (two steps while the machine was overloaded, flat
+#    for the last 12 min). max(10 MiB, 5% ~ 10.3 MiB) passes that with a margin of five, and
+#    fails a leak of one camera frame (400x300 BGR, 352 KiB) a second within 30 s.
+#  - fds (9-10) and threads (10) never changed after the start: any growth is a leak (a socket
+#    or a connection thread not reaped).
+#  - latency p99 (frame arrival to output) moved between ~100 and ~450 ms with the machine's
+#    load, not with time (p50 15-30 ms when quiet): more than 2x + 20 ms between the first and
+#    the last window is a drift; CTest runs the short soak alone for that reason.
 duration="" check_csv="" preset=dev build_dir="" model="" faults="default" interval="" warmup=""
 out="$root/out/soak" out_given=0 rss_mb=10 rss_pct=5 p99_factor=2 p99_slack_ms=20 plot=1
 while [ $# -gt 0 ]; do
