@@ -7,11 +7,15 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <set>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
+#include "drivers/camera/source_uri.hpp"
 #include "drivers/files/file_io.hpp"
+#include "firmware/fap_outputs.hpp"
 
 namespace ftd::firmware {
 namespace {
@@ -161,7 +165,9 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
     }
     if (!root.is_object()) return bad(name, "expected a JSON object at the top, got " + shown(root));
 
-    // Overrides go into the tree first, so they are checked exactly like the file's keys.
+    // Overrides go into the tree first, so they are checked exactly like the file's keys. A
+    // relative path given on the command line means the current folder, as in any command.
+    std::set<std::string> overridden;
     for (const std::string &o : overrides) {
         const auto eq = o.find('=');
         const auto dot = o.find('.');
@@ -179,6 +185,7 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
         if (!root.contains(section)) root[section] = json::object();
         if (!root[section].is_object()) return bad(section, "expected an object, got " + shown(root[section]));
         root[section][key] = v;
+        overridden.insert(section + "." + key);
     }
 
     Config c;
@@ -211,9 +218,27 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
                                               std::to_string(c.source.retryMaxMs));
     }
     if (c.source.uri.empty()) return bad("source.uri", "expected a source URI, got \"\"");
-    c.avatar.model = resolve(c.avatar.model, baseDir);
-    c.avatar.target = resolve(c.avatar.target, baseDir);
-    c.tracker.landmarks = resolve(c.tracker.landmarks, baseDir);
+    {
+        std::optional<Error> e;
+        if (isUdpSourceUri(c.source.uri)) {
+            if (auto u = parseUdpSourceUri(c.source.uri); !u) e = u.error();
+        } else if (auto u = drivers::parseSourceUri(c.source.uri); !u) {
+            e = u.error();
+        }
+        if (e) {
+            // Both parsers begin with "source: ", which the key path already says.
+            std::string why = e->message;
+            if (why.rfind("source: ", 0) == 0) why.erase(0, 8);
+            return bad("source.uri", why);
+        }
+    }
+    for (auto [key, path] : {std::pair<const char *, std::string *>{"avatar.model", &c.avatar.model},
+                             {"avatar.target", &c.avatar.target},
+                             {"tracker.landmarks", &c.tracker.landmarks},
+                             {"output.video", &c.output.video},
+                             {"output.fap", &c.output.fap}}) {
+        *path = resolve(*path, overridden.count(key) ? std::string() : baseDir);
+    }
     const std::pair<const char *, const std::string *> files[] = {
         {"avatar.model", &c.avatar.model},
         {"avatar.target", &c.avatar.target},
@@ -223,14 +248,9 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
         if (!isFile(*path)) return bad(key, "no such file: " + *path);
     }
     if (!c.output.udp.empty()) {
-        const auto colon = c.output.udp.rfind(':');
-        bool ok = colon != std::string::npos && colon > 0 && colon + 1 < c.output.udp.size();
-        if (ok) {
-            const std::string port = c.output.udp.substr(colon + 1);
-            ok = port.find_first_not_of("0123456789") == std::string::npos && port.size() <= 5 &&
-                 std::stoi(port) >= 1 && std::stoi(port) <= 65535;
+        if (!parseUdpEndpoint(c.output.udp)) {
+            return bad("output.udp", "expected HOST:PORT, got " + shown(json(c.output.udp)));
         }
-        if (!ok) return bad("output.udp", "expected HOST:PORT, got " + shown(json(c.output.udp)));
     }
     return c;
 }

@@ -73,7 +73,8 @@ std::string Metrics::prometheus() const {
         o << "# HELP ftd_" << name << " " << help << "\n# TYPE ftd_" << name << " counter\nftd_"
           << name << " " << v << "\n";
     };
-    counter("frames_captured_total", "Frames delivered by the source.", framesCaptured);
+    counter("frames_captured_total", "Frames (or UDP FAP packets) delivered by the source.",
+            framesCaptured);
     counter("frames_source_dropped_total", "Frames the source lost (sequence gaps).",
             framesSourceDropped);
     counter("frames_queue_dropped_total", "Camera frames dropped by the full capture queue (oldest first).",
@@ -88,6 +89,8 @@ std::string Metrics::prometheus() const {
             framesWrongSize);
     counter("frames_duplicate_total", "Frames the source delivered twice (skipped, not counted as captured).",
             framesDuplicate);
+    counter("fap_packets_ignored_total", "UDP FAP datagrams refused: malformed or out of order.",
+            fapPacketsIgnored);
     counter("source_losses_total", "Times the source stalled or went away.", sourceLosses);
     counter("source_reconnects_total", "Successful reconnections of the source.", reconnects);
     counter("config_reloads_total", "Successful SIGHUP reloads.", reloads);
@@ -107,8 +110,8 @@ std::string Metrics::prometheus() const {
                           DeviceState::Stopping}) {
         o << "ftd_state{state=\"" << toString(s) << "\"} " << (s == now ? 1 : 0) << "\n";
     }
-    o << "# HELP ftd_stage_seconds Time per frame in each stage (end_to_end: frame arrival "
-         "to output).\n# TYPE ftd_stage_seconds histogram\n";
+    o << "# HELP ftd_stage_seconds Time per frame in each stage (end_to_end: capture time "
+         "stamp to output).\n# TYPE ftd_stage_seconds histogram\n";
     for (std::size_t i = 0; i < static_cast<std::size_t>(Stage::kCount); ++i) {
         const StageStats s = stage(static_cast<Stage>(i));
         const char *n = toString(static_cast<Stage>(i));

@@ -21,7 +21,7 @@ const char *toString(Stage stage);
 class Metrics {
   public:
     // Counters.
-    std::atomic<std::uint64_t> framesCaptured{0};    // frames the source delivered
+    std::atomic<std::uint64_t> framesCaptured{0};    // frames (or UDP FAP packets) delivered
     std::atomic<std::uint64_t> framesSourceDropped{0};  // sequence gaps reported by the source
     std::atomic<std::uint64_t> framesQueueDropped{0};   // camera frames dropped by the full capture queue
     std::atomic<std::uint64_t> avatarFramesDropped{0};  // avatar frames dropped by the full output queue
@@ -30,6 +30,7 @@ class Metrics {
     std::atomic<std::uint64_t> badFrames{0};  // not used: not convertible, wrong size, tracker error
     std::atomic<std::uint64_t> framesWrongSize{0};  // of badFrames: not the stream's size
     std::atomic<std::uint64_t> framesDuplicate{0};  // delivered twice by the source (skipped)
+    std::atomic<std::uint64_t> fapPacketsIgnored{0};  // UDP FAP datagrams malformed or late
     std::atomic<std::uint64_t> sourceLosses{0};       // times the source stalled or went away
     std::atomic<std::uint64_t> reconnects{0};
     std::atomic<std::uint64_t> reloads{0};

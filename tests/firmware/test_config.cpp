@@ -1,4 +1,5 @@
 // The config: defaults, overrides, and a table of bad configs, each with the one line it gives.
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -53,6 +54,25 @@ TEST_F(ConfigTest, OverridesWinAndAreChecked) {
     EXPECT_EQ(bad.error().message, "config: tracker.redetect_every: expected an integer >= 1, got -3");
 }
 
+TEST_F(ConfigTest, RelativePathsOnTheCommandLineMeanTheCurrentFolder) {
+    // In the file: relative to the file's folder. Given as overrides: as given (the shell's
+    // folder), like any command's arguments.
+    const std::string here = ::testing::TempDir() + "ftd_config_cwd_model.ftd";
+    std::ofstream(here) << "x";
+    const std::string rel = std::filesystem::relative(here).string();
+    auto c = parse(base(), {"avatar.model=" + rel, "output.fap=out/run.fap",
+                            R"(output.video="clip.mp4")"});
+    ASSERT_TRUE(c) << c.error().message;
+    EXPECT_EQ(c->avatar.model, rel);
+    EXPECT_EQ(c->output.fap, "out/run.fap");
+    EXPECT_EQ(c->output.video, "clip.mp4");
+    EXPECT_EQ(c->avatar.target, dir_ + "/t.jpg");
+    auto f = parse(R"({"avatar": {"model": "m.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat"},
+                       "output": {"fap": "rec.fap"}})");
+    ASSERT_TRUE(f) << f.error().message;
+    EXPECT_EQ(f->output.fap, dir_ + "/rec.fap");
+}
+
 struct BadCase {
     const char *name;
     std::string json;   // merged over the base
@@ -90,6 +110,12 @@ TEST_F(ConfigTest, EachBadConfigGivesItsLine) {
          "config: source.retry_max_ms: expected at least source.retry_initial_ms (500), got 100"},
         {"udp", "{" + files + R"(}, "output": {"udp": "localhost"}})",
          "config: output.udp: expected HOST:PORT, got \"localhost\""},
+        {"source uri", "{" + files + R"(}, "source": {"uri": "v4l2:/dev/video0?fps=abc"}})",
+         "config: source.uri: v4l2:/dev/video0?fps=abc: 'fps' expects a number, got 'abc'"},
+        {"udp source", "{" + files + R"(}, "source": {"uri": "udp:host:port"}})",
+         "config: source.uri: udp:host:port: expected [HOST:]PORT, got 'host:port'"},
+        {"udp source port", "{" + files + R"(}, "source": {"uri": "udp:70000"}})",
+         "config: source.uri: udp:70000: expected [HOST:]PORT, got '70000'"},
         {"log level", "{" + files + R"(}, "log_level": "loud"})",
          "config: log_level: expected one of debug, info, warn, error, got \"loud\""},
         {"top level", "[1, 2]", "config: test.json: expected a JSON object at the top, got [1,2]"},
