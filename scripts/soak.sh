@@ -265,18 +265,21 @@ clip="$data/cap13_edit2.mp4"
 [ -f "$clip" ] || die "no $clip (scripts/fetch-data.sh)"
 [ -n "$model" ] || model=$("$root/scripts/demo-model.sh" "$build_dir")
 
+faults_text=${faults:-none}  # for the plot's title: the default's list of unplugs is long
 if [ "$faults" = default ]; then
     # cap13 runs at 25 fps; fault frame indices count the frames pulled, so one unplug per 60 s of
     # run is one per 1500 frames (the frames missed while unplugged are not pulled: the period
     # stretches by a second or so, which does not matter).
     faults="drop=0.005"
     for ((k = 1500; k < duration * 25; k += 1500)); do faults="$faults,disconnect=$k+1s"; done
+    faults_text="drop=0.005, disconnect=N+1s every 1500 frames"
 fi
 uri="replay:$clip?loop=1&realtime=1"
 [ -z "$faults" ] || uri="$uri&faults=$faults"
 
 mkdir -p "$out"
 csv="$out/soak.csv" log="$out/daemon.log"
+: >"$log"  # polled for the URL at once: it must exist before the daemon writes it
 # Bucket columns: the bounds of the daemon's histogram, from a first scrape (below).
 "$bin" --config "$root/config/ftd-puppet.json" --source "$uri" --model "$model" \
     --target "$data/joconde.jpg" --port 0 >"$log" 2>&1 &
@@ -357,7 +360,7 @@ else
 fi
 trap - EXIT
 
-[ "$plot" = 0 ] || plot "$csv" "$out" "$warmup" "${duration}s on a looping cap13 replay (faults: ${faults:-none})"
+[ "$plot" = 0 ] || plot "$csv" "$out" "$warmup" "${duration}s on a looping cap13 replay (faults: $faults_text)"
 
 set +e
 judge "$csv" "$warmup" | tee "$out/summary.txt"

@@ -45,6 +45,9 @@ set +e; out=$("$bin" --config "$work/broken.json" 2>&1); code=$?; set -e
     || fail "repeated --set"
 
 # A run: routes, reloads, SIGTERM.
+# The log exists before the daemon starts: the URL is polled from it at once (a slow fork would
+# otherwise leave sed no file to read, which ends the script under set -e).
+: >"$work/log.txt"
 "$bin" --config "$good" >"$work/log.txt" 2>&1 &
 pid=$!
 trap 'kill $pid 2>/dev/null || true' EXIT

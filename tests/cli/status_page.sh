@@ -7,6 +7,7 @@
 set -euo pipefail
 bin=$(realpath "$1")/ftd-puppet; data=$(realpath "$2"); model=$(realpath "$3"); work=$(realpath -m "$4")
 rm -rf "$work"; mkdir -p "$work"
+: >"$work/log.txt"  # polled for the URL at once: it must exist before the daemon writes it
 fail() { echo "FAIL: $*"; cat "$work/log.txt" 2>/dev/null | tail -20; exit 1; }
 command -v chromium >/dev/null || fail "chromium is not installed (scripts/debian-packages.txt)"
 
