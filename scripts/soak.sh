@@ -74,9 +74,11 @@ number() {  # NAME VALUE: a non-negative number or die
 #    fails a leak of one camera frame (400x300 BGR, 352 KiB) a second within 30 s.
 #  - fds (9-10) and threads (10) never changed after the start: any growth is a leak (a socket
 #    or a connection thread not reaped).
-#  - latency p99 (frame arrival to output) moved between ~100 and ~450 ms with the machine's
-#    load, not with time (p50 15-30 ms when quiet): more than 2x + 20 ms between the first and
-#    the last window is a drift; CTest runs the short soak alone for that reason.
+#  - latency p99 moved with the machine's load, not with time: from frame arrival to output
+#    (before the daemon counted from the capture stamp) ~100-450 ms with spikes to 800 ms under
+#    other builds, p50 15-30 ms when quiet; from the capture stamp, on a quieter machine, p50 8 ms
+#    and p99 20 ms. More than 2x + 20 ms between the first and the last window is a drift; CTest
+#    runs the short soak alone, with more slack (tests/CMakeLists.txt).
 duration="" check_csv="" preset=dev build_dir="" model="" faults="default" interval="" warmup=""
 out="$root/out/soak" out_given=0 rss_mb=10 rss_pct=5 p99_factor=2 p99_slack_ms=20 plot=1
 while [ $# -gt 0 ]; do
