@@ -59,7 +59,10 @@ done
 [ -n "$port" ] || { cat "$work/log.txt"; fail "no status page URL logged"; }
 url=http://127.0.0.1:$port
 curl -sf --max-time 5 "$url/healthz" | grep -q '^ok' || fail "/healthz"
-curl -sf --max-time 5 "$url/metrics" | grep -q '^ftd_frames_captured_total ' || fail "/metrics"
+# /metrics is read whole before grep: with pipefail, grep -q quitting at its first line would fail
+# curl (SIGPIPE) on a body longer than one write.
+metrics=$(curl -sf --max-time 5 "$url/metrics") || fail "/metrics"
+grep -q '^ftd_frames_captured_total ' <<<"$metrics" || fail "/metrics"
 curl -s --max-time 5 -o /dev/null -w '%{http_code}' "$url/nope" | grep -q 404 || fail "404"
 # Two viewers at once get JPEG parts.
 curl -s --max-time 2 "$url/stream.mjpg" -o "$work/s1.bin" || true &
@@ -81,7 +84,8 @@ cp "$work/good.bak" "$good"
 kill -HUP $pid
 for _ in $(seq 100); do grep -q "reload: applied" "$work/log.txt" && break; sleep 0.1; done
 grep -q "reload: applied" "$work/log.txt" || fail "good reload not applied"
-curl -sf --max-time 5 "$url/metrics" | grep -q '^ftd_config_reloads_total 1' || fail "reload count"
+metrics=$(curl -sf --max-time 5 "$url/metrics") || fail "/metrics"
+grep -q '^ftd_config_reloads_total 1' <<<"$metrics" || fail "reload count"
 # SIGTERM: stops within a second, the video and .fap finished.
 sleep 1
 t0=$(date +%s%N)
