@@ -213,12 +213,47 @@ if(EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
   gtest_discover_tests(ftd_firmware_data_tests DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS data FIXTURES_REQUIRED franck_model ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 
+  # The fault matrix: each fault of the injector under the daemon on cap13 (the real tracker,
+  # the Renderer test double), with its expected behaviour (tests/firmware/README.md).
+  add_executable(ftd_fault_matrix_tests firmware/test_fault_matrix.cpp)
+  target_link_libraries(ftd_fault_matrix_tests PRIVATE ftd_firmware GTest::gtest_main ftd_warnings)
+  target_compile_definitions(ftd_fault_matrix_tests PRIVATE FTD_DATA_DIR="${FTD_DATA_DIR}"
+                             FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}")
+  gtest_discover_tests(ftd_fault_matrix_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "fault_matrix."
+    PROPERTIES LABELS "data;fault" TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+
   add_test(NAME cli.ftd_puppet
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/ftd_puppet.sh $<TARGET_FILE_DIR:ftd-puppet>
                    ${FTD_DATA_DIR} ${FTD_TEST_MODEL} ${CMAKE_BINARY_DIR}/test-work/ftd_puppet)
   set_tests_properties(cli.ftd_puppet PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
                        TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 endif()
+
+# The soak (scripts/soak.sh), short: ftd-puppet for 90 s on a looping cap13 with mild faults;
+# RSS, fds, threads and latency must not grow after the warm-up. Run alone, so that the other
+# tests' load does not move its latency (a long soak is run by hand: scripts/soak.sh 8h). The
+# p99 slack is wider than the script's default: on a developer's machine shared with other builds
+# one window's p99 went from 20 ms to 150-800 ms for a while; 2 x + 150 ms still fails a live path
+# that falls behind, which the bounded queues are there to prevent.
+if(EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
+  add_test(NAME soak.ftd_puppet_90s
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh 90s --build-dir ${CMAKE_BINARY_DIR}
+                   --model ${FTD_TEST_MODEL} --out ${CMAKE_BINARY_DIR}/test-work/soak
+                   --p99-slack-ms 150)
+  set_tests_properties(soak.ftd_puppet_90s PROPERTIES LABELS "data;soak" FIXTURES_REQUIRED franck_model
+                       RUN_SERIAL TRUE TIMEOUT 180 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+endif()
+# Its judgement on recorded CSVs: a steady run passes, one where everything grows fails on each.
+add_test(NAME soak.judge_steady
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh --check ${CMAKE_CURRENT_SOURCE_DIR}/data/soak/steady.csv --warmup 10)
+add_test(NAME soak.judge_growth
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh --check ${CMAKE_CURRENT_SOURCE_DIR}/data/soak/grows.csv --warmup 10)
+set_tests_properties(soak.judge_steady soak.judge_growth PROPERTIES LABELS "unit;soak")
+set_tests_properties(soak.judge_growth PROPERTIES WILL_FAIL TRUE)
+add_test(NAME soak.judge_growth_reasons
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh --check ${CMAKE_CURRENT_SOURCE_DIR}/data/soak/grows.csv --warmup 10)
+set_tests_properties(soak.judge_growth_reasons PROPERTIES LABELS "unit;soak" PASS_REGULAR_EXPRESSION
+  "FAIL: RSS grew by 21.9 MiB.*FAIL: open fds grew from 9 to 10.*FAIL: threads grew from 10 to 11.*FAIL: latency p99 drifted from 45.0 ms to 290.0 ms")
 
 if(EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
   add_test(NAME cli.status_page
