@@ -203,6 +203,9 @@ TEST(Daemon, WaitsForACameraAbsentAtBoot) {
 TEST(Daemon, RendersTheFapsAnotherDeviceSends) {
     ftd::test::TempDir dir;
     Config c = baseConfig("udp:127.0.0.1:0");
+    // Longer than the test's own pauses between packets can take on a slow (TSan) build, so the
+    // only silence is the one the test makes.
+    c.source.frameTimeoutMs = 1000;
     c.output.fap = dir / "received.fap";
     auto d = Daemon::create(c, ftd::testing::fakeRendererFactory());
     ASSERT_TRUE(d) << d.error().message;
@@ -245,7 +248,7 @@ TEST(Daemon, RendersTheFapsAnotherDeviceSends) {
     EXPECT_EQ(m.faps()[0], 400.0);
     EXPECT_EQ(m.framesCaptured.load(), 23u);
 
-    // The sender goes quiet: source lost after frame_timeout_ms (300), and the avatar eases
+    // The sender goes quiet: source lost after frame_timeout_ms, and the avatar eases
     // from 400 to rest, through values in between.
     double between = -1;
     ASSERT_TRUE(waitFor(
