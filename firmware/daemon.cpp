@@ -220,35 +220,41 @@ void Daemon::start() {
     output_ = std::thread([this] { guarded("output", &Daemon::outputLoop); });
 }
 
+bool Daemon::markSourceLost(const std::string &warning) {
+    if (sourceLost_) return false;
+    sourceLost_ = true;
+    ++metrics_.sourceLosses;
+    if (!warning.empty()) log::warn(warning);
+    return true;
+}
+
+bool Daemon::markSourceBack(const std::string &message) {
+    if (!sourceLost_) return false;
+    sourceLost_ = false;
+    ++metrics_.reconnects;
+    log::info(message);
+    return true;
+}
+
 void Daemon::captureLoop() {
     if (fapInput_) {
         receiveLoop();
         return;
     }
     bool running = false;
-    bool lost = false;
     auto backoff = std::chrono::milliseconds(config_.source.retryInitialMs);
     const auto maxBackoff = std::chrono::milliseconds(config_.source.retryMaxMs);
     const auto stallAfter = std::chrono::milliseconds(config_.source.frameTimeoutMs);
     auto waited = std::chrono::milliseconds(0);
     FrameScreen screen;
     auto markLost = [&](const std::string &why) {
-        if (!lost) {
-            lost = true;
-            ++metrics_.sourceLosses;
-            sourceLost_ = true;
-            log::warn("source: " + source_->name() + ": " + why + "; reconnecting");
-        }
+        markSourceLost("source: " + source_->name() + ": " + why + "; reconnecting");
     };
     while (!stopping_) {
         if (!source_) {
             auto opened = drivers::openSource(config_.source.uri, env_);
             if (!opened) {
-                if (!lost) {
-                    lost = true;
-                    ++metrics_.sourceLosses;
-                    sourceLost_ = true;
-                }
+                markSourceLost("");
                 log::debug("source: " + opened.error().message + "; retry in " +
                            std::to_string(backoff.count()) + " ms");
                 sleepUnless(stopping_, backoff);
@@ -290,12 +296,8 @@ void Daemon::captureLoop() {
             continue;
         }
         waited = std::chrono::milliseconds(0);
-        if (lost) {
-            lost = false;
-            sourceLost_ = false;
-            ++metrics_.reconnects;
+        if (markSourceBack("source: " + source_->name() + ": frames again")) {
             backoff = std::chrono::milliseconds(config_.source.retryInitialMs);
-            log::info("source: " + source_->name() + ": frames again");
         }
         const auto verdict = screen.check(next->sequence(), next->timestamp(), next->size());
         if (verdict == FrameScreen::Verdict::Duplicate) {
@@ -332,7 +334,6 @@ void Daemon::receiveLoop() {
     const auto stallAfter = std::chrono::milliseconds(config_.source.frameTimeoutMs);
     auto last = Clock::now();
     std::optional<std::uint64_t> lastSequence;
-    bool lost = false;
     std::uint64_t ignoredSeen = 0;
     while (!stopping_) {
         auto packet = fapInput_->receive(100);
@@ -340,13 +341,10 @@ void Daemon::receiveLoop() {
         metrics_.fapPacketsIgnored += fapInput_->ignored() - ignoredSeen;
         ignoredSeen = fapInput_->ignored();
         if (!packet) {
-            if (!lost && t - last >= stallAfter) {
-                lost = true;
-                sourceLost_ = true;
-                ++metrics_.sourceLosses;
-                log::warn("source: no FAP packet for " +
-                          std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(t - last).count()) +
-                          " ms; waiting for the sender");
+            if (!sourceLost_ && t - last >= stallAfter) {
+                markSourceLost("source: no FAP packet for " +
+                               std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(t - last).count()) +
+                               " ms; waiting for the sender");
             }
             continue;
         }
@@ -358,12 +356,7 @@ void Daemon::receiveLoop() {
         }
         lastSequence = packet->sequence;
         last = t;
-        if (lost) {
-            lost = false;
-            sourceLost_ = false;
-            ++metrics_.reconnects;
-            log::info("source: FAP packets again");
-        }
+        markSourceBack("source: FAP packets again");
         ++metrics_.framesCaptured;
         if (captureQueue_.push(Captured{drivers::Frame(), std::move(packet), t})) {
             ++metrics_.framesQueueDropped;

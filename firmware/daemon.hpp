@@ -113,6 +113,11 @@ class Daemon {
     Result<void> openFrameSource();  // create(): any other source
     void captureLoop();
     void receiveLoop();  // the capture thread of a udp: source
+    // The capture thread's record of a lost source (it alone writes sourceLost_): each loss and
+    // each return is counted and logged once. An empty `warning` counts without logging (a
+    // camera absent at boot, retried quietly). True when the state changed.
+    bool markSourceLost(const std::string &warning);
+    bool markSourceBack(const std::string &message);
     void processLoop();
     void outputLoop();
     void guarded(const char *name, void (Daemon::*body)());
