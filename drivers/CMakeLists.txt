@@ -30,3 +30,15 @@ target_include_directories(ftd_drivers SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 # tests, the benchmarks and demos on machines without a camera. Not part of the device build.
 add_library(ftd_v4l2_sim STATIC v4l2/simulated_v4l2.cpp)
 target_link_libraries(ftd_v4l2_sim PUBLIC ftd_drivers PRIVATE ftd_warnings)
+
+# The kiosk's own screen (output.display) through SDL2; SDL's headers stay inside
+# display/sdl_display.cpp. screen_layout.cpp is the pure picture arithmetic it shows.
+pkg_check_modules(SDL2 REQUIRED IMPORTED_TARGET sdl2)
+add_library(ftd_display STATIC
+  display/screen_layout.cpp
+  display/sdl_display.cpp
+)
+target_link_libraries(ftd_display PUBLIC ftd_core opencv_core opencv_imgproc Threads::Threads
+                      PRIVATE PkgConfig::SDL2 ftd_warnings)
+target_include_directories(ftd_display PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(ftd_display SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -14,7 +14,7 @@ add_library(ftd_firmware STATIC
   daemon.cpp
 )
 target_include_directories(ftd_firmware PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ftd_firmware PUBLIC ftd_drivers ftd_core nlohmann_json::nlohmann_json
+target_link_libraries(ftd_firmware PUBLIC ftd_drivers ftd_display ftd_core nlohmann_json::nlohmann_json
                       opencv_imgcodecs opencv_imgproc Threads::Threads PRIVATE ftd_warnings)
 
 # The renderer (the FTD synthesis of core/synth) apart, so the pipeline's tests can use a test

@@ -154,12 +154,15 @@ const std::map<std::string, std::map<std::string, Binder>> &schema() {
           {"max_model_mb", intKey(&Config::avatar, &AvatarSettings::maxModelMb, 1, 16384)},
           {"max_target_megapixels",
            intKey(&Config::avatar, &AvatarSettings::maxTargetMegapixels, 1, 1000)},
-          {"head_roll_degrees", numberKey(&Config::avatar, &AvatarSettings::headRollDegrees, 0, 30)}}},
+          {"head_roll_degrees", numberKey(&Config::avatar, &AvatarSettings::headRollDegrees, 0, 30)},
+          {"targets_dir", stringKey(&Config::avatar, &AvatarSettings::targetsDir)}}},
         {"http",
          {{"enabled", boolKey(&Config::http, &HttpSettings::enabled)},
           {"bind", stringKey(&Config::http, &HttpSettings::bind)},
           {"port", intKey(&Config::http, &HttpSettings::port, 0, 65535)},
           {"max_clients", intKey(&Config::http, &HttpSettings::maxClients, 1, 256)},
+          {"max_streams", intKey(&Config::http, &HttpSettings::maxStreams, 1, 256)},
+          {"control_token_file", stringKey(&Config::http, &HttpSettings::controlTokenFile)},
           {"max_request_bytes",
            intKey(&Config::http, &HttpSettings::maxRequestBytes, 256, 1 << 20)},
           {"jpeg_quality", intKey(&Config::http, &HttpSettings::jpegQuality, 10, 100)},
@@ -168,7 +171,14 @@ const std::map<std::string, std::map<std::string, Binder>> &schema() {
          {{"video", stringKey(&Config::output, &OutputSettings::video)},
           {"fap", stringKey(&Config::output, &OutputSettings::fap)},
           {"udp", stringKey(&Config::output, &OutputSettings::udp)},
-          {"video_fps", numberKey(&Config::output, &OutputSettings::videoFps, 1, 120)}}},
+          {"video_fps", numberKey(&Config::output, &OutputSettings::videoFps, 1, 120)},
+          {"display", boolKey(&Config::output, &OutputSettings::display)},
+          {"display_driver", stringKey(&Config::output, &OutputSettings::displayDriver,
+                                       {"auto", "kmsdrm", "x11", "wayland", "offscreen"})},
+          {"display_width", intKey(&Config::output, &OutputSettings::displayWidth, 0, 16384)},
+          {"display_height", intKey(&Config::output, &OutputSettings::displayHeight, 0, 16384)},
+          {"display_inset", boolKey(&Config::output, &OutputSettings::displayInset)},
+          {"display_banner", boolKey(&Config::output, &OutputSettings::displayBanner)}}},
         {"pipeline",
          {{"queue_depth", intKey(&Config::pipeline, &PipelineSettings::queueDepth, 1, 16)},
           {"stop_after_seconds",
@@ -301,7 +311,9 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
                              {"avatar.target", &c.avatar.target},
                              {"tracker.landmarks", &c.tracker.landmarks},
                              {"output.video", &c.output.video},
-                             {"output.fap", &c.output.fap}}) {
+                             {"output.fap", &c.output.fap},
+                             {"avatar.targets_dir", &c.avatar.targetsDir},
+                             {"http.control_token_file", &c.http.controlTokenFile}}) {
         *path = resolve(*path, overridden.count(key) ? std::string() : baseDir);
     }
     const std::pair<const char *, const std::string *> files[] = {
@@ -311,6 +323,15 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
     for (const auto &[key, path] : files) {
         if (path->empty()) return bad(key, "required (a file path)");
         if (!isFile(*path)) return bad(key, "no such file: " + *path);
+    }
+    if ((c.output.displayWidth > 0) != (c.output.displayHeight > 0)) {
+        return bad("output.display_width", "expected output.display_width and output.display_height "
+                                           "both 0 (full screen) or both > 0, got " +
+                                               std::to_string(c.output.displayWidth) + " x " +
+                                               std::to_string(c.output.displayHeight));
+    }
+    if (!c.http.controlTokenFile.empty() && !isFile(c.http.controlTokenFile)) {
+        return bad("http.control_token_file", "no such file: " + c.http.controlTokenFile);
     }
     if (!c.output.udp.empty()) {
         if (!parseUdpEndpoint(c.output.udp)) {

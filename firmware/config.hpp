@@ -40,16 +40,24 @@ struct AvatarSettings {
     int maxModelMb = 512;            // a larger model file is refused from its header
     int maxTargetMegapixels = 40;    // a larger portrait is refused from its header
     double headRollDegrees = 12.0;   // the avatar's head tilts with the visitor's, up to this (0: never)
+    // The portraits an operator may switch among (POST /control/target): image files directly
+    // in this folder. "" = the folder of avatar.target.
+    std::string targetsDir;
 };
 
 struct HttpSettings {
     bool enabled = true;
     std::string bind = "127.0.0.1";
     int port = 8080;                 // 0: any free port (tests)
-    int maxClients = 8;
+    int maxClients = 8;              // connections for the page, /status.json, /metrics, controls
+    int maxStreams = 8;              // MJPEG viewers (/stream.mjpg, /preview.mjpg), apart
     int maxRequestBytes = 8192;
     int jpegQuality = 80;
     bool preview = true;             // the camera preview with the 32 FPs on the page
+    // The operator's controls (recalibrate, switch the portrait, reload) are off unless this
+    // names a file holding the token (its first line, at least 16 characters); see README
+    // "Security".
+    std::string controlTokenFile;
 };
 
 struct OutputSettings {
@@ -57,6 +65,13 @@ struct OutputSettings {
     std::string fap;                 // a .fap recording ("" = none)
     std::string udp;                 // HOST:PORT for the UDP FAP stream ("" = none)
     double videoFps = 25.0;
+    // The avatar full-screen on the kiosk's own screen (drivers/display/sdl_display.hpp).
+    bool display = false;
+    std::string displayDriver = "auto";  // auto (SDL chooses) | kmsdrm | x11 | wayland | offscreen
+    int displayWidth = 0;            // a window of this size; 0 x 0: full screen
+    int displayHeight = 0;
+    bool displayInset = false;       // the camera in a corner
+    bool displayBanner = true;       // "Look at the camera", "Hold still..." for the visitor
 };
 
 struct PipelineSettings {

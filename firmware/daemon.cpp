@@ -1,7 +1,9 @@
 #include "firmware/daemon.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -11,6 +13,8 @@
 #include "core/mpeg4/fap_file.hpp"
 #include "core/synth/synthesizer.hpp"
 #include "drivers/camera/source_uri.hpp"
+#include "drivers/display/sdl_display.hpp"
+#include "drivers/files/file_io.hpp"
 #include "firmware/frame_screen.hpp"
 #include "firmware/log.hpp"
 
@@ -62,7 +66,61 @@ void sleepUnless(const std::atomic<bool> &stop, std::chrono::milliseconds d) {
     }
 }
 
+// The operator's token: the first line of http.control_token_file, trimmed. Short ones are
+// refused: the controls are reachable from the network.
+Result<std::string> readControlToken(const std::string &path) {
+    auto text = drivers::readFile(path);
+    if (!text) return makeError(ErrorCode::NotFound, "http.control_token_file: " + path + ": " + text.error().message);
+    std::string token = text->substr(0, text->find('\n'));
+    while (!token.empty() && std::isspace(static_cast<unsigned char>(token.back()))) token.pop_back();
+    while (!token.empty() && std::isspace(static_cast<unsigned char>(token.front()))) token.erase(0, 1);
+    if (token.size() < 16) {
+        return makeError(ErrorCode::InvalidArgument,
+                         "http.control_token_file: " + path + ": the token (its first line) must "
+                         "have at least 16 characters, has " + std::to_string(token.size()));
+    }
+    return token;
+}
+
 }  // namespace
+
+std::vector<std::string> listPortraits(const std::string &dir) {
+    std::vector<std::string> names;
+    std::error_code ec;
+    for (std::filesystem::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+        const std::string name = it->path().filename().string();
+        std::string ext = it->path().extension().string();
+        for (char &c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        std::error_code fe;
+        if (name.empty() || name[0] == '.' || !it->is_regular_file(fe)) continue;
+        if (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".webp" ||
+            ext == ".tif" || ext == ".tiff") {
+            names.push_back(name);
+        }
+    }
+    std::sort(names.begin(), names.end());
+    if (names.size() > 500) names.resize(500);
+    return names;
+}
+
+std::string portraitsDir(const AvatarSettings &avatar) {
+    if (!avatar.targetsDir.empty()) return avatar.targetsDir;
+    const std::string parent = std::filesystem::path(avatar.target).parent_path().string();
+    return parent.empty() ? "." : parent;
+}
+
+const char *visitorBanner(DeviceState state) {
+    switch (state) {
+        case DeviceState::Waiting: return "Look at the camera";
+        case DeviceState::Calibrating: return "Hold still, with a neutral face...";
+        case DeviceState::FaceLost: return "Look at the camera";
+        case DeviceState::SourceLost: return "The camera is away - back soon";
+        case DeviceState::Starting: return "Starting...";
+        case DeviceState::Driving:
+        case DeviceState::Stopping: return "";
+    }
+    return "";
+}
 
 Result<Setup> loadSetup(const Config &config, const RendererFactory &factory) {
     Setup s;
@@ -137,11 +195,57 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const Config &config, RendererFac
         content.health = [self] { return self->health(); };
         content.avatar = &d->avatarJpeg_;
         content.preview = config.http.preview ? &d->previewJpeg_ : nullptr;
+        if (!config.http.controlTokenFile.empty()) {
+            auto token = readControlToken(config.http.controlTokenFile);
+            if (!token) return token.error();
+            content.controlToken = std::move(*token);
+            content.control = [self](const std::string &action, const std::string &body) {
+                return self->control(action, body);
+            };
+        }
         auto http = HttpServer::start(config.http, std::move(content), d->metrics_);
         if (!http) return http.error();
         d->http_ = std::move(*http);
     }
+    if (config.output.display) {
+        drivers::DisplaySettings ds;
+        ds.driver = config.output.displayDriver == "auto" ? "" : config.output.displayDriver;
+        ds.size = cv::Size(config.output.displayWidth, config.output.displayHeight);
+        ds.layout.inset = config.output.displayInset;
+        ds.layout.banner = config.output.displayBanner;
+        auto display = drivers::SdlDisplay::open(ds);
+        if (!display) return display.error();
+        d->display_ = std::move(*display);
+        const cv::Size screen = d->display_->screenSize();
+        log::info("output.display: " + std::to_string(screen.width) + "x" + std::to_string(screen.height) +
+                  " through SDL's " + d->display_->driverName() + " driver");
+    }
+    d->publishAbout();
     return d;
+}
+
+void Daemon::publishAbout() {
+    std::vector<std::pair<std::string, std::string>> about = {
+        {"source", config_.source.uri},
+        {"model", config_.avatar.model},
+        {"target", config_.avatar.target},
+        {"controls", config_.http.controlTokenFile.empty() ? "off" : "on"}};
+    if (!config_.http.controlTokenFile.empty()) {
+        std::string names;
+        for (const std::string &n : listPortraits(portraitsDir(config_.avatar))) names += n + "\n";
+        about.emplace_back("targets", names);
+    }
+    metrics_.setAbout(std::move(about));
+}
+
+ControlAnswer Daemon::control(const std::string &action, const std::string &body) {
+    if (action == "recalibrate") {
+        requestRecalibration();
+        log::info("control: recalibrate the visitor (operator)");
+        return {202, "the visitor is calibrated afresh from the next frame"};
+    }
+    if ((action == "reload" || action == "target") && controlHandler_) return controlHandler_(action, body);
+    return {404, "no such control: " + action.substr(0, 40) + " (recalibrate, reload, target)"};
 }
 
 Result<void> Daemon::openFapInput() {
@@ -408,6 +512,9 @@ void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
         }
         out.preview = std::move(p);
     }
+    if (camera && display_ && config_.output.displayInset) {
+        out.inset = out.preview.empty() ? camera->clone() : out.preview;
+    }
     out.faps = faps;
     out.state = machine_.state();
     out.sequence = outputSequence_++;
@@ -431,6 +538,11 @@ void Daemon::processLoop() {
                 renderScratch_.release();
                 log::info("reload: new tracker, model and target in use");
             }
+        }
+        if (recalibrate_.exchange(false)) {
+            setup_.tracker->reset();
+            machine_.reset();
+            log::info("recalibrate: the visitor is forgotten; the next face is calibrated afresh");
         }
         auto item = captureQueue_.pop(kSlice);
         if (!item) {
@@ -497,6 +609,7 @@ void Daemon::outputLoop() {
             }
         }
         if (fapRecorder_) fapRecorder_->add(&item->faps);
+        if (display_) display_->show(item->avatar, item->inset, visitorBanner(item->state));
         if (udp_) {
             FapPacket p;
             p.sequence = item->sequence;
@@ -519,7 +632,7 @@ void Daemon::outputLoop() {
             metrics_.addTiming(Stage::EndToEnd, std::chrono::duration<double>(done - item->arrival).count());
         }
         ++metrics_.framesOutput;
-        metrics_.tickOutput(std::chrono::duration<double>(done - t0_).count());
+        metrics_.tickOutput();
     }
     if (captureDone_ && !stopping_) finished_ = true;
 }
@@ -535,6 +648,7 @@ Result<void> Daemon::stop() {
     outputQueue_.close();
     if (output_.joinable()) output_.join();
     if (http_) http_->stop();
+    display_.reset();
     Result<void> first;
     if (video_) {
         if (auto c = video_->close(); !c) first = makeError(c.error().code, "output.video: " + c.error().message);
@@ -576,6 +690,7 @@ Result<void> Daemon::applyReload(const Config &config, Setup fresh) {
     config_.tracker = config.tracker;
     config_.avatar = config.avatar;
     ++metrics_.reloads;
+    publishAbout();
     return {};
 }
 

@@ -4,7 +4,8 @@
 //   capture thread     source->nextFrame() -> captureQueue          (only enqueues)
 //   processing thread  captureQueue -> tracker -> StateMachine -> renderer -> outputQueue
 //   output thread      outputQueue -> video file, .fap recorder, UDP FAPs, JPEG for the HTTP
-//                      channels (/stream.mjpg, /preview.mjpg)
+//                      channels (/stream.mjpg, /preview.mjpg), the kiosk's screen
+//                      (output.display: hands the frame to the display's own thread)
 //   HTTP threads       HttpServer (accept + one per connection)
 //
 // Both queues hold PipelineSettings::queueDepth items and drop the oldest, so the avatar shown
@@ -50,7 +51,20 @@
 #include "firmware/metrics.hpp"
 #include "firmware/renderer.hpp"
 
+namespace ftd::drivers {
+class SdlDisplay;
+}
+
 namespace ftd::firmware {
+
+// The portraits an operator may switch among: the image files (png, jpg, jpeg, bmp, webp, tif,
+// tiff; not hidden) directly in `dir`, sorted by name, at most 500. Empty when `dir` cannot be
+// read.
+std::vector<std::string> listPortraits(const std::string &dir);
+// The folder listPortraits() is given for `avatar`: avatar.targets_dir, else the target's folder.
+std::string portraitsDir(const AvatarSettings &avatar);
+// What the kiosk's screen tells the visitor in each state ("" = nothing: driving).
+const char *visitorBanner(DeviceState state);
 
 // What a reload can swap between two frames: the tracker (with its landmarker) and the renderer
 // (model and target).
@@ -91,6 +105,16 @@ class Daemon {
     Result<void> applyReload(const Config &config, Setup setup);
     const RendererFactory &factory() const { return factory_; }
 
+    // The operator's controls (POST /control/..., http_server.hpp), when http.control_token_file
+    // is set. "recalibrate" is the daemon's own: the next frame forgets the visitor, who is
+    // calibrated afresh. The others ("reload", "target") go to `handler`, which ftd-puppet's
+    // control loop sets (it owns reloads). Requires: set before start(); `handler` is called
+    // from HTTP threads and must be thread-safe.
+    using ControlHandler = std::function<ControlAnswer(const std::string &action, const std::string &body)>;
+    void setControlHandler(ControlHandler handler) { controlHandler_ = std::move(handler); }
+    // The visitor is forgotten at the next frame (any thread).
+    void requestRecalibration() { recalibrate_ = true; }
+
     bool finished() const { return finished_; }  // a clip ended (or a thread failed)
     std::pair<bool, std::string> health() const;
     Metrics &metrics() { return metrics_; }
@@ -108,6 +132,7 @@ class Daemon {
     };
     struct Output {
         cv::Mat avatar, preview;
+        cv::Mat inset;  // the camera for the kiosk screen's inset (output.display_inset)
         mpeg4::FapVector faps{};
         DeviceState state = DeviceState::Starting;
         std::uint64_t sequence = 0;
@@ -134,6 +159,8 @@ class Daemon {
                     const track::TrackResult *result, std::chrono::steady_clock::time_point arrival,
                     bool fromFrame);
     double now() const;
+    ControlAnswer control(const std::string &action, const std::string &body);
+    void publishAbout();
 
     Config config_;
     RendererFactory factory_;
@@ -155,6 +182,9 @@ class Daemon {
     std::unique_ptr<drivers::FrameSink> video_;
     std::optional<FapRecorder> fapRecorder_;
     std::optional<UdpFapSender> udp_;
+    std::unique_ptr<drivers::SdlDisplay> display_;
+    ControlHandler controlHandler_;
+    std::atomic<bool> recalibrate_{false};
     Result<void> outputError_;
 
     std::atomic<bool> stopping_{false};

@@ -3,6 +3,21 @@
 #include <vector>
 
 namespace ftd::firmware {
+namespace {
+
+std::string lowered(std::string_view s) {
+    std::string out(s);
+    for (char &c : out) c = static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
+    return out;
+}
+
+std::string_view trimmed(std::string_view s) {
+    while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+    while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+    return s;
+}
+
+}  // namespace
 
 int statusCode(HttpOutcome outcome) noexcept {
     switch (outcome) {
@@ -52,8 +67,38 @@ HttpRequest parseHttpRequest(std::string_view received, std::size_t maxHeadBytes
     r.method = std::string(tokens[0]);
     r.target = std::string(tokens[1]);
     r.path = r.target.substr(0, r.target.find('?'));
-    r.outcome = r.method == "GET" || r.method == "HEAD" ? HttpOutcome::Ok
-                                                        : HttpOutcome::MethodNotAllowed;
+    if (r.method != "GET" && r.method != "HEAD" && r.method != "POST") {
+        r.outcome = HttpOutcome::MethodNotAllowed;
+        return r;
+    }
+    // The header lines, between the request line and the blank line.
+    std::size_t at = received.find("\r\n") + 2;
+    while (at < end) {
+        std::size_t eol = received.find("\r\n", at);
+        if (eol == std::string_view::npos || eol > end) eol = end;
+        const std::string_view header = received.substr(at, eol - at);
+        at = eol + 2;
+        const std::size_t colon = header.find(':');
+        if (colon == std::string_view::npos) continue;
+        const std::string name = lowered(header.substr(0, colon));
+        const std::string_view value = trimmed(header.substr(colon + 1));
+        if (name == "content-length") {
+            if (value.empty() || value.size() > 12 ||
+                value.find_first_not_of("0123456789") != std::string_view::npos) {
+                r.outcome = HttpOutcome::BadRequest;
+                return r;
+            }
+            const long long n = std::stoll(std::string(value));
+            if (r.contentLength >= 0 && r.contentLength != n) {
+                r.outcome = HttpOutcome::BadRequest;
+                return r;
+            }
+            r.contentLength = n;
+        } else if (name == "authorization") {
+            r.authorization = std::string(value);
+        }
+    }
+    r.outcome = HttpOutcome::Ok;
     return r;
 }
 

@@ -10,10 +10,12 @@
 //   NeedMore  the blank line has not arrived and the bytes so far are within the limit
 //   431       the head (through its blank line), or the bytes so far without one, exceed the limit
 //   400       a request line that is not three tokens or whose version is not HTTP/1.x
-//   405       a method other than GET and HEAD (no route takes another)
+//   405       a method other than GET, HEAD and POST (POST: the operator's controls only)
+//   400       also: a Content-Length that is not a decimal number, or given twice differently
 //   Ok        method, target and path are set
-// Header lines are not interpreted (no route needs one); bytes after the head (a body, a
-// pipelined request) are not looked at.
+// Two header lines are read (names case-insensitive): Content-Length (a POST's body follows the
+// head; the server reads it, bounded) and Authorization (the operator's token). Bytes after the
+// head (a body, a pipelined request) are not looked at here.
 // Thread-safety: a pure function over its arguments.
 
 #include <cstddef>
@@ -39,8 +41,11 @@ struct HttpRequest {
     std::string target;   // the request target as received, e.g. "/status.json?x=1"
     std::string path;     // the target up to its '?' (no decoding, no normalisation)
     std::size_t headBytes = 0;  // bytes of the head through its blank line (0 unless complete)
+    long long contentLength = -1;  // -1: no Content-Length line
+    std::string authorization;     // the Authorization line's value, spaces around it trimmed
 
     bool head() const { return method == "HEAD"; }
+    bool post() const { return method == "POST"; }
 };
 
 // `received`: the bytes of the connection so far. `maxHeadBytes`: the limit (maxRequestBytes).

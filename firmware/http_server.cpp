@@ -11,6 +11,8 @@
 #include <cerrno>
 #include <cstring>
 #include <sstream>
+#include <string_view>
+#include <thread>
 
 #include "firmware/http_request.hpp"
 #include "firmware/status_page.hpp"
@@ -57,10 +59,45 @@ bool hungUp(int fd) {
     return ::poll(&p, 1, 0) > 0 && (p.revents & (POLLRDHUP | POLLHUP | POLLERR)) != 0;
 }
 
+// The operator's controls take a file name or nothing: a bigger body is refused unread.
+constexpr long long kMaxControlBody = 1024;
+
+const char *reasonOf(int code) {
+    switch (code) {
+        case 200: return "OK";
+        case 202: return "Accepted";
+        case 400: return "Bad Request";
+        case 401: return "Unauthorized";
+        case 404: return "Not Found";
+        case 405: return "Method Not Allowed";
+        case 409: return "Conflict";
+        case 413: return "Payload Too Large";
+        case 503: return "Service Unavailable";
+        default: return code < 300 ? "OK" : code < 500 ? "Bad Request" : "Internal Server Error";
+    }
+}
+
+// Equal in time independent of where they differ (the token must not be guessable byte by byte
+// from answer times); only the length may show, and a token file holds a long one.
+bool sameSecret(std::string_view a, std::string_view b) {
+    unsigned char diff = a.size() == b.size() ? 0 : 1;
+    const std::size_t n = std::max(a.size(), b.size());
+    for (std::size_t i = 0; i < n; ++i) {
+        const unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
+        const unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
+        diff |= static_cast<unsigned char>(x ^ y);
+    }
+    return diff == 0;
+}
+
+bool isStreamPath(const std::string &path) {
+    return path == "/stream.mjpg" || path == "/preview.mjpg";
+}
+
 std::string response(int code, const char *reason, const std::string &type,
-                     const std::string &body, bool head) {
+                     const std::string &body, bool head, const char *extraHeaders = "") {
     std::ostringstream o;
-    o << "HTTP/1.1 " << code << " " << reason << "\r\nContent-Type: " << type
+    o << "HTTP/1.1 " << code << " " << reason << "\r\n" << extraHeaders << "Content-Type: " << type
       << "\r\nContent-Length: " << body.size()
       << "\r\nCache-Control: no-store\r\nConnection: close\r\nX-Content-Type-Options: nosniff\r\n\r\n";
     if (!head) o << body;
@@ -161,6 +198,7 @@ void HttpServer::stop() {
 
 void HttpServer::release(Connection &c) {
     if (c.released.exchange(true)) return;
+    if (c.holdsStream) --streams_;
     if (c.reserved) {
         reservedBusy_ = false;
     } else {
@@ -274,11 +312,24 @@ void HttpServer::acceptLoop() {
     }
 }
 
+bool HttpServer::takeStreamSlot(Connection &c) {
+    // A viewer reconnecting may find its own old stream still counted: look for hang-ups first.
+    if (streams_ >= settings_.maxStreams) releaseHungUpViewers();
+    if (streams_.fetch_add(1) >= settings_.maxStreams) {
+        --streams_;
+        return false;
+    }
+    c.holdsStream = true;
+    return true;
+}
+
 void HttpServer::admit(int fd) {
     setTimeouts(fd);
-    if (active_ >= settings_.maxClients) releaseHungUpViewers();
+    // Streams hold at most maxStreams of these, so maxClients stay for everything else.
+    const int capacity = settings_.maxClients + settings_.maxStreams;
+    if (active_ >= capacity) releaseHungUpViewers();
     bool reserved = false;
-    if (active_ >= settings_.maxClients) {
+    if (active_ >= capacity) {
         if (reservedBusy_.exchange(true)) {
             ++metrics_.httpRejected;
             // Small enough for the socket's buffer: this send does not wait for the client.
@@ -342,7 +393,7 @@ void HttpServer::serve(Connection &c) {
             return;
         case HttpOutcome::MethodNotAllowed:
             ++metrics_.httpRequests;
-            sendAll(fd, response(405, "Method Not Allowed", "text/plain", "GET or HEAD only\n", false));
+            sendAll(fd, response(405, "Method Not Allowed", "text/plain", "GET, HEAD or POST only\n", false));
             return;
         case HttpOutcome::NeedMore:  // not after the loop
         case HttpOutcome::Ok:
@@ -350,6 +401,14 @@ void HttpServer::serve(Connection &c) {
     }
     const bool head = request.head();
     const std::string &path = request.path;
+    const bool control = path.rfind("/control/", 0) == 0;
+    if (request.post() != control && !c.reserved) {
+        ++metrics_.httpRequests;
+        sendAll(fd, response(405, "Method Not Allowed", "text/plain",
+                             control ? "POST only\n" : "GET or HEAD only\n", head,
+                             control ? "Allow: POST\r\n" : "Allow: GET, HEAD\r\n"));
+        return;
+    }
     if (c.reserved && path != "/healthz" && path != "/metrics") {
         ++metrics_.httpRejected;
         sendAll(fd, response(503, "Service Unavailable", "text/plain", "too many connections\n", head));
@@ -366,21 +425,77 @@ void HttpServer::serve(Connection &c) {
         const auto [alive, why] = content_.health();
         sendAll(fd, alive ? response(200, "OK", "text/plain", "ok " + why + "\n", head)
                           : response(503, "Service Unavailable", "text/plain", why + "\n", head));
-    } else if (path == "/stream.mjpg" && content_.avatar) {
+    } else if (path == "/screen") {
+        sendAll(fd, response(200, "OK", "text/html; charset=utf-8", screenPageHtml(), head));
+    } else if (isStreamPath(path) && (path == "/stream.mjpg" ? content_.avatar : content_.preview)) {
+        JpegChannel &channel = path == "/stream.mjpg" ? *content_.avatar : *content_.preview;
         if (head) {
             sendAll(fd, response(200, "OK", "multipart/x-mixed-replace", "", true));
+        } else if (!takeStreamSlot(c)) {
+            ++metrics_.httpRejected;
+            sendAll(fd, response(503, "Service Unavailable", "text/plain",
+                                 "too many viewers (http.max_streams)\n", false, "Retry-After: 2\r\n"));
         } else {
-            stream(c, *content_.avatar);
+            stream(c, channel);
         }
-    } else if (path == "/preview.mjpg" && content_.preview) {
-        if (head) {
-            sendAll(fd, response(200, "OK", "multipart/x-mixed-replace", "", true));
-        } else {
-            stream(c, *content_.preview);
-        }
+    } else if (control) {
+        answerControl(fd, request, received);
     } else {
         sendAll(fd, response(404, "Not Found", "text/plain", "not found\n", head));
     }
+}
+
+void HttpServer::answerControl(int fd, const HttpRequest &request, const std::string &received) {
+    auto answer = [&](int code, const std::string &text, const char *extra = "") {
+        sendAll(fd, response(code, reasonOf(code), "text/plain", text + "\n", false, extra));
+    };
+    if (content_.controlToken.empty() || !content_.control) {
+        answer(404, "the controls are off (http.control_token_file)");
+        return;
+    }
+    if (request.contentLength > kMaxControlBody) {
+        ++metrics_.httpRejected;
+        answer(413, "a control's body is at most " + std::to_string(kMaxControlBody) + " bytes");
+        return;
+    }
+    // The body: what came with the head, then the rest, within the head's deadline.
+    std::string body = received.substr(std::min(received.size(), request.headBytes));
+    const auto want = static_cast<std::size_t>(std::max(0LL, request.contentLength));
+    const auto deadline = std::chrono::steady_clock::now() + kHeadDeadline;
+    char buf[1024];
+    while (body.size() < want) {
+        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+            deadline - std::chrono::steady_clock::now());
+        pollfd p{fd, POLLIN, 0};
+        if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) <= 0) {
+            ++metrics_.httpRejected;
+            answer(408, "request timeout");
+            return;
+        }
+        const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return;
+        body.append(buf, static_cast<std::size_t>(n));
+    }
+    body.resize(std::min(body.size(), want));
+    const std::string_view given = request.authorization;
+    const bool bearer = given.rfind("Bearer ", 0) == 0;
+    if (!sameSecret(bearer ? given.substr(7) : std::string_view(), content_.controlToken)) {
+        ++metrics_.httpRejected;
+        // A wrong token costs its sender time: guessing stays slow even from many connections.
+        std::this_thread::sleep_for(std::chrono::milliseconds(250));
+        answer(401, "a control needs the operator's token (Authorization: Bearer TOKEN)",
+               "WWW-Authenticate: Bearer realm=\"ftd-puppet\"\r\n");
+        return;
+    }
+    const std::string action = request.path.substr(std::string("/control/").size());
+    ControlAnswer a;
+    try {
+        a = content_.control(action, body);
+    } catch (const std::exception &e) {
+        a = {500, std::string("control failed: ") + e.what()};
+    }
+    answer(a.status, a.text);
 }
 
 void HttpServer::stream(Connection &c, JpegChannel &channel) {

@@ -1,17 +1,23 @@
 #pragma once
 // HttpServer: the device's small web server, for the kiosk's operators on the local network.
-// Routes (GET and HEAD only; everything else is 404, or 405 for another method; a request head
-// that takes longer than 5 s to arrive gets 408):
+// Routes (GET and HEAD, and POST for the controls; everything else is 404, or 405 for another
+// method; a request head that takes longer than 5 s to arrive gets 408):
 //   /             the status page (status_page.hpp): live avatar, camera preview, state, FAP bars
+//   /screen       the avatar alone, full window, for a browser in kiosk mode (status_page.hpp)
 //   /stream.mjpg  the avatar as MJPEG (multipart/x-mixed-replace), several viewers at once
 //   /preview.mjpg the camera with the 32 FPs as MJPEG (404 when the preview is off)
 //   /status.json  state, fps, latency, counters and FAPs (what the page polls)
 //   /healthz      200 "ok" while the pipeline is alive, 503 with the reason otherwise
 //   /metrics      Prometheus text format
-// It binds HttpSettings::bind (127.0.0.1 by default), refuses connections beyond maxClients
-// (503) and requests longer than maxRequestBytes (431), and times out slow clients. One more
-// connection than maxClients is kept for the operator's /healthz and /metrics (anything else on
-// it gets 503), so full streams never hide the device's health.
+//   POST /control/recalibrate, /control/reload, /control/target (body: a portrait's file name)
+//                 the operator's controls, only when HttpContent::controlToken is set, and only
+//                 with "Authorization: Bearer TOKEN" (compared in constant time; 401 otherwise,
+//                 404 while the controls are off); bodies up to 1 KiB (413 beyond)
+// It binds HttpSettings::bind (127.0.0.1 by default) and refuses requests longer than
+// maxRequestBytes (431). The streams (/stream.mjpg, /preview.mjpg) have their own cap,
+// maxStreams (503 "too many viewers" beyond it), apart from maxClients for everything else, so
+// viewers never lock out the page, /status.json or the health checks; one more connection
+// still is kept for the operator's /healthz and /metrics (anything else on it gets 503).
 // Connections end cleanly: a finished answer is followed at once by the end of the stream (the
 // client reading to EOF does not wait), and a refusal (400, 405, 408, 431, 503) is followed by
 // reading and discarding what the client still sends (up to 4 MiB, for up to 2 s), so that the
@@ -62,11 +68,23 @@ class JpegChannel {
     bool closed_ = false;
 };
 
+// The answer to an operator's control: an HTTP status (202 accepted, 400/404 a bad request,
+// 409 busy, ...) and a one-line text.
+struct ControlAnswer {
+    int status = 202;
+    std::string text;
+};
+
 struct HttpContent {
     std::function<std::string()> statusJson;
     std::function<std::pair<bool, std::string>()> health;  // (alive, reason)
     JpegChannel *avatar = nullptr;   // required
     JpegChannel *preview = nullptr;  // null: /preview.mjpg is 404
+    // The operator's controls: off while controlToken is empty (or control is null). Called
+    // with the action ("recalibrate", "reload", "target") and the request's body, from a
+    // connection thread, after the token was checked.
+    std::string controlToken;
+    std::function<ControlAnswer(const std::string &action, const std::string &body)> control;
 };
 
 class HttpServer {
@@ -90,6 +108,8 @@ class HttpServer {
     void admit(int fd);
     void serve(Connection &c);
     void stream(Connection &c, JpegChannel &channel);
+    void answerControl(int fd, const struct HttpRequest &request, const std::string &received);
+    bool takeStreamSlot(Connection &c);
     void reapFinished();
     bool releaseHungUpViewers();
     void linger(int fd);
@@ -110,13 +130,15 @@ class HttpServer {
         bool reserved = false;                // the operator's slot: /healthz and /metrics only
         std::thread thread;
         std::atomic<bool> streaming{false};  // in stream(): may be released on a hang-up
+        std::atomic<bool> holdsStream{false};  // counted in streams_ (released with the slot)
         std::atomic<bool> released{false};   // its slot given back (once, by whoever first)
         std::atomic<bool> done{false};
     };
     void release(Connection &c);
     std::mutex connectionsMutex_;
     std::list<Connection> connections_;
-    std::atomic<int> active_{0};
+    std::atomic<int> active_{0};   // connections admitted (reserved one aside)
+    std::atomic<int> streams_{0};  // of them, viewers holding a stream slot
     std::atomic<bool> reservedBusy_{false};
 
     // Answered connections the accept thread drains until the client closes (accept thread only).

@@ -51,11 +51,20 @@ void Metrics::setFaps(const mpeg4::FapVector &faps) {
 
 void Metrics::tickOutput(double now) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (lastTick_ >= 0 && now > lastTick_) {
-        const double inst = 1.0 / (now - lastTick_);
-        fps_ = fps_ == 0.0 ? inst : 0.9 * fps_ + 0.1 * inst;
-    }
-    lastTick_ = now;
+    if (firstTick_ < 0) firstTick_ = now;
+    ticks_.push_back(now);
+    while (!ticks_.empty() && ticks_.front() <= now - kFpsWindowSeconds) ticks_.pop_front();
+}
+
+void Metrics::tickOutput() { tickOutput(uptimeSeconds()); }
+
+double Metrics::uptimeSeconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - origin_).count();
+}
+
+void Metrics::setAbout(std::vector<std::pair<std::string, std::string>> about) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    about_ = std::move(about);
 }
 
 Metrics::StageStats Metrics::stage(Stage stage) const {
@@ -63,10 +72,23 @@ Metrics::StageStats Metrics::stage(Stage stage) const {
     return stages_[static_cast<std::size_t>(stage)];
 }
 
-double Metrics::outputFps() const {
+double Metrics::outputFps(double now) const {
     std::lock_guard<std::mutex> lock(mutex_);
-    return fps_;
+    if (firstTick_ < 0) return 0.0;
+    const auto inWindow = std::count_if(ticks_.begin(), ticks_.end(), [&](double t) {
+        return t > now - kFpsWindowSeconds && t <= now;
+    });
+    // Before a whole window has passed, the time since the first frame (plus one frame interval
+    // at the measured rate, so that n frames from t=0 read n per their span, not n per 0 s).
+    double span = kFpsWindowSeconds;
+    if (now - firstTick_ < kFpsWindowSeconds) {
+        if (inWindow < 2) return 0.0;
+        span = (now - firstTick_) * inWindow / (inWindow - 1.0);
+    }
+    return span > 0 ? inWindow / span : 0.0;
 }
+
+double Metrics::outputFps() const { return outputFps(uptimeSeconds()); }
 
 mpeg4::FapVector Metrics::faps() const {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -170,7 +192,14 @@ std::string Metrics::statusJson() const {
                         {"value", f[i]}});
     }
     j["faps"] = faps;
-    return j.dump();
+    nlohmann::json about = nlohmann::json::object();
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        for (const auto &[k, v] : about_) about[k] = v;
+    }
+    about["uptime_s"] = uptimeSeconds();
+    j["about"] = about;
+    return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 }  // namespace ftd::firmware

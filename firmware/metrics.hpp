@@ -6,9 +6,13 @@
 
 #include <array>
 #include <atomic>
+#include <chrono>
+#include <deque>
 #include <cstdint>
 #include <mutex>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/mpeg4/faps.hpp"
 #include "firmware/device_state.hpp"
@@ -51,8 +55,10 @@ class Metrics {
     // Adds one sample (seconds) to a stage's running statistics.
     void addTiming(Stage stage, double seconds);
     void setFaps(const mpeg4::FapVector &faps);
-    // Output frames per second, as an exponential average over about a second.
+    // One avatar frame output at `now` (seconds on any clock that only moves forward; without an
+    // argument, seconds since this Metrics was made: what the daemon uses).
     void tickOutput(double now);
+    void tickOutput();
 
     // Upper bounds (seconds) of the per-stage latency histogram (/metrics
     // ftd_stage_seconds_bucket), fine around a 25-30 fps frame period, so that a scraper (the
@@ -66,7 +72,17 @@ class Metrics {
         std::array<std::uint64_t, kBuckets.size() + 1> buckets{};
     };
     StageStats stage(Stage stage) const;
+    // Avatar frames output per second: the frames of the last kFpsWindowSeconds before `now`
+    // over that window (over the time since the first frame while shorter), so a stall shows as
+    // a falling rate within the window, and uneven frame intervals do not inflate it (an average
+    // of 1/interval read 26-82 while frames grew at 23-25/s). outputFps() is at the present.
+    static constexpr double kFpsWindowSeconds = 2.0;
+    double outputFps(double now) const;
     double outputFps() const;
+    // What the page shows about the device besides the counters (source, model, target...):
+    // "about" in statusJson(), with the uptime.
+    void setAbout(std::vector<std::pair<std::string, std::string>> about);
+    double uptimeSeconds() const;
     mpeg4::FapVector faps() const;
 
     std::string prometheus() const;  // the /metrics body
@@ -78,7 +94,10 @@ class Metrics {
     mutable std::mutex mutex_;
     std::array<StageStats, static_cast<std::size_t>(Stage::kCount)> stages_{};
     mpeg4::FapVector faps_{};
-    double fps_ = 0.0, lastTick_ = -1.0;
+    std::deque<double> ticks_;  // output times within the fps window
+    double firstTick_ = -1.0;
+    std::vector<std::pair<std::string, std::string>> about_;
+    const std::chrono::steady_clock::time_point origin_ = std::chrono::steady_clock::now();
 };
 
 }  // namespace ftd::firmware

@@ -69,11 +69,32 @@ TEST(HttpRequest, SpacesAndTabsSeparateTheTokens) {
 }
 
 TEST(HttpRequest, OtherMethodsAre405) {
-    const HttpRequest r = parseHttpRequest("POST / HTTP/1.1\r\n\r\n", 100);
+    const HttpRequest r = parseHttpRequest("PUT / HTTP/1.1\r\n\r\n", 100);
     EXPECT_EQ(r.outcome, HttpOutcome::MethodNotAllowed);
     EXPECT_EQ(statusCode(r.outcome), 405);
-    EXPECT_EQ(r.method, "POST");
+    EXPECT_EQ(r.method, "PUT");
     EXPECT_EQ(outcome("get / HTTP/1.1\r\n\r\n"), HttpOutcome::MethodNotAllowed);  // case matters
+    EXPECT_EQ(outcome("POST /control/reload HTTP/1.1\r\n\r\n"), HttpOutcome::Ok);  // the controls
+}
+
+TEST(HttpRequest, ReadsContentLengthAndAuthorizationOnly) {
+    const HttpRequest r = parseHttpRequest(
+        "POST /control/target HTTP/1.1\r\nHost: x\r\ncontent-LENGTH:  12 \r\n"
+        "Authorization: Bearer abc\t\r\n\r\nmona.png", 1000);
+    ASSERT_EQ(r.outcome, HttpOutcome::Ok);
+    EXPECT_TRUE(r.post());
+    EXPECT_EQ(r.contentLength, 12);
+    EXPECT_EQ(r.authorization, "Bearer abc");
+    EXPECT_EQ(parseHttpRequest("GET / HTTP/1.1\r\n\r\n", 100).contentLength, -1);
+    // A length that is not a plain decimal number, or two that disagree, is a bad request.
+    EXPECT_EQ(outcome("POST /c HTTP/1.1\r\nContent-Length: -1\r\n\r\n"), HttpOutcome::BadRequest);
+    EXPECT_EQ(outcome("POST /c HTTP/1.1\r\nContent-Length: 1e3\r\n\r\n"), HttpOutcome::BadRequest);
+    EXPECT_EQ(outcome("POST /c HTTP/1.1\r\nContent-Length: 99999999999999\r\n\r\n"),
+              HttpOutcome::BadRequest);
+    EXPECT_EQ(outcome("POST /c HTTP/1.1\r\nContent-Length: 1\r\nContent-Length: 2\r\n\r\n"),
+              HttpOutcome::BadRequest);
+    EXPECT_EQ(outcome("POST /c HTTP/1.1\r\nContent-Length: 2\r\nContent-Length: 2\r\n\r\n"),
+              HttpOutcome::Ok);
 }
 
 TEST(HttpRequest, OnlyTheFirstLineIsTheRequestLine) {

@@ -214,6 +214,36 @@ TEST(Metrics, PrometheusTextHasTheCountersAndTheState) {
     EXPECT_NE(j.find("\"open_jaw\""), std::string::npos);
 }
 
+TEST(Metrics, FpsIsFramesOverTheLastWindowNotAnAverageOfIntervals) {
+    Metrics m;
+    EXPECT_EQ(m.outputFps(0.0), 0.0);
+    // 25 frames a second, but unevenly: 10 ms and 70 ms apart in turn. The mean of 1/interval
+    // over these is (100 + 14.3) / 2 = 57 per second; the frames really come at 25 per second.
+    double t = 0.0;
+    for (int i = 0; i < 100; ++i) {
+        m.tickOutput(t);
+        t += i % 2 == 0 ? 0.010 : 0.070;
+    }
+    const double last = t - 0.070;  // the time of the 100th frame
+    EXPECT_NEAR(m.outputFps(last), 25.0, 0.6);
+    // The first second: 25 frames 40 ms apart read 25 per second, not 25 per 0.96 s.
+    Metrics early;
+    for (int i = 0; i < 25; ++i) early.tickOutput(i * 0.04);
+    EXPECT_NEAR(early.outputFps(0.96), 25.0, 1e-9);
+    // Frames stop: the rate falls with the window and is 0 once a window has passed.
+    EXPECT_NEAR(m.outputFps(last + 1.0), 12.5, 0.6);
+    EXPECT_EQ(m.outputFps(last + Metrics::kFpsWindowSeconds + 0.01), 0.0);
+}
+
+TEST(Metrics, StatusJsonSaysWhatTheDeviceRuns) {
+    Metrics m;
+    m.setAbout({{"source", "replay:a.mp4"}, {"target", "mona.png"}});
+    const std::string j = m.statusJson();
+    EXPECT_NE(j.find("\"source\":\"replay:a.mp4\""), std::string::npos) << j;
+    EXPECT_NE(j.find("\"target\":\"mona.png\""), std::string::npos) << j;
+    EXPECT_NE(j.find("\"uptime_s\":"), std::string::npos) << j;
+}
+
 TEST(FapPacket, RoundTripsAndRejectsGarbage) {
     FapPacket p;
     p.sequence = 41;
