@@ -11,7 +11,10 @@
 #include <signal.h>
 #include <systemd/sd-daemon.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cctype>
+#include <mutex>
 #include <chrono>
 #include <cstdlib>
 #include <memory>
@@ -21,6 +24,8 @@
 #include <iostream>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "firmware/config.hpp"
 #include "firmware/daemon.hpp"
@@ -82,6 +87,38 @@ std::shared_ptr<ReloadJob> startReload(const std::string &path, const std::vecto
     return job;
 }
 
+// The operator's reload and target controls (POST /control/..., from HTTP threads) for the
+// control loop, which owns reloads: a mailbox, taken each slice.
+struct ControlInbox {
+    std::mutex mutex;
+    bool reload = false;
+    std::string target;  // a portrait's path to switch to; "" none
+};
+
+Daemon::ControlHandler controlHandler(ControlInbox &inbox, const Config &config) {
+    const std::string dir = portraitsDir(config.avatar);
+    return [&inbox, dir](const std::string &action, const std::string &body) -> ControlAnswer {
+        if (action == "reload") {
+            std::lock_guard<std::mutex> lock(inbox.mutex);
+            inbox.reload = true;
+            return {202, "reload started"};
+        }
+        std::string name = body;
+        while (!name.empty() && std::isspace(static_cast<unsigned char>(name.back()))) name.pop_back();
+        // Only a name from the folder's own list: no paths, so no way out of the folder.
+        const auto names = listPortraits(dir);
+        if (name.find('/') != std::string::npos ||
+            std::find(names.begin(), names.end(), name) == names.end()) {
+            std::string shown = name.substr(0, 60);
+            for (char &c : shown) c = std::isprint(static_cast<unsigned char>(c)) ? c : '?';
+            return {404, "no portrait '" + shown + "' in " + dir + " (avatar.targets_dir)"};
+        }
+        std::lock_guard<std::mutex> lock(inbox.mutex);
+        inbox.target = dir + "/" + name;
+        return {202, "switching to " + name};
+    };
+}
+
 int run(int argc, char **argv) {
     cli::Parser args("ftd-puppet", "--config FILE [options]",
                      "The FTD kiosk daemon: camera -> tracker -> FAPs -> FTD synthesis -> outputs.\n"
@@ -140,6 +177,17 @@ int run(int argc, char **argv) {
         return 1;
     }
     Daemon &d = **daemon;
+    ControlInbox inbox;
+    d.setControlHandler(controlHandler(inbox, *config));
+    // The portrait the operator chose stays chosen through later reloads of the file, once it
+    // loaded; one that failed to load (no face in it, say) is dropped with its reload.
+    std::string chosenTarget, wantedTarget;
+    auto reloadOverrides = [&] {
+        std::vector<std::string> o = overrides;
+        const std::string &t = wantedTarget.empty() ? chosenTarget : wantedTarget;
+        if (!t.empty()) o.push_back("avatar.target=" + nlohmann::json(t).dump());
+        return o;
+    };
     d.start();
     if (d.httpPort() > 0) {
         log::info("status page: http://" + config->http.bind + ":" + std::to_string(d.httpPort()) + "/");
@@ -162,13 +210,25 @@ int run(int argc, char **argv) {
             if (reload) log::info("stopping: the reload in progress is abandoned");
             break;
         }
-        if (sig == SIGHUP) {
+        bool reloadAsked = sig == SIGHUP;
+        {
+            std::lock_guard<std::mutex> lock(inbox.mutex);
+            if (inbox.reload) log::info("reload: asked by the operator");
+            if (!inbox.target.empty()) {
+                log::info("target: the operator chose " + inbox.target);
+                wantedTarget = inbox.target;
+            }
+            reloadAsked = reloadAsked || inbox.reload || !inbox.target.empty();
+            inbox.reload = false;
+            inbox.target.clear();
+        }
+        if (reloadAsked) {
             if (reload) {
                 reloadAgain = true;  // the file may have changed again since the load began
             } else {
                 sd_notify(0, "RELOADING=1");
                 log::info("reload: reading " + path);
-                reload = startReload(path, overrides, d.factory());
+                reload = startReload(path, reloadOverrides(), d.factory());
             }
         }
         if (reload && reload->done) {
@@ -178,15 +238,17 @@ int run(int argc, char **argv) {
             if (applied) {
                 log::setLevel(reload->config->logLevel);
                 log::info("reload: applied");
+                if (!wantedTarget.empty()) chosenTarget = reload->config->avatar.target;
             } else {
                 ++d.metrics().reloadFailures;
                 log::error("reload: kept the running setup: " + applied.error().message);
             }
+            if (!reloadAgain) wantedTarget.clear();  // taken (or refused) with this reload
             reload.reset();
             if (reloadAgain) {
                 reloadAgain = false;
                 log::info("reload: reading " + path + " again (another SIGHUP came)");
-                reload = startReload(path, overrides, d.factory());
+                reload = startReload(path, reloadOverrides(), d.factory());
             } else {
                 sd_notify(0, "READY=1\nSTATUS=running");
             }

@@ -91,8 +91,9 @@ add_executable(ftd_driver_tests
   drivers/test_sinks.cpp
   drivers/test_frame.cpp
   drivers/test_image_file.cpp
+  drivers/test_display.cpp
 )
-target_link_libraries(ftd_driver_tests PRIVATE ftd_drivers ftd_v4l2_sim GTest::gtest_main
+target_link_libraries(ftd_driver_tests PRIVATE ftd_drivers ftd_display ftd_v4l2_sim GTest::gtest_main
                       ftd_warnings)
 # libcamera logs every manager start at INFO level; only its errors are of interest in tests.
 gtest_discover_tests(ftd_driver_tests DISCOVERY_TIMEOUT 60
@@ -281,6 +282,12 @@ if(EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/status_page.sh $<TARGET_FILE_DIR:ftd-puppet>
                    ${FTD_DATA_DIR} ${FTD_TEST_MODEL} ${CMAKE_BINARY_DIR}/test-work/status_page)
   set_tests_properties(cli.status_page PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
+                       TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+  # The avatar on the kiosk's own screen (Xvfb, SDL's x11 driver) and the operator's controls.
+  add_test(NAME cli.kiosk_screen
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kiosk_screen.sh $<TARGET_FILE_DIR:ftd-puppet>
+                   ${FTD_DATA_DIR} ${FTD_TEST_MODEL} ${CMAKE_BINARY_DIR}/test-work/kiosk_screen)
+  set_tests_properties(cli.kiosk_screen PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
                        TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 endif()
 

@@ -61,9 +61,13 @@ void SdlDisplay::State::run() {
         return;
     }
     const bool fullscreen = settings.size.width <= 0 || settings.size.height <= 0;
-    const int w = fullscreen ? 640 : settings.size.width, h = fullscreen ? 480 : settings.size.height;
-    window = SDL_CreateWindow("ftd-puppet", SDL_WINDOWPOS_CENTERED, SDL_WINDOWPOS_CENTERED, w, h,
-                              fullscreen ? SDL_WINDOW_FULLSCREEN_DESKTOP : 0);
+    // Full screen: a window on the whole first display from the start. Without a window manager
+    // (a bare X server on a kiosk) nothing moves a window that was made smaller and centred, so
+    // it would keep its first position when it grows to the screen's size.
+    SDL_Rect bounds{SDL_WINDOWPOS_CENTERED, SDL_WINDOWPOS_CENTERED, settings.size.width, settings.size.height};
+    if (fullscreen && SDL_GetDisplayBounds(0, &bounds) != 0) bounds = {0, 0, 640, 480};
+    window = SDL_CreateWindow("ftd-puppet", bounds.x, bounds.y, bounds.w, bounds.h,
+                              fullscreen ? SDL_WINDOW_FULLSCREEN_DESKTOP | SDL_WINDOW_BORDERLESS : 0);
     if (window) {
         renderer = SDL_CreateRenderer(window, -1, SDL_RENDERER_ACCELERATED | SDL_RENDERER_PRESENTVSYNC);
         // No GPU driver (a board without one, the offscreen driver): the software renderer.
