@@ -55,20 +55,22 @@ header h1{font-size:16px;margin:0}
 #state{font-size:16px;font-weight:bold;padding:2px 8px;border-radius:4px}
 .driving{background:#2e7d32}.waiting{background:#555}.calibrating{background:#f9a825;color:#000}
 .face_lost{background:#ef6c00}.source_lost{background:#c62828}.starting,.stopping{background:#1565c0}
-.row{display:flex;gap:6px;flex-wrap:wrap;align-items:flex-start}
+.row{display:flex;gap:6px;align-items:flex-start}
 .panel{background:#2a2d30;padding:4px;border-radius:6px;min-width:0}
-.pics{flex:2 1 300px;display:flex;gap:6px;flex-wrap:wrap}
-.pic{flex:1 1 240px}
-.pic img{display:block;width:100%;height:auto;max-height:calc(100vh - 70px);object-fit:contain;background:#000}
-.side{flex:1 1 220px;max-height:calc(100vh - 50px);overflow:auto;font-size:12px}
+.pics{display:flex;gap:6px;flex:0 1 auto;min-width:0}
+.pic{flex:0 1 auto;min-width:0}
+.pic img{display:block;max-width:100%;max-height:calc(100vh - 56px);width:auto;height:auto;background:#000}
+.side{flex:1 1 200px;min-width:180px;max-height:calc(100vh - 48px);overflow:auto;font-size:12px}
 table{border-collapse:collapse}td{padding:0 4px;white-space:nowrap}
+.side table:first-child td+td{white-space:normal;word-break:break-all}
 .bar{height:7px;background:#444;width:90px;position:relative}
 .bar i{position:absolute;top:0;height:7px;background:#64b5f6}
 .bar b{position:absolute;left:45px;top:0;width:1px;height:7px;background:#aaa}
 summary{cursor:pointer;margin:2px 0}
 #controls input,#controls select,#controls button{font-size:13px;margin:2px 0}
 #controlResult{color:#fc6}
-@media (max-width:600px){.pic img{max-height:none}.side{max-height:none}}
+@media (max-width:600px){.row,.pics{flex-direction:column}.pics,.pic{width:100%}
+ .pic img{width:100%;max-height:none}.side{max-height:none;width:100%}}
 </style></head><body>
 <header><h1>ftd-puppet</h1><span id="state" class="starting">starting</span>
  <span><span id="fps">-</span> fps</span><span>latency <span id="latency">-</span></span>
@@ -104,6 +106,7 @@ function bar(v){var x=Math.max(-1,Math.min(1,v/500))*45;var l=x<0?45+x:45;
  return '<div class="bar"><b></b><i style="left:'+l+'px;width:'+Math.abs(x)+'px"></i></div>';}
 function text(id,v){document.getElementById(id).textContent=v;}
 function base(p){return String(p||'-').split('/').pop();}
+function shortUri(u){var m=/^([a-z0-9]+:)(.*)$/.exec(u||'');return m?m[1]+base(m[2].split('?')[0]):(u||'-');}
 function hms(s){s=Math.floor(s);var h=Math.floor(s/3600),m=Math.floor(s/60)%60;return (h?h+'h ':'')+m+'m '+(s%60)+'s';}
 var targetsShown='';
 function update(){fetch('/status.json',{cache:'no-store'}).then(function(r){return r.json();}).then(function(s){
@@ -112,7 +115,7 @@ function update(){fetch('/status.json',{cache:'no-store'}).then(function(r){retu
  text('captured',s.frames.captured);text('output',s.frames.output);text('dropped',s.frames.dropped);
  text('viewers',s.viewers);
  text('stages',s.stage_ms.track.toFixed(1)+' / '+s.stage_ms.render.toFixed(1));
- var a=s.about||{};text('uptime',hms(a.uptime_s||0));text('source',a.source||'-');
+ var a=s.about||{};text('uptime',hms(a.uptime_s||0));text('source',shortUri(a.source));document.getElementById('source').title=a.source||'';
  text('model',base(a.model));text('target',base(a.target));
  if(s.version)text('version','v'+s.version);
  var c=document.getElementById('controls');c.style.display=a.controls==='on'?'':'none';

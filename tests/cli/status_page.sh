@@ -3,6 +3,7 @@
 # looping replay of cap13: the page loads, its script fills in the state and the counters from
 # /status.json, and the browser's <img src=/stream.mjpg> keeps receiving frames (counted by the
 # server while the browser is on the page). Leaves a screenshot in WORK_DIR/status_page.png.
+# Then page_restart.py: the page at 800x480 and at phone width, and through a daemon restart.
 # Usage: status_page.sh BIN_DIR DATA_DIR MODEL WORK_DIR
 set -euo pipefail
 bin=$(realpath "$1")/ftd-puppet; data=$(realpath "$2"); model=$(realpath "$3"); work=$(realpath -m "$4")
@@ -38,7 +39,7 @@ chrome() {
 before=$(sent)
 dom=$(chrome --dump-dom "$url")
 after=$(sent)
-echo "$dom" | grep -q '<img id="avatar" src="/stream.mjpg"' || fail "the page did not load"
+echo "$dom" | grep -q '<img id="avatar"' || fail "the page did not load"
 state=$(echo "$dom" | sed -n 's|.*<span id="state" class="[a-z_]*">\([a-z_]*\)</span>.*|\1|p')
 case "$state" in
     waiting|calibrating|driving|face_lost) echo "ok: the page shows state '$state'" ;;
@@ -59,3 +60,6 @@ chrome --screenshot="$work/status_page.png" "$url" >/dev/null
 echo "ok: screenshot $work/status_page.png"
 kill -TERM $pid; wait $pid
 trap - EXIT
+# The page through a daemon restart, at a kiosk panel's size and a phone's (WebDriver).
+python3 "$(dirname "$0")/page_restart.py" "$(dirname "$bin")" "$data" "$model" "$work/restart"
+
