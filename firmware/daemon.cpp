@@ -543,6 +543,7 @@ void Daemon::processLoop() {
             setup_.tracker->reset();
             machine_.reset();
             log::info("recalibrate: the visitor is forgotten; the next face is calibrated afresh");
+            setState(machine_.state());  // waiting, until the next frame finds the face again
         }
         auto item = captureQueue_.pop(kSlice);
         if (!item) {

@@ -5,7 +5,8 @@
 #     against an avatar frame from /stream.mjpg, letter-boxed the same way, is high, and against
 #     the mirrored frame (which a wrong, flipped or missing picture would be nearer) clearly lower.
 #  2. The operator's controls: without the token a switch is refused (401); with it the target
-#     becomes the mirrored portrait of a portraits folder and the screen shows that one.
+#     becomes the mirrored portrait of a portraits folder and the screen shows that one;
+#     recalibrate forgets the visitor, who is then driven again.
 # Leaves the screenshots in WORK_DIR. Usage: kiosk_screen.sh BIN_DIR DATA_DIR MODEL WORK_DIR
 set -euo pipefail
 bin=$(realpath "$1")/ftd-puppet; data=$(realpath "$2"); model=$(realpath "$3"); work=$(realpath -m "$4")
@@ -89,6 +90,17 @@ now=$(ssim "$work/screen-switched.png" "$work/avatar.jpg" hflip); old=$(ssim "$w
 echo "after the switch: SSIM to the old frame mirrored $now, as it was $old"
 python3 -c "import sys; n,o=float('$now'),float('$old'); sys.exit(0 if n-o>=0.1 else 1)" \
     || fail "the screen did not change to the mirrored portrait (SSIM $now vs $old)"
+# Recalibrate: the visitor is forgotten, and measured afresh (waiting, then driving again).
+code=$(curl -s -o /dev/null -w '%{http_code}' -X POST -H "Authorization: Bearer $token" "$url/control/recalibrate")
+[ "$code" = 202 ] || fail "recalibrate answered $code"
+for _ in $(seq 100); do
+    sed -n '/recalibrate: the visitor is forgotten/,$p' "$work/log.txt" | grep -q -- "-> waiting" &&
+        sed -n '/recalibrate: the visitor is forgotten/,$p' "$work/log.txt" | grep -q -- "-> driving" && break
+    sleep 0.1
+done
+sed -n '/recalibrate: the visitor is forgotten/,$p' "$work/log.txt" | grep -q -- "-> driving" ||
+    fail "after recalibrate the visitor was not driven again"
+echo "ok: recalibrate forgot the visitor: $(sed -n '/recalibrate: the visitor is forgotten/,$p' "$work/log.txt" | grep -o 'state: .*' | tr '\n' ' ')"
 kill -TERM $pid; wait $pid || fail "ftd-puppet exited $?"
 pid=""
 echo "ok: the kiosk screen shows the avatar and follows the operator's switch"
