@@ -15,7 +15,8 @@ target_link_libraries(ftd_plot PUBLIC opencv_core opencv_imgproc PRIVATE ftd_war
 
 # What ftd-train and ftd-eval share: reading performer clips and the learning options.
 add_library(ftd_learning_tools STATIC common/performer_clip.cpp common/train_options.cpp
-            common/follow_report.cpp)
+            common/follow_report.cpp
+            common/texture_report.cpp)
 target_link_libraries(ftd_learning_tools PUBLIC ftd_core ftd_drivers ftd_cli ftd_plot opencv_videoio
                       opencv_imgcodecs nlohmann_json::nlohmann_json PRIVATE ftd_warnings)
 

@@ -29,6 +29,7 @@
 #include "drivers/files/image_file.hpp"
 #include "tools/common/cli.hpp"
 #include "tools/common/follow_report.hpp"
+#include "tools/common/texture_report.hpp"
 #include "tools/common/performer_clip.hpp"
 #include "tools/common/plot.hpp"
 
@@ -192,7 +193,9 @@ static int run(int argc, char **argv) {
     args.option("stride", "N", "use every N-th frame of the driving video", "1");
     args.option("out", "OUT", "a video file (.mp4, .avi) or a folder for PNG frames");
     args.option("sheet", "PNG", "write the Fig. 6 contact sheet here");
-    args.option("report", "DIR", "with --drive: the follow report (follow.json, follow.png, follow_sheet.png): dlib run afresh on\n"
+    args.option("report", "DIR", "with --drive: the follow report (follow.json, follow.png, follow_sheet.png) and, for\n"
+                "the ftd method, the texture report (texture.json, texture.png: FTD vs geometry-only per\n"
+                "region, expressive vs calm frames); the follow report has dlib run afresh on\n"
                 "every performer and avatar frame, r and gain per feature (eyes, brows, mouth, jaw, roll)");
     args.option("sheet-rows", "N", "rows of the sheet (the neutral and N-1 expressive frames)", "7");
     args.flag("compare", "add geometry-only and (with --drive) Liu columns to the sheet");
@@ -201,6 +204,8 @@ static int run(int argc, char **argv) {
     args.option("ratio-blur", "PX", "Gaussian smoothing of the ratio, px at model-crop resolution", "2");
     args.option("ratio-limits", "LO,HI", "limits of the applied ratio", "0.5,2");
     args.flag("no-gain", "do not normalise the ratio's global gain");
+    args.flag("no-rest", "do not divide the ratio by the model's prediction at rest (zero FAPs): the\n"
+              "model's bias then shows on a calm face");
     args.option("eye-margin", "F", "ratio-free margin around the eyes, in eye distances", "0.1");
     args.option("mouth-margin", "F", "ratio-free margin around the mouth interior, in eye distances", "0.06");
     args.option("skin", "LO,HI", "the ratio fades out where the performer's neutral is darker than these fractions of its median (hair, brows); 0 disables", "0.55,0.75");
@@ -251,6 +256,7 @@ static int run(int argc, char **argv) {
         opts.transfer.minRatio = lo;
         opts.transfer.maxRatio = hi;
         opts.transfer.normaliseGain = !args.isSet("no-gain");
+        opts.transfer.restIsOne = !args.isSet("no-rest");
         opts.transfer.eyeMargin = args.getDouble("eye-margin", 0, 0.9);
         opts.transfer.mouthMargin = args.getDouble("mouth-margin", 0, 0.9);
         opts.transfer.edgeMargin = args.getDouble("edge-margin", 0, 0.9);
@@ -462,6 +468,18 @@ static int run(int argc, char **argv) {
         avatarMeter.emplace(*landmarker, scales);
         follow.emplace(*performerMeter, *avatarMeter);
     }
+    // ---- the texture report: every frame once more without the ratio (geometry-only)
+    std::optional<synth::Synthesizer> textureGeometry;
+    std::optional<tools::TextureRecorder> texture;
+    if (args.has("report") && opts.method == synth::Method::Ftd) {
+        synth::SynthOptions go = opts;
+        go.method = synth::Method::Geometry;
+        auto g = synth::Synthesizer::create(*model, targetFace, go);
+        if (!g) return fail(g.error().message);
+        textureGeometry.emplace(std::move(*g));
+        texture.emplace(tools::faceRegions(targetFace.fps, targetFace.eyeDistance, targetFace.image.size()));
+    }
+    cv::Mat geometryFrame;
 
     // ---- frames
     auto sink = FrameSink::open(args.get("out"), outFps, targetFace.image.size());
@@ -483,6 +501,11 @@ static int run(int argc, char **argv) {
         synthSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (auto w = sink->write(frame); !w) return fail(w.error().message);
         if (follow && cur) follow->add(cur->image, frame, grown(region, 0.5, frame.size()));
+        if (texture) {
+            const auto pose = synth::HeadPose::fromHeadRollFap(rolls[i]);
+            if (auto r = textureGeometry->render(faps[i], geometryFrame, cur, pose); !r) return fail(r.error().message);
+            texture->add(frame, geometryFrame, score[i]);
+        }
         if (opts.method == synth::Method::Ftd && i % 5 == 0) {
             // What the limits do: the share of face pixels held at them, and the spread.
             const cv::Mat &r = synth->lastRatio();
@@ -574,6 +597,15 @@ static int run(int argc, char **argv) {
         followSummary = (*rep)["summary"];
         if (!args.isSet("json")) std::printf("follow report %s/follow.json\n%s", args.get("report").c_str(), follow->table().c_str());
     }
+    json textureSummary = nullptr;
+    if (texture) {
+        json about = {{"tool", "ftd-synth"}, {"performer", args.get("drive")}, {"target", targetPath},
+                      {"model", args.get("model")}};
+        auto rep = texture->write(args.get("report"), about);
+        if (!rep) return fail("--report: " + rep.error().message);
+        textureSummary = (*rep)["summary"];
+        if (!args.isSet("json")) std::printf("texture report %s/texture.json\n%s", args.get("report").c_str(), texture->table().c_str());
+    }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     json ratioStats = nullptr;
     if (!ratioSample.empty()) {
@@ -589,7 +621,7 @@ static int run(int argc, char **argv) {
                 {"btemp_scale", synth->btempScale()},
                 {"ms_per_frame", 1000 * synthSeconds / std::max<std::size_t>(1, faps.size())},
                 {"face_intensity_flicker", flicker}, {"applied_ratio", ratioStats}, {"seconds", seconds},
-                {"follow", followSummary}, {"warnings", warnings}};
+                {"follow", followSummary}, {"texture", textureSummary}, {"warnings", warnings}};
     for (const auto &w : warnings) std::cerr << "ftd-synth: warning: " << w << "\n";
     if (args.isSet("json")) {
         std::cout << out.dump(2) << "\n";

@@ -34,6 +34,7 @@ TransferOptions TransferOptions::raw(const texture::FtdModel &model) {
     o.maxRatio = model.eri.maxRatio;
     o.eyeMargin = o.mouthMargin = o.holeFeather = o.edgeMargin = 0;
     o.skinLow = o.skinHigh = 0;
+    o.restIsOne = false;
     return o;
 }
 
@@ -228,7 +229,25 @@ Result<RatioTransfer> RatioTransfer::create(const texture::FtdModel &model, cons
             }
         }
     }
+    if (o.restIsOne) {
+        mpeg4::FapVector rest{};
+        Eigen::VectorXf c0(k), r0;
+        model.predictCoefficients(rest, c0.data());
+        t.unmasked(c0, r0);
+        // Bounded before inverting: a rest ratio near 0 would blow every frame up.
+        t.restInverse_ = r0.unaryExpr([&](float v) {
+            return 1.0f / std::clamp(v, static_cast<float>(o.minRatio), static_cast<float>(o.maxRatio));
+        });
+    }
     return t;
+}
+
+void RatioTransfer::unmasked(const Eigen::Ref<const Eigen::VectorXf> &c, Eigen::VectorXf &out) const {
+    out = mean_ + basis_ * c;
+    for (int ch = 0; ch < channels_; ++ch) {
+        const float gain = 1.0f / (1.0f + gainMean_[ch] + gainBasis_.row(ch).dot(c));
+        for (Eigen::Index row = ch; row < out.size(); row += channels_) out[row] = (1.0f + out[row]) * gain;
+    }
 }
 
 void RatioTransfer::ratio(const float *coefficients, cv::Mat &out) const {
@@ -239,13 +258,15 @@ void RatioTransfer::ratio(const float *coefficients, cv::Mat &out) const {
     float gain[3] = {1, 1, 1};
     for (int ch = 0; ch < channels_; ++ch) gain[ch] = 1.0f / (1.0f + gainMean_[ch] + gainBasis_.row(ch).dot(c));
     const float lo = static_cast<float>(options_.minRatio), hi = static_cast<float>(options_.maxRatio);
+    const bool rest = restInverse_.size() > 0;
     float *o = out.ptr<float>();
     for (std::size_t i = 0; i < pixels_.size(); ++i) {
         const float m = weight_[i];
         for (int ch = 0; ch < channels_; ++ch) {
             const auto row = static_cast<Eigen::Index>(i * channels_ + ch);
             const float v = mean_[row] + basis_.row(row).dot(c);
-            const float r = 1.0f + m * ((1.0f + v) * gain[ch] - 1.0f);
+            const float ratio = (1.0f + v) * gain[ch] * (rest ? restInverse_[row] : 1.0f);
+            const float r = 1.0f + m * (ratio - 1.0f);
             o[static_cast<std::size_t>(pixels_[i]) * channels_ + ch] = std::clamp(r, lo, hi);
         }
     }

@@ -14,7 +14,10 @@
 //      eyes and the mouth interior, a fade in from the face outline (hair and background move in
 //      and out there), and a skin weight that drops where the performer's neutral is much darker
 //      than its face (hair over the forehead, brows, nostrils);
-//   5. limited to [minRatio, maxRatio].
+//   5. divided by the same ratio predicted for the visitor's neutral (zero FAPs), so that a calm
+//      face gets the portrait's own texture: what the model predicts at rest is its bias (the
+//      mean of its training expressions, the performer's fringe moving), not an expression;
+//   6. limited to [minRatio, maxRatio].
 // Each choice was measured on contact sheets and on the frame-to-frame flicker of the face's mean
 // intensity (franck and d3 driving the Mona Lisa): see the options' comments.
 // Steps 1-2 are linear in the eigenERI coefficients, so RatioTransfer folds them into the basis
@@ -70,6 +73,9 @@ struct TransferOptions {
     // forehead, brows, nostrils), the ratio is hair moving, not skin shading: it fades out
     // between these fractions of the median luminance (0 disables).
     double skinLow = 0.55, skinHigh = 0.75;
+    // Step 5: the ratio is relative to the model's own prediction at zero FAPs (exactly 1 at
+    // the visitor's neutral). Off for Raw, the model's ratio as learnt.
+    bool restIsOne = true;
 
     // The model's ratio untouched (the same face it was learnt on): no smoothing, no gain
     // normalisation, the model's mask and its training clamp.
@@ -112,6 +118,10 @@ private:
     // Per channel: the masked mean of the deviation, gainMean_ + gainBasis_ * c.
     Eigen::VectorXf gainMean_;
     Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> gainBasis_;
+    // Per row: 1 / the gain-normalised ratio at zero FAPs (restIsOne), else empty.
+    Eigen::VectorXf restInverse_;
+    // The ratio before the mask and the limits, per support row: (1 + v) * gain.
+    void unmasked(const Eigen::Ref<const Eigen::VectorXf> &c, Eigen::VectorXf &out) const;
 };
 
 // The same conditioning on images: `raw` is a ratio image (CV_32FC3, or C1), `neutral` the

@@ -22,7 +22,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t *data, std::size_t size
             continue;
         }
         if (r.outcome == HttpOutcome::Ok) {
-            if (r.method != "GET" && r.method != "HEAD") std::abort();
+            if (r.method != "GET" && r.method != "HEAD" && r.method != "POST") std::abort();
+            if (r.contentLength < -1) std::abort();
             if (r.target.compare(0, r.path.size(), r.path) != 0) std::abort();
             if (r.headBytes == 0 || r.headBytes > kLimit || r.headBytes > n) std::abort();
         }

@@ -205,6 +205,7 @@ TEST(RatioTransfer, FastPathEqualsTheImageConditioningOfTheReconstructedRatio) {
             synth::TransferOptions o = mode == synth::RatioMode::Raw ? synth::TransferOptions::raw(*model) : synth::TransferOptions{};
             o.mode = mode;
             o.normaliseGain = gain && mode != synth::RatioMode::Raw;
+            o.restIsOne = false;  // conditionRatio() has no model to predict the rest with
             o.minRatio = 0.25;
             o.maxRatio = 4;
             auto t = synth::RatioTransfer::create(*model, o);
@@ -225,6 +226,46 @@ TEST(RatioTransfer, FastPathEqualsTheImageConditioningOfTheReconstructedRatio) {
             }
         }
     }
+}
+
+// A model whose prediction at rest is not 1 (its PCA mean carries a pattern: the mean of the
+// training expressions, a fringe that moved): without step 5 a calm visitor prints that pattern
+// on the portrait; with it the ratio at zero FAPs is exactly 1, and an expression's ratio is its
+// ratio relative to the rest.
+TEST(RatioTransfer, RestMeansRestTheNeutralsPredictionIsOne) {
+    auto biased = std::make_shared<texture::FtdModel>(*test::syntheticLinearModel());
+    for (Eigen::Index i = 0; i < biased->pca.mean.size(); ++i) {
+        biased->pca.mean[i] = 1.0f + 0.08f * static_cast<float>(std::sin(0.01 * static_cast<double>(i)));
+    }
+    const int k = biased->pca.components();
+    std::vector<float> rest(static_cast<std::size_t>(k)), smile(static_cast<std::size_t>(k));
+    biased->predictCoefficients(FapVector{}, rest.data());
+    FapVector f{};
+    f[*mpeg4::productFapIndex(53)] = 300;  // stretch_l_cornerlip
+    biased->predictCoefficients(f, smile.data());
+    synth::TransferOptions o;
+    o.restIsOne = false;
+    auto before = synth::RatioTransfer::create(*biased, o);
+    o.restIsOne = true;
+    auto after = synth::RatioTransfer::create(*biased, o);
+    ASSERT_TRUE(before.ok() && after.ok());
+    cv::Mat r0, r1, e0, e1;
+    before->ratio(rest.data(), r0);
+    after->ratio(rest.data(), r1);
+    EXPECT_GT(cv::norm(r0 - cv::Scalar::all(1), cv::NORM_INF), 0.02) << "the bias shows without step 5";
+    EXPECT_LT(cv::norm(r1 - cv::Scalar::all(1), cv::NORM_INF), 1e-5) << "and not with it";
+    before->ratio(smile.data(), e0);
+    after->ratio(smile.data(), e1);
+    EXPECT_GT(cv::norm(e1 - cv::Scalar::all(1), cv::NORM_INF), 0.005) << "an expression still shows";
+    // Where the transfer mask is whole, the ratio is the expression's over the rest's.
+    const cv::Mat &mask = after->mask();
+    int checked = 0;
+    for (int i = 0; i < mask.rows * mask.cols; ++i) {
+        if (mask.ptr<float>()[i] < 0.999f) continue;
+        EXPECT_NEAR(e1.ptr<float>()[i], e0.ptr<float>()[i] / r0.ptr<float>()[i], 1e-4);
+        ++checked;
+    }
+    EXPECT_GT(checked, 100);
 }
 
 TEST(RatioTransfer, GainNormalisationRemovesAGlobalBrightnessChange) {
