@@ -13,6 +13,7 @@ add_executable(ftd_unit_tests
   texture/test_learning.cpp
   texture/test_model_file.cpp
   tools/test_annotations.cpp
+  tools/test_texture_report.cpp
   track/test_one_euro.cpp
   track/test_face_shape.cpp
   track/test_neutral_calibrator.cpp
