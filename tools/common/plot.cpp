@@ -28,7 +28,15 @@ std::string fmt(double v) {
 cv::Mat lineChart(const std::string &title, const std::string &xLabel, const std::string &yLabel,
                   const std::vector<Series> &series, cv::Size size, bool yFromZero) {
     cv::Mat m(size, CV_8UC3, cv::Scalar::all(255));
-    const int l = 60, r = 20, t = 46, b = 44;
+    // The legend has a column of its own right of the plot: drawn inside, it covered the curves
+    // (fig5.png's MSE curves run along the top right where the legend was).
+    int legend = 0;
+    for (const auto &s : series) {
+        int base = 0;
+        legend = std::max(legend, cv::getTextSize(s.label, cv::FONT_HERSHEY_SIMPLEX, 0.42, 1, &base).width + 36);
+    }
+    legend = std::min(legend, size.width / 3);
+    const int l = 60, r = 20 + legend, t = 46, b = 44;
     const cv::Rect plot(l, t, size.width - l - r, size.height - t - b);
     std::size_t n = 1;
     double lo = yFromZero ? 0 : 1e300, hi = -1e300;
@@ -57,7 +65,7 @@ cv::Mat lineChart(const std::string &title, const std::string &xLabel, const std
     cv::rectangle(m, plot, {90, 90, 90}, 1);
     text(m, title, {l, 22}, 0.55, {0, 0, 0}, 1);
     text(m, xLabel, {plot.x + plot.width / 2 - 40, size.height - 8}, 0.45);
-    text(m, yLabel, {6, t - 6}, 0.4, {80, 80, 80});
+    text(m, yLabel, {6, t - 14}, 0.4, {80, 80, 80});  // above the top tick's value
     int ly = plot.y + 16;
     for (const auto &s : series) {
         std::vector<cv::Point> pts;
@@ -68,8 +76,9 @@ cv::Mat lineChart(const std::string &title, const std::string &xLabel, const std
         for (const auto &p : pts) {
             if (s.y.size() <= 40) cv::circle(m, p, 2, s.colour, cv::FILLED, cv::LINE_AA);
         }
-        cv::line(m, {plot.x + plot.width - 200, ly - 4}, {plot.x + plot.width - 180, ly - 4}, s.colour, 2);
-        text(m, s.label, {plot.x + plot.width - 174, ly}, 0.42);
+        const int lx = plot.x + plot.width + 10;
+        cv::line(m, {lx, ly - 4}, {lx + 20, ly - 4}, s.colour, 2);
+        text(m, s.label, {lx + 26, ly}, 0.42);
         ly += 16;
     }
     return m;
