@@ -109,14 +109,7 @@ private:
 };
 
 // How far a FAP vector carries the face, in eye distances squared: ranks expressions.
-double expressiveness(const mpeg4::FapVector &f, const mpeg4::Fapus &u) {
-    double s = 0;
-    for (std::size_t i = 0; i < mpeg4::kProductFapCount; ++i) {
-        const double d = f[i] * u.of(mpeg4::kProductFapGeometry[i].unit) / (u.es * 1024);
-        s += d * d;
-    }
-    return s;
-}
+double expressiveness(const mpeg4::FapVector &f, const mpeg4::Fapus &u) { return synth::expressionEnergy(f, u); }
 
 // The neutral (least expressive, or given) and the most expressive frames, spread in time.
 std::vector<int> sheetRows(const std::vector<double> &score, int neutral, int rows) {
@@ -204,6 +197,9 @@ static int run(int argc, char **argv) {
     args.option("ratio-blur", "PX", "Gaussian smoothing of the ratio, px at model-crop resolution", "2");
     args.option("ratio-limits", "LO,HI", "limits of the applied ratio", "0.5,2");
     args.flag("no-gain", "do not normalise the ratio's global gain");
+    args.option("texture-gain", "G", "the texture's strength: the ratio's deviation from 1 times G", "1");
+    args.option("texture-gate", "LO,HI", "the texture fades in with the expression's energy between LO and HI\n"
+                "(sum of squared FAP displacements in eye distances; 0,0: no gate)", "0,0");
     args.flag("no-rest", "do not divide the ratio by the model's prediction at rest (zero FAPs): the\n"
               "model's bias then shows on a calm face");
     args.option("eye-margin", "F", "ratio-free margin around the eyes, in eye distances", "0.1");
@@ -257,6 +253,17 @@ static int run(int argc, char **argv) {
         opts.transfer.maxRatio = hi;
         opts.transfer.normaliseGain = !args.isSet("no-gain");
         opts.transfer.restIsOne = !args.isSet("no-rest");
+        opts.transfer.textureGain = args.getDouble("texture-gain", 0, 4);
+        {
+            double glo = 0, ghi = 0;
+            char gc = 0, gx = 0;
+            const std::string gate = args.get("texture-gate");
+            if (std::sscanf(gate.c_str(), "%lf%c%lf%c", &glo, &gc, &ghi, &gx) != 3 || gc != ',' || !(glo >= 0 && ghi >= 0 && ghi <= 10)) {
+                throw std::runtime_error("--texture-gate: expected LO,HI with 0 <= LO, HI <= 10, got '" + gate + "'");
+            }
+            opts.transfer.gateLow = glo;
+            opts.transfer.gateHigh = ghi;
+        }
         opts.transfer.eyeMargin = args.getDouble("eye-margin", 0, 0.9);
         opts.transfer.mouthMargin = args.getDouble("mouth-margin", 0, 0.9);
         opts.transfer.edgeMargin = args.getDouble("edge-margin", 0, 0.9);

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/ftd/face_geometry.hpp"
+#include "core/mpeg4/fap_table.hpp"
 
 namespace ftd::synth {
 
@@ -94,6 +95,9 @@ Result<void> check(const TransferOptions &o) {
           o.holeFeather >= 0 && o.holeFeather < 1 && o.edgeMargin >= 0 && o.edgeMargin < 1 &&
           o.skinLow >= 0 && o.skinHigh >= o.skinLow && o.skinHigh < 1)) {
         return makeError(ErrorCode::InvalidArgument, "transfer mask margins out of range (0..1 eye distances)");
+    }
+    if (!(o.textureGain >= 0 && o.textureGain <= 4 && o.gateLow >= 0 && o.gateHigh >= 0 && o.gateHigh <= 10)) {
+        return makeError(ErrorCode::InvalidArgument, "texture gain (0..4) or gate (0..10) out of range");
     }
     return {};
 }
@@ -250,7 +254,25 @@ void RatioTransfer::unmasked(const Eigen::Ref<const Eigen::VectorXf> &c, Eigen::
     }
 }
 
-void RatioTransfer::ratio(const float *coefficients, cv::Mat &out) const {
+double expressionEnergy(const mpeg4::FapVector &f, const mpeg4::Fapus &u) {
+    double s = 0;
+    for (std::size_t i = 0; i < mpeg4::kProductFapCount; ++i) {
+        const double d = f[i] * u.of(mpeg4::kProductFapGeometry[i].unit) / (u.es * 1024);
+        s += d * d;
+    }
+    return s;
+}
+
+double textureStrength(const TransferOptions &o, double e) {
+    double g = 1.0;
+    if (o.gateHigh > o.gateLow) {
+        const double t = std::clamp((e - o.gateLow) / (o.gateHigh - o.gateLow), 0.0, 1.0);
+        g = t * t * (3 - 2 * t);
+    }
+    return o.textureGain * g;
+}
+
+void RatioTransfer::ratio(const float *coefficients, cv::Mat &out, float strength) const {
     out.create(size_, CV_32FC(channels_));
     out.setTo(cv::Scalar::all(1.0));
     const int k = components();
@@ -266,7 +288,7 @@ void RatioTransfer::ratio(const float *coefficients, cv::Mat &out) const {
             const auto row = static_cast<Eigen::Index>(i * channels_ + ch);
             const float v = mean_[row] + basis_.row(row).dot(c);
             const float ratio = (1.0f + v) * gain[ch] * (rest ? restInverse_[row] : 1.0f);
-            const float r = 1.0f + m * (ratio - 1.0f);
+            const float r = 1.0f + strength * m * (ratio - 1.0f);
             o[static_cast<std::size_t>(pixels_[i]) * channels_ + ch] = std::clamp(r, lo, hi);
         }
     }

@@ -35,6 +35,8 @@
 
 #include "core/common/result.hpp"
 #include "core/ftd/model.hpp"
+#include "core/mpeg4/fapu.hpp"
+#include "core/mpeg4/faps.hpp"
 
 namespace ftd::synth {
 
@@ -76,11 +78,25 @@ struct TransferOptions {
     // Step 5: the ratio is relative to the model's own prediction at zero FAPs (exactly 1 at
     // the visitor's neutral). Off for Raw, the model's ratio as learnt.
     bool restIsOne = true;
+    // Texture strength (Synthesizer::render): the ratio's deviation from 1 is scaled by
+    // textureGain * smoothstep(gateLow, gateHigh, e), e = expressionEnergy() of the frame's FAPs:
+    // the texture comes with the expression, and a face near rest (tracking noise, a visitor's
+    // resting half-smile) gets none. gateHigh <= gateLow: no gate.
+    double textureGain = 1.0;
+    double gateLow = 0.0, gateHigh = 0.0;
 
     // The model's ratio untouched (the same face it was learnt on): no smoothing, no gain
     // normalisation, the model's mask and its training clamp.
     static TransferOptions raw(const texture::FtdModel &model);
 };
+
+// How far FAPs carry a face: the sum over FAPs of (displacement / eye distance)^2, with the
+// displacements in `fapus` (each FAP's FAPU over 1024 of the eye separation). Face-independent;
+// 0 at rest; about 0.02 on a calm visitor's frames, 0.1-1 on clear expressions.
+double expressionEnergy(const mpeg4::FapVector &faps, const mpeg4::Fapus &fapus);
+
+// The strength of the texture for a frame of energy `e` (TransferOptions::textureGain, gate).
+double textureStrength(const TransferOptions &options, double e);
 
 // The transfer mask at crop resolution (CV_32FC1 in [0,1]): the model's mask times the feathered
 // eye and mouth holes of the options, the fade from the face outline and the skin weight (Raw:
@@ -98,7 +114,8 @@ public:
     // The conditioned ratio (CV_32FC(channels()), size()) from eigenERI coefficients
     // (components() of them). `out` is (re)allocated when needed; pixels outside the transfer
     // mask are exactly 1.
-    void ratio(const float *coefficients, cv::Mat &out) const;
+    // `strength` scales the deviation from 1 (TransferOptions::textureGain and the gate).
+    void ratio(const float *coefficients, cv::Mat &out, float strength = 1.0f) const;
     int components() const { return static_cast<int>(basis_.cols()); }
 
     const cv::Mat &mask() const { return mask_; }  // transfer mask at ERI resolution

@@ -268,6 +268,47 @@ TEST(RatioTransfer, RestMeansRestTheNeutralsPredictionIsOne) {
     EXPECT_GT(checked, 100);
 }
 
+TEST(RatioTransfer, TextureStrengthIsTheGainTimesTheGate) {
+    synth::TransferOptions o;
+    EXPECT_EQ(synth::textureStrength(o, 0.0), 1.0);  // defaults: no gate, gain 1
+    o.textureGain = 1.5;
+    o.gateLow = 0.02;
+    o.gateHigh = 0.10;
+    EXPECT_EQ(synth::textureStrength(o, 0.0), 0.0);
+    EXPECT_EQ(synth::textureStrength(o, 0.02), 0.0);
+    EXPECT_NEAR(synth::textureStrength(o, 0.06), 0.75, 1e-12);  // smoothstep(0.5) = 0.5
+    EXPECT_EQ(synth::textureStrength(o, 0.10), 1.5);
+    EXPECT_EQ(synth::textureStrength(o, 5.0), 1.5);
+    // The energy: one FAP of 1024 units of ES (the eye separation) is one eye distance: 1.
+    mpeg4::Fapus u;
+    u.es = 60;
+    u.ens = u.mns = u.mw = u.irisd = 30;
+    mpeg4::FapVector f{};
+    EXPECT_EQ(synth::expressionEnergy(f, u), 0.0);
+    bool tried = false;
+    for (std::size_t i = 0; i < mpeg4::kProductFapCount && !tried; ++i) {
+        if (mpeg4::kProductFapGeometry[i].unit != mpeg4::Fapu::ES) continue;
+        f[i] = 1024;
+        EXPECT_NEAR(synth::expressionEnergy(f, u), 1.0, 1e-12);
+        tried = true;
+    }
+    EXPECT_TRUE(tried) << "no product FAP is in ES";
+}
+
+TEST(RatioTransfer, StrengthScalesTheDeviation) {
+    const auto model = test::syntheticLinearModel();
+    auto t = synth::RatioTransfer::create(*model, synth::TransferOptions{});
+    ASSERT_TRUE(t.ok());
+    const float c[3] = {3.0f, -2.0f, 1.0f};
+    cv::Mat one, half, none;
+    t->ratio(c, one);
+    t->ratio(c, half, 0.5f);
+    t->ratio(c, none, 0.0f);
+    EXPECT_LT(cv::norm(none - cv::Scalar::all(1), cv::NORM_INF), 1e-7);
+    EXPECT_LT(cv::norm((half - cv::Scalar::all(1)) * 2 - (one - cv::Scalar::all(1)), cv::NORM_INF), 1e-5);
+    EXPECT_GT(cv::norm(one - cv::Scalar::all(1), cv::NORM_INF), 0.01);
+}
+
 TEST(RatioTransfer, GainNormalisationRemovesAGlobalBrightnessChange) {
     auto m = std::const_pointer_cast<texture::FtdModel>(test::syntheticLinearModel());
     // The first component made a uniform brightening: a gain change, nothing local.
