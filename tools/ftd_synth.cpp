@@ -197,9 +197,9 @@ static int run(int argc, char **argv) {
     args.option("ratio-blur", "PX", "Gaussian smoothing of the ratio, px at model-crop resolution", "2");
     args.option("ratio-limits", "LO,HI", "limits of the applied ratio", "0.5,2");
     args.flag("no-gain", "do not normalise the ratio's global gain");
-    args.option("texture-gain", "G", "the texture's strength: the ratio's deviation from 1 times G", "1");
+    args.option("texture-gain", "G", "the texture's strength: the ratio's deviation from 1 times G", "1.3");
     args.option("texture-gate", "LO,HI", "the texture fades in with the expression's energy between LO and HI\n"
-                "(sum of squared FAP displacements in eye distances; 0,0: no gate)", "0,0");
+                "(sum of squared FAP displacements in eye distances; 0,0: no gate)", "0.02,0.1");
     args.flag("no-rest", "do not divide the ratio by the model's prediction at rest (zero FAPs): the\n"
               "model's bias then shows on a calm face");
     args.option("eye-margin", "F", "ratio-free margin around the eyes, in eye distances", "0.1");

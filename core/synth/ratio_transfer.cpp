@@ -36,6 +36,8 @@ TransferOptions TransferOptions::raw(const texture::FtdModel &model) {
     o.eyeMargin = o.mouthMargin = o.holeFeather = o.edgeMargin = 0;
     o.skinLow = o.skinHigh = 0;
     o.restIsOne = false;
+    o.textureGain = 1;
+    o.gateLow = o.gateHigh = 0;
     return o;
 }
 

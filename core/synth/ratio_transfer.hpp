@@ -81,9 +81,14 @@ struct TransferOptions {
     // Texture strength (Synthesizer::render): the ratio's deviation from 1 is scaled by
     // textureGain * smoothstep(gateLow, gateHigh, e), e = expressionEnergy() of the frame's FAPs:
     // the texture comes with the expression, and a face near rest (tracking noise, a visitor's
-    // resting half-smile) gets none. gateHigh <= gateLow: no gate.
-    double textureGain = 1.0;
-    double gateLow = 0.0, gateHigh = 0.0;
+    // resting half-smile) gets none. gateHigh <= gateLow: no gate. Measured with the texture
+    // report (ftd-synth --report) on d3 x s1 and d14 x s12 (Einstein), the demo model: without
+    // gain and gate the face's texture was 2.94 / 2.43 grey levels on the most expressive fifth
+    // of the frames and 1.25 / 1.81 on the calmest (it hardly grew with the expression); with
+    // 1.3 and 0.02..0.10, 3.84 / 3.11 and 0.00 / 0.35. Calm frames of those clips have an
+    // energy of 0.02-0.03, clear expressions 0.1-0.5.
+    double textureGain = 1.3;
+    double gateLow = 0.02, gateHigh = 0.10;
 
     // The model's ratio untouched (the same face it was learnt on): no smoothing, no gain
     // normalisation, the model's mask and its training clamp.

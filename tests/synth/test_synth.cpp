@@ -269,8 +269,8 @@ TEST(RatioTransfer, RestMeansRestTheNeutralsPredictionIsOne) {
 }
 
 TEST(RatioTransfer, TextureStrengthIsTheGainTimesTheGate) {
-    synth::TransferOptions o;
-    EXPECT_EQ(synth::textureStrength(o, 0.0), 1.0);  // defaults: no gate, gain 1
+    synth::TransferOptions o = synth::TransferOptions::raw(*test::syntheticLinearModel());
+    EXPECT_EQ(synth::textureStrength(o, 0.0), 1.0);  // the model's ratio as learnt: no gate, gain 1
     o.textureGain = 1.5;
     o.gateLow = 0.02;
     o.gateHigh = 0.10;
