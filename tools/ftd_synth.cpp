@@ -197,6 +197,8 @@ static int run(int argc, char **argv) {
     args.option("ratio-blur", "PX", "Gaussian smoothing of the ratio, px at model-crop resolution", "2");
     args.option("ratio-limits", "LO,HI", "limits of the applied ratio", "0.5,2");
     args.flag("no-gain", "do not normalise the ratio's global gain");
+    args.option("ratio-broad", "F", "take out of the ratio what varies over more than F eye distances (the\n"
+                "performer's lighting; 0 keeps it)", "0.12");
     args.option("texture-gain", "G", "the texture's strength: the ratio's deviation from 1 times G", "1.3");
     args.option("texture-gate", "LO,HI", "the texture fades in with the expression's energy between LO and HI\n"
                 "(sum of squared FAP displacements in eye distances; 0,0: no gate)", "0.02,0.1");
@@ -253,6 +255,7 @@ static int run(int argc, char **argv) {
         opts.transfer.maxRatio = hi;
         opts.transfer.normaliseGain = !args.isSet("no-gain");
         opts.transfer.restIsOne = !args.isSet("no-rest");
+        opts.transfer.broadSigma = args.getDouble("ratio-broad", 0, 2);
         opts.transfer.textureGain = args.getDouble("texture-gain", 0, 4);
         {
             double glo = 0, ghi = 0;

@@ -36,6 +36,7 @@ TransferOptions TransferOptions::raw(const texture::FtdModel &model) {
     o.eyeMargin = o.mouthMargin = o.holeFeather = o.edgeMargin = 0;
     o.skinLow = o.skinHigh = 0;
     o.restIsOne = false;
+    o.broadSigma = 0;
     o.textureGain = 1;
     o.gateLow = o.gateHigh = 0;
     return o;
@@ -88,11 +89,34 @@ void smooth(cv::Mat &img, double sigma) {
     if (sigma > 0) cv::GaussianBlur(img, img, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
 }
 
+// Takes out of `dev` (a deviation, 0 off the support) what varies over more than `broad` px: its
+// Gaussian blur over the support, normalised by the blurred support so the edges are not pulled
+// towards 0. Linear in `dev`, so it folds into the eigenERI basis like the smoothing.
+void removeBroad(cv::Mat &dev, const cv::Mat &support, double broad) {
+    if (broad <= 0) return;
+    cv::Mat w;
+    if (support.channels() > 1) cv::extractChannel(support, w, 0);
+    else w = support;
+    w.convertTo(w, CV_32F);
+    cv::Mat wb;
+    cv::GaussianBlur(w, wb, cv::Size(), broad, broad, cv::BORDER_CONSTANT);
+    wb = cv::max(wb, 1e-3);
+    std::vector<cv::Mat> planes;
+    cv::split(dev, planes);
+    for (cv::Mat &p : planes) {
+        cv::Mat low;
+        cv::GaussianBlur(p.mul(w), low, cv::Size(), broad, broad, cv::BORDER_CONSTANT);
+        p = p - (low / wb).mul(w);
+    }
+    cv::merge(planes, dev);
+}
+
 Result<void> check(const TransferOptions &o) {
     if (!(o.minRatio > 0 && o.minRatio <= 1 && o.maxRatio >= 1 && o.maxRatio <= 16)) {
         return makeError(ErrorCode::InvalidArgument, "ratio limits must satisfy 0 < min <= 1 <= max <= 16");
     }
     if (!(o.blurSigma >= 0 && o.blurSigma <= 50)) return makeError(ErrorCode::InvalidArgument, "ratio blur sigma out of range (0..50 px)");
+    if (!(o.broadSigma >= 0 && o.broadSigma <= 2)) return makeError(ErrorCode::InvalidArgument, "broad shading sigma out of range (0..2 eye distances)");
     if (!(o.eyeMargin >= 0 && o.eyeMargin < 1 && o.mouthMargin >= 0 && o.mouthMargin < 1 &&
           o.holeFeather >= 0 && o.holeFeather < 1 && o.edgeMargin >= 0 && o.edgeMargin < 1 &&
           o.skinLow >= 0 && o.skinHigh >= o.skinLow && o.skinHigh < 1)) {
@@ -203,6 +227,10 @@ Result<RatioTransfer> RatioTransfer::create(const texture::FtdModel &model, cons
     const Eigen::VectorXf zeros = Eigen::VectorXf::Zero(model.pca.mean.size());
     const cv::Mat outside = layout.toImage(zeros.data());  // 0 on the ERI support, 1 elsewhere
     const double sigma = o.blurSigma * model.eri.scale;
+    const std::vector<Point> &nc = model.neutralControl;
+    const double broad = o.broadSigma * distance(nc[*mpeg4::productIndex({3, 5})], nc[*mpeg4::productIndex({3, 6})]) *
+                         model.eri.scale;
+    cv::Mat support = cv::Scalar::all(1) - outside;
     for (int j = -1; j < k; ++j) {
         // The deviation from 1 of the mean (j = -1) or the change per unit of component j,
         // zero off the ERI support.
@@ -211,6 +239,7 @@ Result<RatioTransfer> RatioTransfer::create(const texture::FtdModel &model, cons
         if (j < 0) img = img - cv::Scalar::all(1) + outside;  // mean - 1 on the support, 0 off it
         if (!weights.empty()) img = toLuma(img, weights);
         smooth(img, sigma);
+        removeBroad(img, support, broad);
         const float *p = img.ptr<float>();
         for (std::size_t i = 0; i < n; ++i) {
             for (int c = 0; c < ch; ++c) {
@@ -297,7 +326,8 @@ void RatioTransfer::ratio(const float *coefficients, cv::Mat &out, float strengt
 }
 
 cv::Mat conditionRatio(const cv::Mat &raw, const cv::Mat &neutral, const cv::Mat &support,
-                       const cv::Mat &mask, const TransferOptions &o, double sigma, double epsilon) {
+                       const cv::Mat &mask, const TransferOptions &o, double sigma, double epsilon,
+                       double broad) {
     cv::Mat rho;
     if (o.mode == RatioMode::Luma && raw.channels() == 3) rho = toLuma(raw, lumaWeights(neutral, epsilon));
     else rho = raw.clone();
@@ -310,6 +340,7 @@ cv::Mat conditionRatio(const cv::Mat &raw, const cv::Mat &neutral, const cv::Mat
         dev = dev.mul(s);
     }
     smooth(dev, sigma);
+    removeBroad(dev, support, broad);
     float gain[3] = {1, 1, 1};
     if (o.normaliseGain) {
         const double total = cv::sum(mask)[0];

@@ -54,6 +54,12 @@ struct TransferOptions {
     // px at crop resolution; 0 = no smoothing. At 2 d3's frown lines still transfer (softened);
     // at 4 they wash out.
     double blurSigma = 2.0;
+    // The broad part of the ratio is the performer's lighting, not their skin: a cheek that
+    // turns from the performer's lamp as the mouth opens darkened a lit portrait's cheek by a
+    // quarter, as a grey smear (d18 x s4). What varies over more than this many eye distances
+    // (a Gaussian's sigma; normalised by the support near its edges) is taken out, so folds,
+    // wrinkles and creases pass and broad shading does not (0 keeps it).
+    double broadSigma = 0.12;
     // Flicker of the Mona Lisa's face driven by franck: 0.00098 without, 0.00066 with
     // (geometry-only: 0.00056).
     bool normaliseGain = true;
@@ -149,10 +155,10 @@ private:
 // The same conditioning on images: `raw` is a ratio image (CV_32FC3, or C1), `neutral` the
 // performer's neutral face in the same geometry (CV_32FC3 in [0,1]; luminance weights),
 // `support` where raw was measured and `mask` the transfer mask (CV_32FC1, same size).
-// `sigma` is the smoothing in pixels of these images; epsilon as in the ERI (model.eri.epsilon).
-// Returns CV_32FC1 (Luma) or CV_32FC3.
+// `sigma` is the smoothing in pixels of these images and `broad` TransferOptions::broadSigma in
+// them; epsilon as in the ERI (model.eri.epsilon). Returns CV_32FC1 (Luma) or CV_32FC3.
 cv::Mat conditionRatio(const cv::Mat &raw, const cv::Mat &neutral, const cv::Mat &support,
                        const cv::Mat &mask, const TransferOptions &options, double sigma,
-                       double epsilon);
+                       double epsilon, double broad = 0);
 
 }  // namespace ftd::synth

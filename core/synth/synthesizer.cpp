@@ -255,7 +255,8 @@ Result<void> Synthesizer::renderLiu(const PerformerFrame &current) {
     planes[0].convertTo(support, CV_32F, 1.0 / 255);
     planes[1].convertTo(mask, CV_32F, 1.0 / 255);
     const double sigma = options_.transfer.blurSigma * target_.eyeDistance / eyeDistance(m.neutralControl);
-    ratio_ = conditionRatio(raw, a, support, mask, options_.transfer, sigma, m.eri.epsilon);
+    const double broad = options_.transfer.broadSigma * target_.eyeDistance;
+    ratio_ = conditionRatio(raw, a, support, mask, options_.transfer, sigma, m.eri.epsilon, broad);
     // B' = R * B̃, with the composite alpha.
     warped_.create(liuB_.size(), CV_8UC4);
     const int ch = ratio_.channels();

@@ -214,8 +214,11 @@ TEST(RatioTransfer, FastPathEqualsTheImageConditioningOfTheReconstructedRatio) {
             t->ratio(coefficients, fast);
             cv::Mat mask;
             cv::resize(synth::transferMask(*model, o), mask, layout.size(), 0, 0, cv::INTER_AREA);
+            const auto &nc = model->neutralControl;
+            const double es = ftd::distance(nc[*mpeg4::productIndex({3, 5})], nc[*mpeg4::productIndex({3, 6})]);
             const cv::Mat slow = synth::conditionRatio(rawImage, neutral, support, mask, o,
-                                                       o.blurSigma * model->eri.scale, model->eri.epsilon);
+                                                       o.blurSigma * model->eri.scale, model->eri.epsilon,
+                                                       o.broadSigma * es * model->eri.scale);
             ASSERT_EQ(fast.type(), slow.type());
             EXPECT_LT(cv::norm(fast, slow, cv::NORM_INF), 2e-4) << synth::toString(mode) << " gain " << gain;
             // Something is applied, and nothing off the transfer mask.
@@ -323,9 +326,62 @@ TEST(RatioTransfer, GainNormalisationRemovesAGlobalBrightnessChange) {
     o.blurSigma = 2;
     synth::RatioTransfer::create(*m, o)->ratio(c, r);
     EXPECT_LT(cv::norm(r - cv::Scalar::all(1), cv::NORM_INF), 0.02);
+    // Taking the broad shading out removes it too (a uniform change is as broad as it gets)...
     o.normaliseGain = false;
     synth::RatioTransfer::create(*m, o)->ratio(c, r);
+    EXPECT_LT(cv::norm(r - cv::Scalar::all(1), cv::NORM_INF), 0.02);
+    // ...and with neither, it shows.
+    o.broadSigma = 0;
+    synth::RatioTransfer::create(*m, o)->ratio(c, r);
     EXPECT_GT(cv::norm(r - cv::Scalar::all(1), cv::NORM_INF), 0.2);
+}
+
+// Broad shading goes, a crease stays: a component that is a wide bump plus a thin line.
+TEST(RatioTransfer, BroadShadingIsTakenOutFoldsStay) {
+    auto m = std::make_shared<texture::FtdModel>(*test::syntheticLinearModel(false));
+    const texture::EriLayout &layout = m->eriLayout();
+    const cv::Mat off = layout.toImage(Eigen::VectorXf::Zero(layout.dims()).eval().data());
+    // The component: a Gaussian bump of sigma 0.4 eye distances over the face, and a line one
+    // pixel wide across it, both of amplitude 1 per unit.
+    const auto &nc = m->neutralControl;
+    const double es = ftd::distance(nc[*mpeg4::productIndex({3, 5})], nc[*mpeg4::productIndex({3, 6})]) * m->eri.scale;
+    cv::Mat bump(off.size(), CV_32FC1), line(off.size(), CV_32FC1, cv::Scalar(0));
+    const cv::Point2f centre(off.cols / 2.0f, off.rows / 2.0f);
+    for (int y = 0; y < off.rows; ++y) {
+        for (int x = 0; x < off.cols; ++x) {
+            const double d2 = (x - centre.x) * (x - centre.x) + (y - centre.y) * (y - centre.y);
+            bump.at<float>(y, x) = static_cast<float>(std::exp(-d2 / (2 * 0.16 * es * es)));
+        }
+    }
+    cv::line(line, {0, static_cast<int>(centre.y)}, {off.cols - 1, static_cast<int>(centre.y)}, cv::Scalar(1), 1);
+    std::vector<float> bumpVec, lineVec;
+    for (int i = 0; i < static_cast<int>(off.total()); ++i) {
+        if (off.ptr<float>()[i] != 0) continue;
+        bumpVec.push_back(bump.ptr<float>()[i]);
+        lineVec.push_back(line.ptr<float>()[i]);
+    }
+    ASSERT_EQ(static_cast<int>(bumpVec.size()), layout.dims());
+    for (int i = 0; i < layout.dims(); ++i) {
+        m->pca.basis(i, 0) = 0.05f * bumpVec[static_cast<std::size_t>(i)] + 0.05f * lineVec[static_cast<std::size_t>(i)];
+    }
+    m->pca.mean.setOnes();
+    const float c[3] = {1.0f, 0.0f, 0.0f};
+    synth::TransferOptions o;
+    o.blurSigma = 0;
+    o.normaliseGain = false;
+    o.restIsOne = false;
+    cv::Mat keep, cut;
+    o.broadSigma = 0;
+    synth::RatioTransfer::create(*m, o)->ratio(c, keep);
+    o.broadSigma = 0.12;
+    synth::RatioTransfer::create(*m, o)->ratio(c, cut);
+    const cv::Point above(static_cast<int>(centre.x), static_cast<int>(centre.y) - static_cast<int>(0.1 * es));
+    const cv::Point on(static_cast<int>(centre.x), static_cast<int>(centre.y));
+    const float keepAbove = keep.at<float>(above) - 1, cutAbove = cut.at<float>(above) - 1;
+    const float keepLine = keep.at<float>(on) - keep.at<float>(above), cutLine = cut.at<float>(on) - cut.at<float>(above);
+    EXPECT_GT(keepAbove, 0.04f) << "the bump shows without the high-pass";
+    EXPECT_LT(std::abs(cutAbove), 0.25f * keepAbove) << "and mostly goes with it";
+    EXPECT_GT(cutLine, 0.8f * keepLine) << "the line stays";
 }
 
 TEST(RatioTransfer, TheLimitsHold) {
