@@ -76,6 +76,7 @@ set(FTD_DLIB_LANDMARKS "/usr/share/dlib/shape_predictor_68_face_landmarks.dat" C
     "dlib's 68-point shape predictor")
 
 add_subdirectory(core)
+add_subdirectory(common)
 add_subdirectory(drivers)
 add_subdirectory(firmware)
 add_subdirectory(tools)

@@ -21,7 +21,7 @@
 #include "firmware/daemon.hpp"
 #include "firmware/renderer.hpp"
 #include "tests/firmware/http_client.hpp"
-#include "tools/common/cli.hpp"
+#include "common/cli/cli.hpp"
 
 using namespace ftd;
 using namespace ftd::firmware;

@@ -26,7 +26,7 @@
 #include "core/mpeg4/ibug68.hpp"
 #include "core/track/face_tracker.hpp"
 #include "tests/support/hand_occluder.hpp"
-#include "tools/common/cli.hpp"
+#include "common/cli/cli.hpp"
 #include "tools/common/track_draw.hpp"
 
 using namespace ftd;

@@ -19,6 +19,7 @@ add_library(ftd_drivers
   faults/faulty_source.cpp
   libcamera/libcamera_config.cpp
   libcamera/libcamera_source.cpp
+  libcamera/libcamera_log.cpp
   sinks/frame_sink.cpp
 )
 target_include_directories(ftd_drivers PUBLIC ${PROJECT_SOURCE_DIR})

@@ -9,12 +9,13 @@ add_library(ftd_firmware STATIC
   log.cpp
   http_request.cpp
   http_server.cpp
+  listen_socket.cpp
   status_page.cpp
   fap_outputs.cpp
   daemon.cpp
 )
 target_include_directories(ftd_firmware PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ftd_firmware PUBLIC ftd_drivers ftd_core nlohmann_json::nlohmann_json
+target_link_libraries(ftd_firmware PUBLIC ftd_drivers ftd_core ftd_version nlohmann_json::nlohmann_json
                       opencv_imgcodecs opencv_imgproc Threads::Threads PRIVATE ftd_warnings)
 
 # The renderer (the FTD synthesis of core/synth) apart, so the pipeline's tests can use a test
@@ -25,5 +26,4 @@ target_link_libraries(ftd_firmware_renderer PUBLIC ftd_firmware PRIVATE ftd_warn
 add_executable(ftd-puppet main.cpp)
 target_link_libraries(ftd-puppet PRIVATE ftd_firmware_renderer ftd_firmware ftd_cli
                       PkgConfig::SYSTEMD ftd_warnings)
-target_compile_definitions(ftd-puppet PRIVATE FTD_VERSION="${PROJECT_VERSION}")
-install(TARGETS ftd-puppet RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS ftd-puppet RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT daemon)

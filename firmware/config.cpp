@@ -236,10 +236,9 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
     for (const std::string &o : overrides) {
         const auto eq = o.find('=');
         const auto dot = o.find('.');
-        if (eq == std::string::npos || dot == std::string::npos || dot > eq) {
-            return bad(o, "an override is SECTION.KEY=VALUE");
+        if (eq == std::string::npos || eq == 0) {
+            return bad(o, "an override is SECTION.KEY=VALUE (or a top-level KEY=VALUE: log_level, status_log_level)");
         }
-        const std::string section = o.substr(0, dot), key = o.substr(dot + 1, eq - dot - 1);
         const std::string value = o.substr(eq + 1);
         json v;
         try {
@@ -247,6 +246,14 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
         } catch (const json::exception &) {  // parse_error, or out_of_range for "1e999"
             v = value;  // a bare word is a string
         }
+        if (dot == std::string::npos || dot > eq) {
+            // A top-level key (log_level=debug): checked below like the file's own.
+            const std::string key = o.substr(0, eq);
+            root[key] = v;
+            overridden.insert(key);
+            continue;
+        }
+        const std::string section = o.substr(0, dot), key = o.substr(dot + 1, eq - dot - 1);
         if (!root.contains(section)) root[section] = json::object();
         if (!root[section].is_object()) return bad(section, "expected an object, got " + shown(root[section]));
         root[section][key] = v;
@@ -255,13 +262,16 @@ Result<Config> parseConfig(std::string_view text, const std::vector<std::string>
 
     Config c;
     for (const auto &[section, value] : root.items()) {
-        if (section == "log_level") {
-            if (!value.is_string()) return bad(section, "expected one of debug, info, warn, error, got " + shown(value));
+        if (section == "log_level" || section == "status_log_level") {
+            const bool status = section == "status_log_level";
+            const char *want = status ? "expected one of debug, info, got "
+                                      : "expected one of debug, info, warn, error, got ";
+            if (!value.is_string()) return bad(section, want + shown(value));
             const auto s = value.get<std::string>();
-            if (s != "debug" && s != "info" && s != "warn" && s != "error") {
-                return bad(section, "expected one of debug, info, warn, error, got " + shown(value));
+            if (s != "debug" && s != "info" && (status || (s != "warn" && s != "error"))) {
+                return bad(section, want + shown(value));
             }
-            c.logLevel = s;
+            (status ? c.statusLogLevel : c.logLevel) = s;
             continue;
         }
         const auto it = schema().find(section);

@@ -72,6 +72,9 @@ struct Config {
     OutputSettings output;
     PipelineSettings pipeline;
     std::string logLevel = "info";   // debug | info | warn | error
+    // The status line every 10 s (state, fps, latency, counts): debug | info. At debug it stays
+    // out of the journal by default (8.6k lines a day at info); sd_notify's STATUS= always has it.
+    std::string statusLogLevel = "debug";
 };
 
 // Parses and validates. `text` is the file's JSON; `overrides` are "path=value" strings whose

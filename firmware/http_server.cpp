@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "firmware/http_request.hpp"
+#include "firmware/listen_socket.hpp"
 #include "firmware/status_page.hpp"
 
 namespace ftd::firmware {
@@ -105,26 +106,10 @@ void JpegChannel::close() {
 Result<std::unique_ptr<HttpServer>> HttpServer::start(const HttpSettings &settings,
                                                       HttpContent content, Metrics &metrics) {
     std::unique_ptr<HttpServer> s(new HttpServer(settings, std::move(content), metrics));
-    const std::string where = settings.bind + ":" + std::to_string(settings.port);
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_port = htons(static_cast<std::uint16_t>(settings.port));
-    if (::inet_pton(AF_INET, settings.bind.c_str(), &addr.sin_addr) != 1) {
-        return makeError(ErrorCode::InvalidArgument,
-                         "http: " + settings.bind + ": not an IPv4 address");
-    }
-    s->listenFd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    if (s->listenFd_ < 0) return makeError(ErrorCode::IoError, "http: socket", errno);
-    const int one = 1;
-    ::setsockopt(s->listenFd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-    if (::bind(s->listenFd_, reinterpret_cast<sockaddr *>(&addr), sizeof addr) != 0 ||
-        ::listen(s->listenFd_, 16) != 0) {
-        const int e = errno;
-        return makeError(ErrorCode::IoError, "http: cannot listen on " + where, e);
-    }
-    socklen_t len = sizeof addr;
-    ::getsockname(s->listenFd_, reinterpret_cast<sockaddr *>(&addr), &len);
-    s->port_ = ntohs(addr.sin_port);
+    auto fd = openListener(settings.bind, settings.port);
+    if (!fd) return fd.error();
+    s->listenFd_ = *fd;
+    s->port_ = listenerPort(s->listenFd_);
     if (::pipe2(s->wakeFd_, O_CLOEXEC | O_NONBLOCK) != 0) return makeError(ErrorCode::IoError, "http: pipe", errno);
     s->acceptThread_ = std::thread([p = s.get()] { p->acceptLoop(); });
     return s;

@@ -9,6 +9,7 @@
 // while the pipeline is alive. A reload is loaded on a thread of its own, so signals and the
 // watchdog are served while it loads, and a stop during it does not wait for it.
 #include <signal.h>
+#include <unistd.h>
 #include <systemd/sd-daemon.h>
 
 #include <atomic>
@@ -24,9 +25,10 @@
 
 #include "firmware/config.hpp"
 #include "firmware/daemon.hpp"
+#include "firmware/listen_socket.hpp"
 #include "firmware/log.hpp"
 #include "firmware/renderer.hpp"
-#include "tools/common/cli.hpp"
+#include "common/cli/cli.hpp"
 
 using namespace ftd;
 using namespace ftd::firmware;
@@ -82,6 +84,30 @@ std::shared_ptr<ReloadJob> startReload(const std::string &path, const std::vecto
     return job;
 }
 
+// --check: everything the daemon would refuse at start that can be tried without a camera,
+// each problem on its own line, exit 2 if any. The HTTP socket is opened and closed again (a
+// name that does not resolve, an address this machine lacks, a port in use, with the system's
+// reason); the setup is loaded as at start (dlib's landmarks, the model's header, size and
+// checksum, the portrait decoded and its face found), which takes a few seconds.
+int check(const std::string &path, const Config &config) {
+    bool ok = true;
+    if (config.http.enabled) {
+        if (auto fd = openListener(config.http.bind, config.http.port); fd) {
+            ::close(*fd);
+        } else {
+            std::cerr << "ftd-puppet: " << fd.error().message << "\n";
+            ok = false;
+        }
+    }
+    if (auto setup = loadSetup(config, makeRenderer); !setup) {
+        std::cerr << "ftd-puppet: " << setup.error().message << "\n";
+        ok = false;
+    }
+    if (!ok) return 2;
+    std::cout << "config: " << path << ": ok\n";
+    return 0;
+}
+
 int run(int argc, char **argv) {
     cli::Parser args("ftd-puppet", "--config FILE [options]",
                      "The FTD kiosk daemon: camera -> tracker -> FAPs -> FTD synthesis -> outputs.\n"
@@ -99,14 +125,11 @@ int run(int argc, char **argv) {
     args.option("fap", "OUT.fap", "shortcut for --set output.fap=...");
     args.option("udp", "HOST:PORT", "shortcut for --set output.udp=...");
     args.option("stop-after", "S", "shortcut for --set pipeline.stop_after_seconds=S");
-    args.flag("check", "validate the configuration and exit");
-    args.flag("version", "print the version and exit");
+    args.flag("check", "validate the configuration, the HTTP address and port, the model and the\n"
+              "target (decoded, a face found) without a camera; exit 2 on any problem");
     int code = 0;
     if (!args.parse(argc, argv, code)) return code;
-    if (args.isSet("version")) {
-        std::cout << "ftd-puppet " << FTD_VERSION << "\n";
-        return 0;
-    }
+    log::routeLibraryLogs();
     if (!args.has("config")) {
         std::cerr << "ftd-puppet: --config FILE is required (see --help)\n";
         return 2;
@@ -118,11 +141,12 @@ int run(int argc, char **argv) {
         std::cerr << config.error().message << "\n";
         return 2;
     }
-    if (args.isSet("check")) {
-        std::cout << "config: " << path << ": ok\n";
-        return 0;
-    }
+    if (args.isSet("check")) return check(path, *config);
     log::setLevel(config->logLevel);
+    auto statusLevelOf = [](const Config &c) {
+        return c.statusLogLevel == "info" ? log::Level::Info : log::Level::Debug;
+    };
+    log::Level statusLevel = statusLevelOf(*config);
 
     // Signals are taken synchronously by this thread (sigtimedwait): every thread started from
     // here on inherits the blocked mask, so no handler runs inside the pipeline.
@@ -177,6 +201,7 @@ int run(int argc, char **argv) {
                                                     : d.applyReload(*reload->config, std::move(*reload->setup));
             if (applied) {
                 log::setLevel(reload->config->logLevel);
+                statusLevel = statusLevelOf(*reload->config);
                 log::info("reload: applied");
             } else {
                 ++d.metrics().reloadFailures;
@@ -220,7 +245,7 @@ int run(int argc, char **argv) {
                           static_cast<unsigned long long>(m.framesOutput.load()),
                           static_cast<unsigned long long>(m.framesQueueDropped.load() +
                                                           m.framesSourceDropped.load()));
-            log::info(line);
+            log::write(statusLevel, line);
             sd_notify(0, (std::string("STATUS=") + line).c_str());
         }
     }

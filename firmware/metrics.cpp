@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/version/version.hpp"
 #include "core/mpeg4/fap_table.hpp"
 
 namespace ftd::firmware {
@@ -75,6 +76,8 @@ mpeg4::FapVector Metrics::faps() const {
 
 std::string Metrics::prometheus() const {
     std::ostringstream o;
+    o << "# HELP ftd_build_info The running ftd-puppet's version (always 1).\n"
+         "# TYPE ftd_build_info gauge\nftd_build_info{version=\"" << ftd::version() << "\"} 1\n";
     auto counter = [&](const char *name, const char *help, std::uint64_t v) {
         o << "# HELP ftd_" << name << " " << help << "\n# TYPE ftd_" << name << " counter\nftd_"
           << name << " " << v << "\n";
@@ -149,6 +152,7 @@ std::string Metrics::prometheus() const {
 
 std::string Metrics::statusJson() const {
     nlohmann::json j;
+    j["version"] = ftd::version();
     j["state"] = toString(state());
     j["fps"] = outputFps();
     j["latency_ms"] = stage(Stage::EndToEnd).ewma * 1e3;

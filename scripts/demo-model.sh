@@ -4,6 +4,8 @@
 # that would make it. Prints the model's path on stdout (ftd-train's progress goes to stderr).
 # Usage: scripts/demo-model.sh BUILD_DIR     (e.g. build/dev; needs BUILD_DIR/tools/ftd-train)
 set -euo pipefail
+# -h/--help prints the comment above and nothing else (no build, no install).
+case "${1:-}" in -h|--help) sed -n '2,/^set -euo/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;; esac
 root=$(cd "$(dirname "$0")/.." && pwd)
 [ $# -eq 1 ] || { echo "usage: scripts/demo-model.sh BUILD_DIR" >&2; exit 2; }
 train="$1/tools/ftd-train"

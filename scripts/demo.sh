@@ -6,6 +6,8 @@
 # leaves out/demo/avatar.mp4, avatar.fap and contact.png (the face in every 25th avatar frame).
 # Usage: scripts/demo.sh [--live]     (--live loops the clip until Ctrl-C)
 set -euo pipefail
+# -h/--help prints the comment above and nothing else (no build, no install).
+case "${1:-}" in -h|--help) sed -n '2,/^set -euo/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;; esac
 root=$(cd "$(dirname "$0")/.." && pwd)
 live=0
 [ "${1:-}" = "--live" ] && live=1

@@ -2,6 +2,8 @@
 # Installs every Debian package listed in scripts/debian-packages.txt that is not installed yet.
 # Idempotent: when everything is present it changes nothing and does not touch the network.
 set -euo pipefail
+# -h/--help prints the comment above and nothing else (no build, no install).
+case "${1:-}" in -h|--help) sed -n '2,/^set -euo/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;; esac
 here=$(cd "$(dirname "$0")" && pwd)
 mapfile -t wanted < <(grep -Ev '^\s*(#|$)' "$here/debian-packages.txt")
 

@@ -3,6 +3,8 @@
 # factorisation of the landmarks tracked on the three clips fetched at set-up time
 # (scripts/fetch-data.sh). Usage: scripts/make-mean-face.sh [BUILD_DIR]   (default build/dev)
 set -euo pipefail
+# -h/--help prints the comment above and nothing else (no build, no install).
+case "${1:-}" in -h|--help) sed -n '2,/^set -euo/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;; esac
 cd "$(dirname "$0")/.."
 build=${1:-build/dev}
 data=.cache/data

@@ -185,6 +185,7 @@ add_executable(ftd_firmware_tests
   firmware/test_pipeline_parts.cpp
   firmware/test_http_request.cpp
   firmware/test_http_server.cpp
+  firmware/test_listen_socket.cpp
   firmware/test_daemon.cpp
   firmware/test_daemon_threads.cpp
 )
@@ -248,6 +249,17 @@ if(EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
                    ${FTD_DATA_DIR} ${FTD_TEST_MODEL} ${CMAKE_BINARY_DIR}/test-work/ftd_puppet)
   set_tests_properties(cli.ftd_puppet PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
                        TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+endif()
+
+# Every program's --version/-h/--help/--, every script's --help, ftd-puppet --check on each bad
+# setting (exit 2, the value named), and the journal priorities on every log line.
+if(EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
+  add_test(NAME cli.conventions
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/conventions.sh ${CMAKE_BINARY_DIR}
+                   ${PROJECT_VERSION} ${PROJECT_SOURCE_DIR} ${FTD_DATA_DIR} ${FTD_TEST_MODEL}
+                   ${CMAKE_BINARY_DIR}/test-work/conventions)
+  set_tests_properties(cli.conventions PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
+                       TIMEOUT 180)
 endif()
 
 # The soak (scripts/soak.sh), short: ftd-puppet for 90 s on a looping cap13 with mild faults;

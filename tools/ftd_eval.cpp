@@ -15,10 +15,10 @@
 
 #include "core/ftd/trainer.hpp"
 #include "drivers/files/file_io.hpp"
-#include "tools/common/cli.hpp"
+#include "common/cli/cli.hpp"
 #include "tools/common/follow_report.hpp"
 #include "tools/common/performer_clip.hpp"
-#include "tools/common/plot.hpp"
+#include "common/plot/plot.hpp"
 #include "tools/common/train_options.hpp"
 
 using namespace ftd;

@@ -7,7 +7,7 @@
 
 #include "core/mpeg4/fap_file.hpp"
 #include "drivers/files/file_io.hpp"
-#include "tools/common/cli.hpp"
+#include "common/cli/cli.hpp"
 
 using namespace ftd;
 

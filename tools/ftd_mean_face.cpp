@@ -18,7 +18,7 @@
 #include "core/mpeg4/head_pose_3d.hpp"
 #include "core/track/face_tracker.hpp"
 #include "drivers/files/file_io.hpp"
-#include "tools/common/cli.hpp"
+#include "common/cli/cli.hpp"
 
 using namespace ftd;
 

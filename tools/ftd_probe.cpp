@@ -9,7 +9,7 @@
 #include "drivers/sinks/frame_sink.hpp"
 #include "drivers/v4l2/simulated_v4l2.hpp"
 #include "drivers/v4l2/v4l2_query.hpp"
-#include "tools/common/cli.hpp"
+#include "common/cli/cli.hpp"
 
 using namespace ftd;
 using namespace ftd::drivers;

@@ -27,10 +27,10 @@
 #include "core/synth/synthesizer.hpp"
 #include "drivers/files/file_io.hpp"
 #include "drivers/files/image_file.hpp"
-#include "tools/common/cli.hpp"
+#include "common/cli/cli.hpp"
 #include "tools/common/follow_report.hpp"
 #include "tools/common/performer_clip.hpp"
-#include "tools/common/plot.hpp"
+#include "common/plot/plot.hpp"
 
 using namespace ftd;
 using nlohmann::json;

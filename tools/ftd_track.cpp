@@ -21,7 +21,7 @@
 #include "drivers/camera/open_source.hpp"
 #include "drivers/camera/source_uri.hpp"
 #include "drivers/files/file_io.hpp"
-#include "tools/common/cli.hpp"
+#include "common/cli/cli.hpp"
 #include "tools/common/track_draw.hpp"
 
 using namespace ftd;

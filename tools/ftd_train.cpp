@@ -8,7 +8,7 @@
 #include "core/ftd/model.hpp"
 #include "core/ftd/trainer.hpp"
 #include "drivers/files/file_io.hpp"
-#include "tools/common/cli.hpp"
+#include "common/cli/cli.hpp"
 #include "tools/common/performer_clip.hpp"
 #include "tools/common/train_options.hpp"
 

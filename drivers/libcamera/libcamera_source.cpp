@@ -1,4 +1,4 @@
-// The one translation unit that includes libcamera's headers.
+// The translation unit that includes libcamera's camera headers (libcamera_log.cpp has its logging.h).
 #include "drivers/libcamera/libcamera_source.hpp"
 
 #include <sys/mman.h>

@@ -1,10 +1,15 @@
 // The libcamera source as far as it runs without a camera: format mapping and choice, frame
 // duration limits, the one-manager-per-process rule, and clear errors when the camera is absent.
 // (Streaming needs a camera: none is attached to the build machines.)
+#include <cstdlib>
+#include <mutex>
+#include <vector>
+
 #include <gtest/gtest.h>
 
 #include "drivers/camera/open_source.hpp"
 #include "drivers/libcamera/libcamera_config.hpp"
+#include "drivers/libcamera/libcamera_log.hpp"
 #include "drivers/libcamera/libcamera_source.hpp"
 
 using namespace ftd;
@@ -147,6 +152,52 @@ TEST(LibcameraSourceTest, TheFactoryMakesOneContextAndReportsNoCamera) {
         EXPECT_EQ(none.error().message,
                   "source: auto: no camera found (libcamera: no cameras; V4L2: no video devices)");
     }
+}
+
+TEST(LibcameraLog, ParsesItsStreamFormat) {
+    // Lines as libcamera 0.0.3 writes them (log.cpp: time, thread, severity padded to 5,
+    // category, file:line, message), with and without its colours.
+    auto l = parseLibcameraLogLine("[0:01:02.123456789] [4242]  INFO Camera camera_manager.cpp:297 libcamera v0.0.3");
+    EXPECT_EQ(l.level, LibraryLogLevel::Info);
+    EXPECT_EQ(l.text, "Camera libcamera v0.0.3");
+    l = parseLibcameraLogLine("[0:00:00.5] [7] \x1b[1;33m WARN \x1b[1;32mV4L2 \x1b[1;34mv4l2_videodevice.cpp:1 \x1b[0mno buffers");
+    EXPECT_EQ(l.level, LibraryLogLevel::Warn);
+    EXPECT_EQ(l.text, "V4L2 no buffers");
+    EXPECT_EQ(parseLibcameraLogLine("[1] [2] ERROR IPAManager ipa_manager.cpp:9 x").level, LibraryLogLevel::Error);
+    EXPECT_EQ(parseLibcameraLogLine("[1] [2] FATAL Camera c.cpp:9 gone").level, LibraryLogLevel::Error);
+    EXPECT_EQ(parseLibcameraLogLine("[1] [2] DEBUG Camera c.cpp:9 y").level, LibraryLogLevel::Debug);
+    // Anything else is kept whole (escapes removed), at Info.
+    l = parseLibcameraLogLine("\x1b[31msomething else\x1b[0m");
+    EXPECT_EQ(l.level, LibraryLogLevel::Info);
+    EXPECT_EQ(l.text, "something else");
+}
+
+TEST(LibcameraLog, TheManagersOwnLinesReachTheSinkWithoutColours) {
+    // Its own process (CTest runs each test alone): libcamera reads LIBCAMERA_LOG_LEVELS once,
+    // when its logger starts, so this raises the tests' *:ERROR to INFO before anything logs.
+    ::setenv("LIBCAMERA_LOG_LEVELS", "*:INFO", 1);
+    ::unsetenv("LIBCAMERA_LOG_NO_COLOR");
+    std::vector<LibraryLogLine> lines;
+    std::mutex m;
+    routeLibcameraLog([&](const LibraryLogLine &l) {
+        std::lock_guard<std::mutex> lock(m);
+        lines.push_back(l);
+    });
+    {
+        auto ctx = LibcameraContext::create();
+        ASSERT_TRUE(ctx) << ctx.error().message;
+    }
+    std::lock_guard<std::mutex> lock(m);
+    ASSERT_FALSE(lines.empty());
+    bool version = false;
+    for (const auto &l : lines) {
+        EXPECT_EQ(l.text.find('\x1b'), std::string::npos) << l.text;
+        if (l.text == "Camera libcamera " + LibcameraContext::version()) {
+            version = true;
+            EXPECT_EQ(l.level, LibraryLogLevel::Info);
+        }
+    }
+    EXPECT_TRUE(version) << lines.front().text;
 }
 
 }  // namespace

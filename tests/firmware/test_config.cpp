@@ -138,9 +138,31 @@ TEST_F(ConfigTest, MalformedJsonNamesTheFile) {
 }
 
 TEST_F(ConfigTest, BadOverrideSyntax) {
-    auto r = parse(base(), {"redetect_every=3"});
+    auto r = parse(base(), {"redetect_every=3"});  // a top-level key that does not exist
     ASSERT_FALSE(r);
-    EXPECT_EQ(r.error().message, "config: redetect_every=3: an override is SECTION.KEY=VALUE");
+    EXPECT_EQ(r.error().message, "config: redetect_every: unknown key");
+    for (const char *o : {"tracker.redetect_every", "=3"}) {
+        auto n = parse(base(), {o});
+        ASSERT_FALSE(n) << o;
+        EXPECT_EQ(n.error().message, std::string("config: ") + o +
+                                         ": an override is SECTION.KEY=VALUE (or a top-level "
+                                         "KEY=VALUE: log_level, status_log_level)");
+    }
+}
+
+TEST_F(ConfigTest, TopLevelKeysTakeOverridesToo) {
+    // `--set log_level=debug`, as a journal user types it.
+    auto c = parse(base(), {"log_level=debug", "status_log_level=info"});
+    ASSERT_TRUE(c) << c.error().message;
+    EXPECT_EQ(c->logLevel, "debug");
+    EXPECT_EQ(c->statusLogLevel, "info");
+    EXPECT_EQ(parse(base())->statusLogLevel, "debug");  // the 10 s status line: debug by default
+    auto bad = parse(base(), {"log_level=loud"});
+    ASSERT_FALSE(bad);
+    EXPECT_EQ(bad.error().message, "config: log_level: expected one of debug, info, warn, error, got \"loud\"");
+    auto status = parse(base(), {"status_log_level=warn"});
+    ASSERT_FALSE(status);
+    EXPECT_EQ(status.error().message, "config: status_log_level: expected one of debug, info, got \"warn\"");
 }
 
 TEST(ConfigFile, MissingFile) {

@@ -266,7 +266,8 @@ TEST(HttpBind, RefusesABadAddress) {
     content.avatar = &c;
     auto r = HttpServer::start(s, content, m);
     ASSERT_FALSE(r);
-    EXPECT_EQ(r.error().message, "http: not-an-address: not an IPv4 address");
+    EXPECT_EQ(r.error().message.rfind("http.bind: not-an-address: does not resolve (", 0), 0u)
+        << r.error().message;
 }
 
 }  // namespace

@@ -11,7 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "drivers/files/file_io.hpp"
-#include "tools/common/plot.hpp"
+#include "common/plot/plot.hpp"
 
 namespace ftd::tools {
 

@@ -15,7 +15,7 @@
 #include "drivers/camera/clock.hpp"
 #include "drivers/files/file_io.hpp"
 #include "drivers/replay/replay_source.hpp"
-#include "tools/common/cli.hpp"
+#include "common/cli/cli.hpp"
 
 namespace ftd::tools {
 

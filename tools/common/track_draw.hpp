@@ -1,6 +1,6 @@
 #pragma once
 // Drawing the live tracker's state on frames (the ftd-track overlay video, and the frames of the
-// contact sheets, tools/common/plot.hpp, used to look at what the tracker did). Offline tools
+// contact sheets, common/plot/plot.hpp, used to look at what the tracker did). Offline tools
 // only.
 
 #include <string>
@@ -9,7 +9,7 @@
 #include <opencv2/core.hpp>
 
 #include "core/track/face_tracker.hpp"
-#include "tools/common/plot.hpp"  // ContactSheet, for the users of the overlay
+#include "common/plot/plot.hpp"  // ContactSheet, for the users of the overlay
 
 namespace ftd::tools {
 

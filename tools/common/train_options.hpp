@@ -3,7 +3,7 @@
 // once into ClipOptions and TrainerOptions, so both tools accept the same flags.
 
 #include "core/ftd/trainer.hpp"
-#include "tools/common/cli.hpp"
+#include "common/cli/cli.hpp"
 #include "tools/common/performer_clip.hpp"
 
 namespace ftd::tools {

@@ -1,4 +1,5 @@
-#include "tools/common/cli.hpp"
+#include "common/cli/cli.hpp"
+#include "common/version/version.hpp"
 
 #include <unistd.h>
 
@@ -15,7 +16,8 @@ namespace ftd::cli {
 Parser::Parser(std::string program, std::string synopsis, std::string description)
     : program_(std::move(program)), synopsis_(std::move(synopsis)),
       description_(std::move(description)) {
-    flag("help", "show this help and exit");
+    flag("help", "show this help and exit (also -h)");
+    flag("version", "print the version and exit");
 }
 
 void Parser::option(const std::string &name, const std::string &metavar, const std::string &help,
@@ -35,9 +37,20 @@ bool Parser::parse(int argc, char **argv, int &exitCode) {
         exitCode = 2;
         return false;
     };
+    bool optionsEnded = false;
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
-        if (a.rfind("--", 0) != 0 || a == "--") {
+        if (optionsEnded) {
+            positionals_.push_back(a);
+            continue;
+        }
+        if (a == "--") {
+            optionsEnded = true;
+            continue;
+        }
+        if (a == "-h") a = "--help";
+        if (a.rfind("--", 0) != 0) {
+            if (a.size() > 1 && a[0] == '-') return fail("unknown option " + a);
             positionals_.push_back(a);
             continue;
         }
@@ -65,6 +78,11 @@ bool Parser::parse(int argc, char **argv, int &exitCode) {
     }
     if (isSet("help")) {
         std::cout << help();
+        exitCode = 0;
+        return false;
+    }
+    if (isSet("version")) {
+        std::cout << program_ << " " << ftd::version() << "\n";
         exitCode = 0;
         return false;
     }

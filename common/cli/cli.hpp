@@ -1,6 +1,9 @@
 #pragma once
 // A small command-line parser shared by the tools and the firmware: declared options, generated
-// --help, and one-line errors naming the option at fault. Not thread-safe (used from main only).
+// --help, and one-line errors naming the option at fault. Every program gets the same
+// conventions from it: --help and -h print the help, --version prints "PROGRAM VERSION" (the
+// ftd::version(), common/version/version.hpp), and "--" ends the options (what
+// follows is positional even when it starts with "-"). Not thread-safe (used from main only).
 
 #include <functional>
 #include <map>
@@ -20,8 +23,9 @@ public:
                 std::optional<std::string> defaultValue = std::nullopt, bool repeatable = false);
     void flag(const std::string &name, const std::string &help);  // --name, no value
 
-    // Parses argv. On --help prints the help to stdout and returns false with exitCode 0; on an
-    // error prints "PROGRAM: reason" and a hint to stderr and returns false with exitCode 2.
+    // Parses argv. On --help/-h prints the help, on --version "PROGRAM VERSION", to stdout and
+    // returns false with exitCode 0; on an error prints "PROGRAM: reason" and a hint to stderr
+    // and returns false with exitCode 2.
     bool parse(int argc, char **argv, int &exitCode);
 
     bool has(const std::string &name) const;            // given, or has a default

@@ -1,4 +1,4 @@
-#include "tools/common/plot.hpp"
+#include "common/plot/plot.hpp"
 
 #include <algorithm>
 #include <cmath>
