@@ -92,33 +92,5 @@ if(FTD_BUILD_BENCHMARKS)
 endif()
 
 # Installation (GNUInstallDirs; configure with -DCMAKE_INSTALL_PREFIX=/usr for the device, so the
-# config goes to /etc) and the Debian package: `scripts/package.sh` -> build/release/ftd_*.deb.
-if(TARGET ftd-puppet)
-  install(FILES config/ftd-puppet.json DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/ftd-puppet)
-  install(FILES config/ftd-puppet.service DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/systemd/system)
-  install(FILES config/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME config-README.md)
-endif()
-
-set(CPACK_GENERATOR "DEB")
-set(CPACK_PACKAGE_NAME "ftd")
-set(CPACK_PACKAGE_VENDOR "FTD project")
-set(CPACK_PACKAGE_CONTACT "FTD maintainers <maintainers@example.invalid>")
-set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "${PROJECT_DESCRIPTION}")
-set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
-set(CPACK_DEBIAN_PACKAGE_SECTION "video")
-# The runtime libraries come from dpkg-shlibdeps (libopencv-*406, libdlib19.1, libsvm3,
-# libsystemd0, libcamera0.0.3, ...); the 68-point predictor and adduser are data and scripts.
-set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "libdlib-data, adduser")
-if(CMAKE_CROSSCOMPILING)
-  # CPack's dpkg-shlibdeps would read this machine's dpkg database and its amd64 libraries:
-  # scripts/cross-arm64.sh works the Depends out against the arm64 sysroot and gives them to cpack.
-  set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS OFF)
-  if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64)$")
-    set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
-  endif()
-endif()
-set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
-    "${PROJECT_SOURCE_DIR}/config/debian/postinst;${PROJECT_SOURCE_DIR}/config/debian/prerm;${PROJECT_SOURCE_DIR}/config/debian/conffiles")
-set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION TRUE)
-include(CPack)
+# config goes to /etc) and the Debian packages: `scripts/package.sh` -> build/release/*.deb.
+include(cmake/packaging.cmake)

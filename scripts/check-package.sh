@@ -1,43 +1,67 @@
 #!/usr/bin/env bash
-# Installs the device package built by scripts/package.sh on this machine, checks what a kiosk
-# gets, runs the installed daemon as its own user on a replay, then purges the package.
-# Needs root (apt-get). Usage: scripts/check-package.sh [--keep] [DEB]
-#   --keep  leave the package installed afterwards
+# Installs the packages built by scripts/package.sh on this machine, checks what a kiosk
+# gets, runs the installed daemon as its own user on a replay, then purges the packages.
+# Needs root (apt-get). Usage: scripts/check-package.sh [--keep] [DIR]   (default build/release)
+#   --keep  leave the packages installed afterwards
 # Checks: apt resolves every dependency from Debian's archive; the files land where the unit and
-# the config expect them; /etc/ftd-puppet/ftd-puppet.json is a conffile; the postinst made the
-# system user ftd-puppet in the video group; `systemd-analyze verify` accepts the unit; the
-# installed ftd-puppet validates the shipped config and drives the Mona Lisa from a replay of
-# cap13 as that user; purge removes the files and keeps no half state.
+# the config expect them (ftd: daemon, ftd-probe, config, unit; ftd-tools: the offline
+# programs; ftd-dbg: the debug files of their build-ids); the programs are stripped, have man
+# pages and answer --version; /etc/ftd-puppet/ftd-puppet.json is a conffile; the postinst made
+# the system user ftd-puppet in the video group, and a reinstall says nothing about it;
+# `systemd-analyze verify` accepts the unit, which has RestartPreventExitStatus=2; the installed
+# ftd-puppet validates the shipped config and drives the Mona Lisa from a replay of cap13 as that
+# user; purge removes the files, /var/lib/ftd-puppet and the user, and keeps no half state.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 keep=0
-deb=""
+dir="$root/build/release"
 for a in "$@"; do
     case "$a" in
         --keep) keep=1 ;;
-        -h|--help) sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
-        *) deb=$a ;;
+        -h|--help) sed -n '2,/^set -euo/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;;
+        *) dir=$a ;;
     esac
 done
-[ -n "$deb" ] || deb=$(ls -t "$root"/build/release/ftd_*.deb 2>/dev/null | head -1 || true)
-[ -n "$deb" ] && [ -f "$deb" ] || { echo "check-package: no .deb (run scripts/package.sh first)" >&2; exit 2; }
+debs=()
+for p in ftd ftd-tools ftd-dbg; do
+    d=$(ls -t "$dir"/${p}_*.deb 2>/dev/null | head -1 || true)
+    [ -n "$d" ] || { echo "check-package: no $dir/${p}_*.deb (run scripts/package.sh first)" >&2; exit 2; }
+    debs+=("$(realpath "$d")")
+done
 [ "$(id -u)" = 0 ] || { echo "check-package: needs root (apt-get install)" >&2; exit 2; }
-deb=$(realpath "$deb")
 fail() { echo "FAIL: $*" >&2; exit 1; }
 ok() { echo "ok: $*"; }
 
-echo "== $deb"
-dpkg-deb --info "$deb" | sed -n '/Package:/,/Description:/p'
-apt-get install -y -q "$deb" >/tmp/ftd-check-package.log 2>&1 || { cat /tmp/ftd-check-package.log; fail "apt-get install"; }
-ok "installed with its dependencies"
-cleanup() { [ "$keep" = 1 ] || apt-get purge -y -q ftd >/dev/null 2>&1 || true; }
+for d in "${debs[@]}"; do
+    echo "== $d"
+    dpkg-deb --info "$d" | sed -n '/Package:/,/Description:/p'
+done
+apt-get install -y -q "${debs[@]}" >/tmp/ftd-check-package.log 2>&1 || { cat /tmp/ftd-check-package.log; fail "apt-get install"; }
+ok "installed with their dependencies"
+cleanup() { [ "$keep" = 1 ] || apt-get purge -y -q ftd ftd-tools ftd-dbg >/dev/null 2>&1 || true; }
 trap cleanup EXIT
 
 for f in /usr/bin/ftd-puppet /usr/bin/ftd-train /usr/bin/ftd-synth /etc/ftd-puppet/ftd-puppet.json \
          /lib/systemd/system/ftd-puppet.service /usr/share/doc/ftd/config-README.md; do
     [ -e "$f" ] || fail "$f is not installed"
 done
-ok "files in place: $(dpkg -L ftd | grep -c -v '/$') files"
+ok "files in place: ftd $(dpkg -L ftd | grep -c -v '/$'), ftd-tools $(dpkg -L ftd-tools | grep -c -v '/$'), ftd-dbg $(dpkg -L ftd-dbg | grep -c -v '/$') files"
+version=$(dpkg-query -W -f='${Version}' ftd)
+for p in ftd-puppet ftd-probe ftd-train ftd-eval ftd-synth ftd-track ftd-fap; do
+    exe=/usr/bin/$p
+    [ -x "$exe" ] || fail "$exe missing"
+    file -b "$exe" | grep -q ", stripped" || fail "$exe is not stripped: $(file -b "$exe")"
+    [ -f "/usr/share/man/man1/$p.1.gz" ] || fail "no man page for $p"
+    out=$("$exe" --version) && [ "$out" = "$p ${version%-*}" ] || fail "$p --version: '$out'"
+    id=$(readelf -n "$exe" | sed -n 's/.*Build ID: \([0-9a-f]*\).*/\1/p')
+    [ -f "/usr/lib/debug/.build-id/${id:0:2}/${id:2}.debug" ] || fail "ftd-dbg has no debug file for $p ($id)"
+done
+ok "7 programs: stripped, man pages, --version ${version%-*}, debug files by build-id in ftd-dbg"
+grep -qx "RestartPreventExitStatus=2" /lib/systemd/system/ftd-puppet.service || fail "the unit lacks RestartPreventExitStatus=2"
+ok "the unit does not restart after exit 2"
+out=$(apt-get install -y -q --reinstall "${debs[0]}" 2>&1) || { echo "$out"; fail "reinstall"; }
+if grep -iE "adduser|already (exists|a member)|warning" <<<"$out"; then fail "the reinstall complained"; fi
+ok "reinstall: no complaint from adduser"
 dpkg-query -W -f='${Conffiles}\n' ftd | grep -q "/etc/ftd-puppet/ftd-puppet.json" || fail "the config is not a conffile"
 ok "/etc/ftd-puppet/ftd-puppet.json is a conffile"
 id ftd-puppet >/dev/null 2>&1 || fail "no user ftd-puppet"
@@ -75,10 +99,14 @@ fi
 
 if [ "$keep" = 0 ]; then
     trap - EXIT
-    apt-get purge -y -q ftd >/dev/null 2>&1 || fail "apt-get purge"
-    [ ! -e /usr/bin/ftd-puppet ] && [ ! -e /etc/ftd-puppet/ftd-puppet.json ] || fail "purge left files"
-    dpkg -s ftd >/dev/null 2>&1 && fail "dpkg still knows ftd after purge"
-    rm -rf /var/lib/ftd-puppet
-    ok "purged"
+    apt-get purge -y -q ftd ftd-tools ftd-dbg >/dev/null 2>&1 || fail "apt-get purge"
+    [ ! -e /usr/bin/ftd-puppet ] && [ ! -e /usr/bin/ftd-train ] && [ ! -e /etc/ftd-puppet/ftd-puppet.json ] || fail "purge left files"
+    for p in ftd ftd-tools ftd-dbg; do
+        dpkg -s "$p" >/dev/null 2>&1 && fail "dpkg still knows $p after purge"
+    done
+    [ ! -e /var/lib/ftd-puppet ] || fail "purge left /var/lib/ftd-puppet"
+    getent passwd ftd-puppet >/dev/null && fail "purge left the user ftd-puppet"
+    getent group ftd-puppet >/dev/null && fail "purge left the group ftd-puppet"
+    ok "purged: files, /var/lib/ftd-puppet, the user and group ftd-puppet"
 fi
 echo "== check-package: all passed"

@@ -259,7 +259,7 @@ if(EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
                    ${PROJECT_VERSION} ${PROJECT_SOURCE_DIR} ${FTD_DATA_DIR} ${FTD_TEST_MODEL}
                    ${CMAKE_BINARY_DIR}/test-work/conventions)
   set_tests_properties(cli.conventions PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
-                       TIMEOUT 180)
+                       TIMEOUT 400)
 endif()
 
 # The soak (scripts/soak.sh), short: ftd-puppet for 90 s on a looping cap13 with mild faults;

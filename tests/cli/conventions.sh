@@ -57,13 +57,13 @@ cat >"$good" <<JSON
  "http": {"port": 0}}
 JSON
 "$puppet" --config "$good" --check | grep -q ": ok$" || fail "the good config does not pass --check"
-for ok in "--bind localhost" "--bind ::" "--bind ::1" "--bind 0.0.0.0" "--set log_level=debug" \
-          "--set status_log_level=info"; do
+# Each --check loads the models (seconds): the address forms beyond these two are ListenSocket.*.
+for ok in "--bind localhost --set log_level=debug" "--bind :: --set status_log_level=info"; do
     "$puppet" --config "$good" $ok --check >/dev/null || fail "--check $ok: exit $?"
     echo "ok: --check $ok passes"
 done
 python3 -c 'import socket, sys, time
-s = socket.socket(); s.bind(("127.0.0.1", 0)); s.listen(); print(s.getsockname()[1], flush=True); time.sleep(60)' \
+s = socket.socket(); s.bind(("127.0.0.1", 0)); s.listen(); print(s.getsockname()[1], flush=True); time.sleep(600)' \
     >"$work/held-port" &
 holder=$!
 trap 'kill $holder 2>/dev/null || true' EXIT
