@@ -56,10 +56,10 @@ cat >"$good" <<JSON
  "avatar": {"model": "$model", "target": "$data/joconde.jpg"},
  "http": {"port": 0}}
 JSON
-"$puppet" --config "$good" --check | grep -q ": ok$" || fail "the good config does not pass --check"
-# Each --check loads the models (seconds): the address forms beyond these two are ListenSocket.*.
+# Each --check loads the models (seconds; CI's time counts): two problems per run, each named on
+# its own line; the address forms beyond these are ListenSocket.*.
 for ok in "--bind localhost --set log_level=debug" "--bind :: --set status_log_level=info"; do
-    "$puppet" --config "$good" $ok --check >/dev/null || fail "--check $ok: exit $?"
+    "$puppet" --config "$good" $ok --check | grep -q ": ok$" || fail "--check $ok: exit $?"
     echo "ok: --check $ok passes"
 done
 python3 -c 'import socket, sys, time
@@ -69,26 +69,30 @@ holder=$!
 trap 'kill $holder 2>/dev/null || true' EXIT
 for _ in $(seq 50); do [ -s "$work/held-port" ] && break; sleep 0.1; done
 held=$(cat "$work/held-port")
-check_bad() {  # $1: arguments, $2: what stderr must hold
-    set +e
-    out=$("$puppet" --config "$good" $1 --check 2>&1 >/dev/null); code=$?
-    set -e
-    [ "$code" = 2 ] || fail "--check $1: exit $code, wanted 2 ($out)"
-    grep -qF -- "$2" <<<"$out" || fail "--check $1: got '$out', wanted '$2'"
-    echo "ok: --check $1 -> exit 2: $out"
-}
-check_bad "--bind kiosk.invalid" "ftd-puppet: http.bind: kiosk.invalid: does not resolve ("
-check_bad "--bind 192.0.2.1 --port 8080" "ftd-puppet: http: cannot listen on 192.0.2.1:8080: Cannot assign requested address"
-check_bad "--port $held" "ftd-puppet: http: cannot listen on 127.0.0.1:$held: Address already in use"
-check_bad "--model $src/README.md" "$src/README.md"
-check_bad "--target $data/franck.mp4" "$data/franck.mp4"
 # A portrait without a face: the Mona Lisa's top-left corner, sky and rocks.
 ffmpeg -v error -y -i "$data/joconde.jpg" -vf "crop=120:120:0:0" "$work/noface.png"
-check_bad "--target $work/noface.png" "$work/noface.png"
-# Two at once: both are reported.
-set +e; out=$("$puppet" --config "$good" --port "$held" --model "$src/README.md" --check 2>&1 >/dev/null); code=$?; set -e
-[ "$code" = 2 ] && [ "$(grep -c '^ftd-puppet: ' <<<"$out")" = 2 ] || fail "two problems: $code $out"
-echo "ok: --check reports both of two problems"
+check_bad() {  # $1: arguments, then what each line of stderr starts with (one line each)
+    local args=$1; shift
+    set +e
+    out=$("$puppet" --config "$good" $args --check 2>&1 >/dev/null); code=$?
+    set -e
+    [ "$code" = 2 ] || fail "--check $args: exit $code, wanted 2 ($out)"
+    for want in "$@"; do
+        grep -q "^$(printf '%s' "$want" | sed 's/[][\\.*^$/]/\\&/g')" <<<"$out" \
+            || fail "--check $args: got '$out', wanted a line starting '$want'"
+    done
+    [ "$(wc -l <<<"$out")" = "$#" ] || fail "--check $args: more lines than expected: $out"
+    echo "ok: --check $args -> exit 2:"; sed 's/^/    /' <<<"$out"
+}
+check_bad "--bind kiosk.invalid --model $src/README.md" \
+    "ftd-puppet: http.bind: kiosk.invalid: does not resolve (" \
+    "ftd-puppet: avatar.model: $src/README.md: not a usable FTD model: wrong magic (not an .ftd file)"
+check_bad "--port $held --target $data/franck.mp4" \
+    "ftd-puppet: http: cannot listen on 127.0.0.1:$held: Address already in use" \
+    "ftd-puppet: avatar.target: $data/franck.mp4: not an image whose size can be read before decoding it (PNG, JPEG, BMP, WebP, TIFF or PNM expected)"
+check_bad "--bind 192.0.2.1 --port 8080 --target $work/noface.png" \
+    "ftd-puppet: http: cannot listen on 192.0.2.1:8080: Cannot assign requested address" \
+    "ftd-puppet: avatar.target: $work/noface.png: no face found in the target image (120x120, detector scales 1 0.5 2); it needs a frontal face of at least about 80 px"
 kill $holder 2>/dev/null || true; trap - EXIT
 
 # The journal's priorities on every line, libcamera's included (its INFO line on starting its
