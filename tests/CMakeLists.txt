@@ -192,7 +192,8 @@ add_executable(ftd_firmware_tests
 target_link_libraries(ftd_firmware_tests PRIVATE ftd_firmware opencv_videoio GTest::gtest_main
                       ftd_warnings)
 target_compile_definitions(ftd_firmware_tests PRIVATE FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}"
-                           FTD_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+                           FTD_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
+                           FTD_PROJECT_VERSION="${PROJECT_VERSION}")
 gtest_discover_tests(ftd_firmware_tests DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS unit ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 

@@ -214,6 +214,15 @@ TEST(Metrics, PrometheusTextHasTheCountersAndTheState) {
     EXPECT_NE(j.find("\"open_jaw\""), std::string::npos);
 }
 
+TEST(Metrics, TheVersionIsInBuildInfoAndStatus) {
+    // The one version of project(VERSION), as every program's --version prints it.
+    Metrics m;
+    const std::string v = FTD_PROJECT_VERSION;
+    EXPECT_NE(m.prometheus().find("# TYPE ftd_build_info gauge\nftd_build_info{version=\"" + v + "\"} 1\n"),
+              std::string::npos);
+    EXPECT_NE(m.statusJson().find("\"version\":\"" + v + "\""), std::string::npos);
+}
+
 TEST(FapPacket, RoundTripsAndRejectsGarbage) {
     FapPacket p;
     p.sequence = 41;
