@@ -244,6 +244,15 @@ TEST(Metrics, StatusJsonSaysWhatTheDeviceRuns) {
     EXPECT_NE(j.find("\"uptime_s\":"), std::string::npos) << j;
 }
 
+TEST(Metrics, TheVersionIsInBuildInfoAndStatus) {
+    // The one version of project(VERSION), as every program's --version prints it.
+    Metrics m;
+    const std::string v = FTD_PROJECT_VERSION;
+    EXPECT_NE(m.prometheus().find("# TYPE ftd_build_info gauge\nftd_build_info{version=\"" + v + "\"} 1\n"),
+              std::string::npos);
+    EXPECT_NE(m.statusJson().find("\"version\":\"" + v + "\""), std::string::npos);
+}
+
 TEST(FapPacket, RoundTripsAndRejectsGarbage) {
     FapPacket p;
     p.sequence = 41;

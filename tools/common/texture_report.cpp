@@ -10,7 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "tools/common/plot.hpp"
+#include "common/plot/plot.hpp"
 
 namespace ftd::tools {
 namespace {
