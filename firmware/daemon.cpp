@@ -1,5 +1,8 @@
 #include "firmware/daemon.hpp"
 
+#include <pthread.h>
+#include <time.h>
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -53,6 +56,17 @@ Clock::time_point captureTime(std::chrono::nanoseconds stamp, Clock::time_point 
     if (t <= arrival && arrival - t < std::chrono::seconds(2)) return t;
     return arrival;
 }
+
+// The calling thread's CPU time (seconds): what a stage costs, whoever else wants the cores.
+double threadCpu() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+
+// Names the calling thread (top -H, /proc/PID/task/TID/comm; at most 15 characters). Threads it
+// starts (the video encoder's) inherit the name, so their cost shows under this stage.
+void nameThread(const char *name) { pthread_setname_np(pthread_self(), name); }
 
 // Sleeps up to `d`, waking early when `stop` turns true.
 void sleepUnless(const std::atomic<bool> &stop, std::chrono::milliseconds d) {
@@ -226,9 +240,18 @@ void Daemon::start() {
     heartbeatNs_ = Clock::now().time_since_epoch().count();
     // The target at rest before the first frame, so viewers see something at once.
     emitOutput({}, nullptr, nullptr, Clock::now(), false);
-    capture_ = std::thread([this] { guarded("capture", &Daemon::captureLoop); });
-    process_ = std::thread([this] { guarded("processing", &Daemon::processLoop); });
-    output_ = std::thread([this] { guarded("output", &Daemon::outputLoop); });
+    capture_ = std::thread([this] {
+        nameThread("ftd-capture");
+        guarded("capture", &Daemon::captureLoop);
+    });
+    process_ = std::thread([this] {
+        nameThread("ftd-process");
+        guarded("processing", &Daemon::processLoop);
+    });
+    output_ = std::thread([this] {
+        nameThread("ftd-output");
+        guarded("output", &Daemon::outputLoop);
+    });
 }
 
 bool Daemon::markSourceLost(const std::string &warning) {
@@ -381,6 +404,7 @@ void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
                         bool fromFrame) {
     Output out;
     const auto t = Clock::now();
+    const double cpu0 = threadCpu();
     // The roll eases upright like the FAPs (about 95% of the way within avatar.ease_seconds).
     const double tn = now();
     if (result && result->hasFaps) {
@@ -396,6 +420,7 @@ void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
         return;
     }
     metrics_.addTiming(Stage::Render, std::chrono::duration<double>(Clock::now() - t).count());
+    metrics_.addCpu(Stage::Render, threadCpu() - cpu0);
     out.avatar = renderScratch_.clone();  // the renderer reuses its frame
     if (camera && config_.http.preview && http_) {
         cv::Mat p = camera->clone();
@@ -465,8 +490,10 @@ void Daemon::processLoop() {
         if (t <= lastTrackTime_) t = lastTrackTime_ + 1e-3;
         lastTrackTime_ = t;
         const auto t1 = Clock::now();
+        const double cpu1 = threadCpu();
         auto result = setup_.tracker->process(image, t);
         metrics_.addTiming(Stage::Track, std::chrono::duration<double>(Clock::now() - t1).count());
+        metrics_.addCpu(Stage::Track, threadCpu() - cpu1);
         item->frame.release();  // the buffer goes back to the camera now
         if (!result) {
             ++metrics_.badFrames;
@@ -491,6 +518,7 @@ void Daemon::outputLoop() {
             continue;
         }
         const auto t = Clock::now();
+        const double cpu0 = threadCpu();
         if (video_) {
             if (auto w = video_->write(item->avatar, std::chrono::nanoseconds(0)); !w) {
                 log::warn("output.video: " + w.error().message);
@@ -515,6 +543,7 @@ void Daemon::outputLoop() {
         }
         const auto done = Clock::now();
         metrics_.addTiming(Stage::Output, std::chrono::duration<double>(done - t).count());
+        metrics_.addCpu(Stage::Output, threadCpu() - cpu0);
         if (item->fromFrame) {
             metrics_.addTiming(Stage::EndToEnd, std::chrono::duration<double>(done - item->arrival).count());
         }

@@ -1,6 +1,7 @@
 #include "firmware/metrics.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 
@@ -42,6 +43,29 @@ void Metrics::addTiming(Stage stage, double seconds) {
     s.max = std::max(s.max, seconds);
     const auto bound = std::lower_bound(kBuckets.begin(), kBuckets.end(), seconds);
     ++s.buckets[static_cast<std::size_t>(bound - kBuckets.begin())];
+    std::vector<double> &w = window_[static_cast<std::size_t>(stage)];
+    if (w.size() < kWindow) {
+        w.push_back(seconds);
+    } else {
+        w[(s.count - 1) % kWindow] = seconds;
+    }
+}
+
+void Metrics::addCpu(Stage stage, double seconds) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stages_[static_cast<std::size_t>(stage)].cpu += seconds;
+}
+
+double Metrics::percentile(Stage stage, double p) const {
+    std::vector<double> w;
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        w = window_[static_cast<std::size_t>(stage)];
+    }
+    if (w.empty()) return std::nan("");
+    const auto k = static_cast<std::size_t>(std::clamp(p, 0.0, 1.0) * static_cast<double>(w.size() - 1) + 0.5);
+    std::nth_element(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(k), w.end());
+    return w[k];
 }
 
 void Metrics::setFaps(const mpeg4::FapVector &faps) {

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "core/mpeg4/faps.hpp"
 #include "firmware/device_state.hpp"
@@ -50,6 +51,13 @@ class Metrics {
 
     // Adds one sample (seconds) to a stage's running statistics.
     void addTiming(Stage stage, double seconds);
+    // Adds the CPU time (seconds, the calling thread's clock) one frame spent in a stage: the
+    // wall-clock timings above also count the time the thread waited for a core, which on a
+    // shared machine says more about the neighbours than about the stage.
+    void addCpu(Stage stage, double seconds);
+    // The p-quantile (0..1) of a stage's last kWindow samples (seconds); NaN before the first.
+    static constexpr std::size_t kWindow = 4096;
+    double percentile(Stage stage, double p) const;
     void setFaps(const mpeg4::FapVector &faps);
     // Output frames per second, as an exponential average over about a second.
     void tickOutput(double now);
@@ -64,6 +72,7 @@ class Metrics {
         double sum = 0.0, last = 0.0, max = 0.0, ewma = 0.0;
         // Samples <= kBuckets[i] (not cumulative); the last one counts those above every bound.
         std::array<std::uint64_t, kBuckets.size() + 1> buckets{};
+        double cpu = 0.0;  // sum of addCpu() samples
     };
     StageStats stage(Stage stage) const;
     double outputFps() const;
@@ -77,6 +86,8 @@ class Metrics {
     std::atomic<std::uint64_t> stateChanges_{0};
     mutable std::mutex mutex_;
     std::array<StageStats, static_cast<std::size_t>(Stage::kCount)> stages_{};
+    // The last kWindow samples of each stage (a ring, written at count % kWindow).
+    std::array<std::vector<double>, static_cast<std::size_t>(Stage::kCount)> window_{};
     mpeg4::FapVector faps_{};
     double fps_ = 0.0, lastTick_ = -1.0;
 };
