@@ -49,7 +49,7 @@ add_executable(ftd_data_tests
   track/test_face_tracker.cpp
   track/test_visitors.cpp
 )
-target_link_libraries(ftd_data_tests PRIVATE ftd_core ftd_drivers opencv_videoio opencv_imgcodecs
+target_link_libraries(ftd_data_tests PRIVATE ftd_core ftd_drivers dlib::dlib opencv_videoio opencv_imgcodecs
                       GTest::gtest_main ftd_warnings)
 target_compile_definitions(ftd_data_tests PRIVATE
   FTD_DATA_DIR="${FTD_DATA_DIR}" FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}"

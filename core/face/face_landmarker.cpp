@@ -7,52 +7,146 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
-#include <streambuf>
 
 #include <opencv2/imgproc.hpp>
 
 namespace ftd::face {
 
+namespace {
+
+// dlib's shape_predictor evaluated the same way, in another memory layout. dlib keeps each of
+// the 68-point model's 5000 trees' 16 leaves (136 floats each, 43 MB in all) in its own heap
+// block and walks one tree, then adds its leaf, then the next: a fit is ~5000 dependent DRAM
+// misses, which made it most of the tracker's CPU (benchmarks/README.md). Here a cascade's
+// trees are walked first (they all read the same feature pixels), then their leaves, stored in
+// one array, are summed in the same order with the next ones prefetched. Every arithmetic
+// operation is dlib's, in dlib's order, so the landmarks are dlib's to the bit (the data tests
+// compare the two on real frames).
+struct Cascade {
+    std::vector<unsigned long> anchor;            // dlib's anchor_idx[iter]
+    std::vector<dlib::vector<float, 2>> deltas;   // dlib's deltas[iter]
+    std::vector<dlib::impl::split_feature> splits;  // every tree's splits, tree after tree
+    std::vector<std::size_t> splitBegin;          // per tree, + one past the end
+    std::vector<std::size_t> leafBegin;           // per tree: its first leaf's index in leaves
+    std::vector<float> leaves;                    // leaf after leaf, dim floats each
+};
+
+struct Predictor {
+    dlib::matrix<float, 0, 1> initial;
+    std::vector<Cascade> cascades;
+    long dim = 0;
+    // Scratch of one fit (FaceLandmarker is not thread-safe).
+    mutable std::vector<float> pixels;
+    mutable std::vector<std::size_t> leafOf;
+
+    // Reads dlib's serialised shape_predictor (version 1: initial shape, forests, anchors,
+    // deltas), converting one cascade at a time so that the model is never held twice.
+    void read(std::istream &in) {
+        int version = 0;
+        dlib::deserialize(version, in);
+        if (version != 1) {
+            throw dlib::serialization_error("Unexpected version found while deserializing dlib::shape_predictor.");
+        }
+        dlib::deserialize(initial, in);
+        dim = initial.size();
+        std::vector<std::vector<dlib::impl::regression_tree>> forests;
+        dlib::deserialize(forests, in);
+        cascades.resize(forests.size());
+        for (std::size_t c = 0; c < forests.size(); ++c) {
+            Cascade &k = cascades[c];
+            std::size_t leafCount = 0;
+            for (const auto &tree : forests[c]) leafCount += tree.leaf_values.size();
+            k.leaves.reserve(leafCount * static_cast<std::size_t>(dim));
+            for (const auto &tree : forests[c]) {
+                if (tree.leaf_values.size() != tree.splits.size() + 1) {
+                    throw dlib::serialization_error("a regression tree whose leaves do not match its splits");
+                }
+                k.splitBegin.push_back(k.splits.size());
+                k.leafBegin.push_back(k.leaves.size() / static_cast<std::size_t>(dim));
+                for (const auto &sp : tree.splits) k.splits.push_back(sp);
+                for (const auto &leaf : tree.leaf_values) {
+                    if (leaf.size() != dim) throw dlib::serialization_error("a leaf of the wrong size");
+                    k.leaves.insert(k.leaves.end(), &leaf(0), &leaf(0) + dim);
+                }
+            }
+            k.splitBegin.push_back(k.splits.size());
+            std::vector<dlib::impl::regression_tree>().swap(forests[c]);
+        }
+        std::vector<std::vector<unsigned long>> anchors;
+        std::vector<std::vector<dlib::vector<float, 2>>> deltas;
+        dlib::deserialize(anchors, in);
+        dlib::deserialize(deltas, in);
+        if (anchors.size() != cascades.size() || deltas.size() != cascades.size()) {
+            throw dlib::serialization_error("anchors and deltas do not match the cascades");
+        }
+        for (std::size_t c = 0; c < cascades.size(); ++c) {
+            if (anchors[c].size() != deltas[c].size()) throw dlib::serialization_error("anchors and deltas differ in size");
+            cascades[c].anchor = std::move(anchors[c]);
+            cascades[c].deltas = std::move(deltas[c]);
+            for (const auto &sp : cascades[c].splits) {
+                if (sp.idx1 >= cascades[c].deltas.size() || sp.idx2 >= cascades[c].deltas.size()) {
+                    throw dlib::serialization_error("a split reading a feature pixel that does not exist");
+                }
+            }
+        }
+    }
+
+    std::size_t parts() const { return static_cast<std::size_t>(dim / 2); }
+
+    // dlib::shape_predictor::operator()(img, rect), landmarks rounded as dlib rounds them.
+    template <typename Image>
+    std::vector<dlib::point> operator()(const Image &img, const dlib::rectangle &rect) const {
+        dlib::matrix<float, 0, 1> shape = initial;
+        for (const Cascade &k : cascades) {
+            dlib::impl::extract_feature_pixel_values(img, rect, shape, initial, k.anchor, k.deltas, pixels);
+            const std::size_t trees = k.leafBegin.size();
+            leafOf.resize(trees);
+            const float *px = pixels.data();
+            for (std::size_t t = 0; t < trees; ++t) {
+                const dlib::impl::split_feature *sp = k.splits.data() + k.splitBegin[t];
+                const std::size_t n = k.splitBegin[t + 1] - k.splitBegin[t];
+                std::size_t i = 0;
+                while (i < n) {
+                    if (px[sp[i].idx1] - px[sp[i].idx2] > sp[i].thresh) {
+                        i = 2 * i + 1;
+                    } else {
+                        i = 2 * i + 2;
+                    }
+                }
+                leafOf[t] = k.leafBegin[t] + (i - n);
+            }
+            float *out = &shape(0);
+            const std::size_t d = static_cast<std::size_t>(dim);
+            constexpr std::size_t kAhead = 8;
+            for (std::size_t t = 0; t < trees && t < kAhead; ++t) {
+                for (std::size_t b = 0; b < d; b += 16) __builtin_prefetch(k.leaves.data() + leafOf[t] * d + b);
+            }
+            for (std::size_t t = 0; t < trees; ++t) {
+                if (t + kAhead < trees) {
+                    const float *next = k.leaves.data() + leafOf[t + kAhead] * d;
+                    for (std::size_t b = 0; b < d; b += 16) __builtin_prefetch(next + b);
+                }
+                const float *leaf = k.leaves.data() + leafOf[t] * d;
+                for (std::size_t j = 0; j < d; ++j) out[j] += leaf[j];
+            }
+        }
+        const dlib::point_transform_affine toImage = dlib::impl::unnormalizing_tform(rect);
+        std::vector<dlib::point> out(parts());
+        for (std::size_t i = 0; i < out.size(); ++i) out[i] = toImage(dlib::impl::location(shape, i));
+        return out;
+    }
+};
+
+}  // namespace
+
 struct FaceLandmarker::Impl {
     dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
-    dlib::shape_predictor predictor;
+    Predictor predictor;
     mpeg4::IbugLandmarks meanShape{};
+    // Per-call scratch, reused so that a frame allocates nothing (a fresh 680x680 crop per fit
+    // cost a page fault per 4 kB; FaceLandmarker is not thread-safe anyway).
+    cv::Mat detectGrey, detectScaled, fitGrey, fitBuffer;
 };
-
-namespace {
-// A pass-through stream buffer that keeps a copy of the first bytes read through it. dlib keeps
-// the predictor's initial (mean) shape private, but it is the first field serialised, so a copy
-// of the head of the stream taken while the model loads gives it back without reading the
-// 100 MB model twice. It has no buffer of its own, so it never reads past what dlib asks for.
-class PrefixCapture : public std::streambuf {
-public:
-    PrefixCapture(std::streambuf *source, std::size_t limit) : source_(source), limit_(limit) {}
-    const std::string &prefix() const { return prefix_; }
-
-protected:
-    int_type underflow() override { return source_->sgetc(); }
-    int_type uflow() override {
-        const int_type c = source_->sbumpc();
-        if (!traits_type::eq_int_type(c, traits_type::eof()) && prefix_.size() < limit_) {
-            prefix_.push_back(traits_type::to_char_type(c));
-        }
-        return c;
-    }
-    std::streamsize xsgetn(char *s, std::streamsize n) override {
-        const std::streamsize got = source_->sgetn(s, n);
-        if (got > 0 && prefix_.size() < limit_) {
-            prefix_.append(s, std::min<std::size_t>(static_cast<std::size_t>(got),
-                                                    limit_ - prefix_.size()));
-        }
-        return got;
-    }
-
-private:
-    std::streambuf *source_;
-    std::size_t limit_;
-    std::string prefix_;
-};
-}  // namespace
 
 FaceLandmarker::FaceLandmarker(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 FaceLandmarker::FaceLandmarker(FaceLandmarker &&) noexcept = default;
@@ -61,46 +155,34 @@ FaceLandmarker::~FaceLandmarker() = default;
 
 Result<FaceLandmarker> FaceLandmarker::create(std::istream &in, const std::string &what) {
     auto impl = std::make_unique<Impl>();
-    // 136 floats in dlib's portable encoding take at most about 1.6 kB after the version.
-    PrefixCapture capture(in.rdbuf(), 4096);
-    std::istream tee(&capture);
     try {
-        dlib::deserialize(impl->predictor, tee);
+        impl->predictor.read(in);
     } catch (const std::exception &e) {
         std::string msg = e.what();
         if (const auto nl = msg.find('\n'); nl != std::string::npos) msg.resize(nl);
         return makeError(ErrorCode::ParseError,
                          what + ": not a dlib shape predictor (" + msg + ")");
     }
-    if (impl->predictor.num_parts() != 68) {
+    if (impl->predictor.parts() != 68) {
         return makeError(ErrorCode::ParseError,
                          what + ": shape predictor has " +
-                             std::to_string(impl->predictor.num_parts()) +
+                             std::to_string(impl->predictor.parts()) +
                              " parts, the 68-point iBUG model is needed");
     }
-    try {
-        std::istringstream head(capture.prefix());
-        int version = 0;
-        dlib::matrix<float, 0, 1> initial;
-        dlib::deserialize(version, head);
-        dlib::deserialize(initial, head);
-        if (initial.size() != 2 * 68) throw dlib::serialization_error("bad initial shape size");
-        for (long i = 0; i < 68; ++i) {
-            impl->meanShape[static_cast<std::size_t>(i)] = {initial(2 * i), initial(2 * i + 1)};
-        }
-    } catch (const std::exception &e) {
-        return makeError(ErrorCode::ParseError,
-                         what + ": could not read the predictor's mean shape (" + e.what() + ")");
+    // The predictor's initial shape is where every fit starts: the mean face.
+    const dlib::matrix<float, 0, 1> &initial = impl->predictor.initial;
+    for (long i = 0; i < 68; ++i) {
+        impl->meanShape[static_cast<std::size_t>(i)] = {initial(2 * i), initial(2 * i + 1)};
     }
     return FaceLandmarker(std::move(impl));
 }
 
 namespace {
-cv::Mat toGrey(const cv::Mat &image) {
+// `image` itself when it is grey, else its grey version in `scratch`.
+const cv::Mat &toGrey(const cv::Mat &image, cv::Mat &scratch) {
     if (image.type() == CV_8UC1) return image;
-    cv::Mat g;
-    cv::cvtColor(image, g, image.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
-    return g;
+    cv::cvtColor(image, scratch, image.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+    return scratch;
 }
 }  // namespace
 
@@ -109,9 +191,10 @@ std::vector<FaceBox> FaceLandmarker::detect(const cv::Mat &image, const DetectOp
     // A picture that scales to less than a pixel holds no face (and cv::resize throws on it).
     // (cvRound: the size cv::resize computes from the factor.)
     if (image.empty() || cvRound(image.cols * s) < 1 || cvRound(image.rows * s) < 1) return {};
-    cv::Mat grey = toGrey(image);
+    cv::Mat grey = toGrey(image, impl_->detectGrey);
     if (s != 1.0) {
-        cv::resize(grey, grey, cv::Size(), s, s, s < 1.0 ? cv::INTER_AREA : cv::INTER_LINEAR);
+        cv::resize(grey, impl_->detectScaled, cv::Size(), s, s, s < 1.0 ? cv::INTER_AREA : cv::INTER_LINEAR);
+        grey = impl_->detectScaled;
     }
     if (!grey.isContinuous()) grey = grey.clone();
     dlib::cv_image<unsigned char> img(cvIplImage(grey));
@@ -130,16 +213,16 @@ std::vector<FaceBox> FaceLandmarker::detect(const cv::Mat &image, const DetectOp
 }
 
 mpeg4::IbugLandmarks FaceLandmarker::fit(const cv::Mat &image, const cv::Rect2d &box) const {
-    cv::Mat grey = toGrey(image);
-    if (!grey.isContinuous()) grey = grey.clone();
+    // cv_image reads rows by the Mat's step: a crop inside a larger buffer needs no copy.
+    const cv::Mat &grey = toGrey(image, impl_->fitGrey);
     dlib::cv_image<unsigned char> img(cvIplImage(grey));
     const dlib::rectangle r(std::lround(box.x), std::lround(box.y),
                             std::lround(box.x + box.width) - 1,
                             std::lround(box.y + box.height) - 1);
-    const dlib::full_object_detection shape = impl_->predictor(img, r);
+    const std::vector<dlib::point> parts = impl_->predictor(img, r);
     mpeg4::IbugLandmarks l;
-    for (unsigned long i = 0; i < shape.num_parts() && i < l.size(); ++i) {
-        l[i] = {static_cast<double>(shape.part(i).x()), static_cast<double>(shape.part(i).y())};
+    for (std::size_t i = 0; i < parts.size() && i < l.size(); ++i) {
+        l[i] = {static_cast<double>(parts[i].x()), static_cast<double>(parts[i].y())};
     }
     return l;
 }
@@ -149,7 +232,7 @@ const mpeg4::IbugLandmarks &FaceLandmarker::meanShape() const { return impl_->me
 mpeg4::IbugLandmarks FaceLandmarker::fit(const cv::Mat &image, const cv::Rect2d &box,
                                          const FitOptions &options) const {
     if (!(options.minBoxSide > box.width) || !(box.width > 0.0)) return fit(image, box);
-    const cv::Mat grey = toGrey(image);
+    const cv::Mat &grey = toGrey(image, impl_->fitGrey);
     // The predictor reads pixels a little beyond the box (the chin sits at 1.07 box heights): on
     // franck and d18, crops with a margin of 0.3 box on each side gave exactly the landmarks of
     // the whole frame, 0.2 did not. 0.35 keeps a safety margin.
@@ -161,7 +244,15 @@ mpeg4::IbugLandmarks FaceLandmarker::fit(const cv::Mat &image, const cv::Rect2d 
                             cv::Rect(0, 0, grey.cols, grey.rows);
     if (region.width < 2 || region.height < 2) return fit(image, box);
     const double s = options.minBoxSide / box.width;
-    cv::Mat crop;
+    // Resampled into the top-left of a buffer that only grows, so that a box changing size by a
+    // pixel does not reallocate it. The size is cv::resize's own for the factor s (cvRound):
+    // given explicitly it would make resize derive another factor from it.
+    const cv::Size size(cvRound(region.width * s), cvRound(region.height * s));
+    cv::Mat &buffer = impl_->fitBuffer;
+    if (buffer.cols < size.width || buffer.rows < size.height) {
+        buffer.create(std::max(buffer.rows, size.height), std::max(buffer.cols, size.width), CV_8UC1);
+    }
+    cv::Mat crop = buffer(cv::Rect(cv::Point(0, 0), size));
     cv::resize(grey(region), crop, cv::Size(), s, s, cv::INTER_LINEAR);
     // Pixel centres: crop pixel j samples region pixel (j + 0.5) / s - 0.5.
     const auto toCrop = [&](double v, int origin) { return (v - origin + 0.5) * s - 0.5; };

@@ -108,7 +108,8 @@ Result<TrackResult> FaceTracker::process(const cv::Mat &frame, double timestamp)
     if (type == CV_8UC1) {
         grey = frame.isContinuous() ? frame : frame.clone();
     } else {
-        cv::cvtColor(frame, grey, type == CV_8UC4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+        cv::cvtColor(frame, grey_, type == CV_8UC4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+        grey = grey_;
     }
 
     TrackResult out;
@@ -220,9 +221,8 @@ FaceTracker::Check FaceTracker::recheck(const cv::Mat &grey, const cv::Rect2d &b
                          cv::Rect(0, 0, grey.cols, grey.rows);
     if (roi.width < 8 || roi.height < 8) return check;
     const double s = tc.verifyFaceSize / side;
-    cv::Mat crop;
-    cv::resize(grey(roi), crop, cv::Size(), s, s, s < 1.0 ? cv::INTER_AREA : cv::INTER_LINEAR);
-    const std::vector<face::FaceBox> found = landmarker_.detect(crop, {1.0, tc.verifyThreshold});
+    cv::resize(grey(roi), checkCrop_, cv::Size(), s, s, s < 1.0 ? cv::INTER_AREA : cv::INTER_LINEAR);
+    const std::vector<face::FaceBox> found = landmarker_.detect(checkCrop_, {1.0, tc.verifyThreshold});
     for (const auto &f : found) {
         const cv::Rect2d r(roi.x + f.rect.x / s, roi.y + f.rect.y / s, f.rect.width / s,
                            f.rect.height / s);

@@ -257,6 +257,7 @@ private:
 
     face::FaceLandmarker &landmarker_;
     TrackerConfig config_;
+    cv::Mat grey_, checkCrop_;  // per-frame scratch, reused (no allocation while the size holds)
 
     bool held_ = false;
     mpeg4::IbugLandmarks lastGood_{};
