@@ -533,14 +533,7 @@ void Daemon::outputLoop() {
             p.faps = item->faps;
             udp_->send(p);
         }
-        if (http_) {
-            std::string a = jpeg(item->avatar, config_.http.jpegQuality);
-            if (!a.empty()) avatarJpeg_.publish(std::move(a));
-            if (!item->preview.empty()) {
-                std::string p = jpeg(item->preview, config_.http.jpegQuality);
-                if (!p.empty()) previewJpeg_.publish(std::move(p));
-            }
-        }
+        if (http_) publishForViewers(*item);
         const auto done = Clock::now();
         metrics_.addTiming(Stage::Output, std::chrono::duration<double>(done - t).count());
         metrics_.addCpu(Stage::Output, threadCpu() - cpu0);
@@ -551,6 +544,30 @@ void Daemon::outputLoop() {
         metrics_.tickOutput(std::chrono::duration<double>(done - t0_).count());
     }
     if (captureDone_ && !stopping_) finished_ = true;
+}
+
+void Daemon::publishForViewers(const Output &item) {
+    // The page's JPEGs were the output stage's largest cost (benchmarks/README.md): they are
+    // encoded only while an MJPEG viewer is connected, and only as fast as the viewers take
+    // them: when no part was sent since the last picture was published, the viewers are still
+    // busy with it (a slow link) and this frame is skipped; they get the next one, a frame period
+    // later at most. A viewer that joins gets the last picture published at once, then the next.
+    // Once a second a picture goes out regardless, so a viewer whose count was missed cannot
+    // starve.
+    const std::uint64_t sent = metrics_.streamFramesSent.load();
+    const auto now = Clock::now();
+    if (metrics_.streamClients.load() <= 0) return;
+    if (jpegPublished_ && sent == jpegSentMark_ && now - jpegAt_ < std::chrono::seconds(1)) return;
+    std::string a = jpeg(item.avatar, config_.http.jpegQuality);
+    if (!a.empty()) avatarJpeg_.publish(std::move(a));
+    if (!item.preview.empty()) {
+        std::string p = jpeg(item.preview, config_.http.jpegQuality);
+        if (!p.empty()) previewJpeg_.publish(std::move(p));
+    }
+    ++metrics_.pageJpegsEncoded;
+    jpegPublished_ = true;
+    jpegSentMark_ = sent;
+    jpegAt_ = now;
 }
 
 Result<void> Daemon::stop() {

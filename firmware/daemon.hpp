@@ -128,6 +128,8 @@ class Daemon {
     bool markSourceBack(const std::string &message);
     void processLoop();
     void outputLoop();
+    // The output thread's JPEGs for the page (/stream.mjpg, /preview.mjpg), when viewers want one.
+    void publishForViewers(const Output &item);
     void guarded(const char *name, void (Daemon::*body)());
     void setState(DeviceState s);
     void emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
@@ -174,6 +176,11 @@ class Daemon {
     cv::Size avatarSize_;
     std::uint64_t outputSequence_ = 0;
     double lastTrackTime_ = -1.0;
+    // publishForViewers() (output thread only): metrics_.streamFramesSent when the last picture
+    // was published, and when.
+    bool jpegPublished_ = false;
+    std::uint64_t jpegSentMark_ = 0;
+    std::chrono::steady_clock::time_point jpegAt_{};
     // Written by start()/stop() on the control thread, read by health() from the HTTP threads
     // (and the watchdog): atomic, or /healthz during a stop is a data race (TSan saw it).
     std::atomic<bool> started_{false};

@@ -41,6 +41,7 @@ class Metrics {
     std::atomic<std::uint64_t> httpRejected{0};       // refused: too many clients, bad request
     std::atomic<int> streamClients{0};
     std::atomic<std::uint64_t> streamFramesSent{0};  // JPEG parts sent to MJPEG viewers
+    std::atomic<std::uint64_t> pageJpegsEncoded{0};  // avatar pictures encoded for the viewers
 
     void setState(DeviceState state);
     // Sets `state` only if the state is still `expected` (else `expected` becomes the current

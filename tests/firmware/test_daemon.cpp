@@ -127,6 +127,30 @@ TEST(Daemon, ASlowStageDropsOldFramesInsteadOfFallingBehind) {
     ASSERT_TRUE((*d)->stop());
 }
 
+TEST(Daemon, EncodesThePagesJpegsOnlyWhileAViewerWatches) {
+    ftd::test::TempDir dir;
+    ASSERT_TRUE(ftd::test::writeVideo(dir / "clip.avi", 50, 25.0, {64, 48}));
+    Config c = baseConfig("replay:" + (dir / "clip.avi") + "?realtime=1&loop=1");
+    auto d = Daemon::create(c, ftd::testing::fakeRendererFactory());
+    ASSERT_TRUE(d) << d.error().message;
+    (*d)->start();
+    Metrics &m = (*d)->metrics();
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    while (m.framesOutput.load() < 10 && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(10ms);
+    ASSERT_GE(m.framesOutput.load(), 10u);
+    EXPECT_EQ(m.pageJpegsEncoded.load(), 0u) << "pictures encoded for nobody";
+    std::string stream;
+    std::thread viewer([&] { stream = ftd::testing::httpGet((*d)->httpPort(), "/stream.mjpg"); });
+    while (m.streamFramesSent.load() < 5 && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(10ms);
+    ASSERT_TRUE((*d)->stop());  // ends the stream
+    viewer.join();
+    EXPECT_GE(m.streamFramesSent.load(), 5u);
+    EXPECT_GE(m.pageJpegsEncoded.load(), 5u);
+    // Each part the viewer got was encoded once; frames before it connected were not encoded.
+    EXPECT_LE(m.pageJpegsEncoded.load(), m.framesOutput.load() - 10);
+    EXPECT_GE(ftd::testing::countOf(stream, "Content-Type: image/jpeg"), 5);
+}
+
 TEST(Daemon, StopsPromptlyWhileTheCameraIsAway) {
     ftd::test::TempDir dir;
     ASSERT_TRUE(ftd::test::writeVideo(dir / "clip.avi", 30, 25.0, {64, 48}));
