@@ -1,11 +1,15 @@
 #include "core/face/face_landmarker.hpp"
 
+#include <sys/mman.h>
+
 #include <dlib/image_processing.h>
 #include <dlib/image_processing/frontal_face_detector.h>
 #include <dlib/opencv/cv_image.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <utility>
 #include <sstream>
 
 #include <opencv2/imgproc.hpp>
@@ -13,6 +17,37 @@
 namespace ftd::face {
 
 namespace {
+
+// A cascade's leaves in one block, on 2 MB pages where the kernel gives them (transparent huge
+// pages, madvise mode on Debian): a fit reads one leaf in each of 5000 trees spread over 43 MB,
+// and with 4 kB pages nearly each of those reads also missed the TLB. Only whole 2 MB pages
+// are asked for, so the tail of a block costs no more memory than its floats.
+struct LeafStore {
+    float *data = nullptr;
+    LeafStore() = default;
+    LeafStore(LeafStore &&o) noexcept : data(std::exchange(o.data, nullptr)) {}
+    LeafStore &operator=(LeafStore &&o) noexcept {
+        std::swap(data, o.data);
+        return *this;
+    }
+    ~LeafStore() { std::free(data); }
+    void allocate(std::size_t floats) {
+        constexpr std::size_t kHuge = std::size_t{2} << 20, kPage = 4096;
+        const std::size_t bytes = std::max<std::size_t>(kPage, (floats * sizeof(float) + kPage - 1) / kPage * kPage);
+        data = static_cast<float *>(std::aligned_alloc(kHuge, bytes));
+        if (!data) throw std::bad_alloc();
+        if (bytes >= kHuge) (void)madvise(data, bytes / kHuge * kHuge, MADV_HUGEPAGE);  // a hint
+    }
+};
+
+struct Cascade {
+    std::vector<unsigned long> anchor;            // dlib's anchor_idx[iter]
+    std::vector<dlib::vector<float, 2>> deltas;   // dlib's deltas[iter]
+    std::vector<dlib::impl::split_feature> splits;  // every tree's splits, tree after tree
+    std::vector<std::size_t> splitBegin;          // per tree, + one past the end
+    std::vector<std::size_t> leafBegin;           // per tree: its first leaf's index in leaves
+    LeafStore leaves;                             // leaf after leaf, dim floats each
+};
 
 // dlib's shape_predictor evaluated the same way, in another memory layout. dlib keeps each of
 // the 68-point model's 5000 trees' 16 leaves (136 floats each, 43 MB in all) in its own heap
@@ -22,15 +57,6 @@ namespace {
 // one array, are summed in the same order with the next ones prefetched. Every arithmetic
 // operation is dlib's, in dlib's order, so the landmarks are dlib's to the bit (the data tests
 // compare the two on real frames).
-struct Cascade {
-    std::vector<unsigned long> anchor;            // dlib's anchor_idx[iter]
-    std::vector<dlib::vector<float, 2>> deltas;   // dlib's deltas[iter]
-    std::vector<dlib::impl::split_feature> splits;  // every tree's splits, tree after tree
-    std::vector<std::size_t> splitBegin;          // per tree, + one past the end
-    std::vector<std::size_t> leafBegin;           // per tree: its first leaf's index in leaves
-    std::vector<float> leaves;                    // leaf after leaf, dim floats each
-};
-
 struct Predictor {
     dlib::matrix<float, 0, 1> initial;
     std::vector<Cascade> cascades;
@@ -49,29 +75,38 @@ struct Predictor {
         }
         dlib::deserialize(initial, in);
         dim = initial.size();
-        std::vector<std::vector<dlib::impl::regression_tree>> forests;
-        dlib::deserialize(forests, in);
-        cascades.resize(forests.size());
-        for (std::size_t c = 0; c < forests.size(); ++c) {
-            Cascade &k = cascades[c];
+        // dlib writes the forests as a vector (its size, then each cascade's vector of trees):
+        // read one cascade's trees at a time, so the model is never in memory twice.
+        unsigned long count = 0;
+        dlib::deserialize(count, in);
+        if (count > 1000) throw dlib::serialization_error("implausibly many cascades");
+        cascades.resize(count);
+        const std::size_t d = static_cast<std::size_t>(dim);
+        std::vector<dlib::impl::regression_tree> forest;
+        for (Cascade &k : cascades) {
+            dlib::deserialize(forest, in);
             std::size_t leafCount = 0;
-            for (const auto &tree : forests[c]) leafCount += tree.leaf_values.size();
-            k.leaves.reserve(leafCount * static_cast<std::size_t>(dim));
-            for (const auto &tree : forests[c]) {
+            for (const auto &tree : forest) leafCount += tree.leaf_values.size();
+            k.leaves.allocate(leafCount * d);
+            float *next = k.leaves.data;
+            std::size_t leaves = 0;
+            for (const auto &tree : forest) {
                 if (tree.leaf_values.size() != tree.splits.size() + 1) {
                     throw dlib::serialization_error("a regression tree whose leaves do not match its splits");
                 }
                 k.splitBegin.push_back(k.splits.size());
-                k.leafBegin.push_back(k.leaves.size() / static_cast<std::size_t>(dim));
+                k.leafBegin.push_back(leaves);
                 for (const auto &sp : tree.splits) k.splits.push_back(sp);
                 for (const auto &leaf : tree.leaf_values) {
                     if (leaf.size() != dim) throw dlib::serialization_error("a leaf of the wrong size");
-                    k.leaves.insert(k.leaves.end(), &leaf(0), &leaf(0) + dim);
+                    std::copy(&leaf(0), &leaf(0) + dim, next);
+                    next += d;
+                    ++leaves;
                 }
             }
             k.splitBegin.push_back(k.splits.size());
-            std::vector<dlib::impl::regression_tree>().swap(forests[c]);
         }
+        std::vector<dlib::impl::regression_tree>().swap(forest);
         std::vector<std::vector<unsigned long>> anchors;
         std::vector<std::vector<dlib::vector<float, 2>>> deltas;
         dlib::deserialize(anchors, in);
@@ -119,14 +154,14 @@ struct Predictor {
             const std::size_t d = static_cast<std::size_t>(dim);
             constexpr std::size_t kAhead = 8;
             for (std::size_t t = 0; t < trees && t < kAhead; ++t) {
-                for (std::size_t b = 0; b < d; b += 16) __builtin_prefetch(k.leaves.data() + leafOf[t] * d + b);
+                for (std::size_t b = 0; b < d; b += 16) __builtin_prefetch(k.leaves.data + leafOf[t] * d + b);
             }
             for (std::size_t t = 0; t < trees; ++t) {
                 if (t + kAhead < trees) {
-                    const float *next = k.leaves.data() + leafOf[t + kAhead] * d;
+                    const float *next = k.leaves.data + leafOf[t + kAhead] * d;
                     for (std::size_t b = 0; b < d; b += 16) __builtin_prefetch(next + b);
                 }
-                const float *leaf = k.leaves.data() + leafOf[t] * d;
+                const float *leaf = k.leaves.data + leafOf[t] * d;
                 for (std::size_t j = 0; j < d; ++j) out[j] += leaf[j];
             }
         }
