@@ -34,8 +34,9 @@ struct LeafStore {
     void allocate(std::size_t floats) {
         constexpr std::size_t kHuge = std::size_t{2} << 20, kPage = 4096;
         const std::size_t bytes = std::max<std::size_t>(kPage, (floats * sizeof(float) + kPage - 1) / kPage * kPage);
-        data = static_cast<float *>(std::aligned_alloc(kHuge, bytes));
-        if (!data) throw std::bad_alloc();
+        void *p = nullptr;
+        if (posix_memalign(&p, kHuge, bytes) != 0) throw std::bad_alloc();
+        data = static_cast<float *>(p);
         if (bytes >= kHuge) (void)madvise(data, bytes / kHuge * kHuge, MADV_HUGEPAGE);  // a hint
     }
 };
@@ -75,6 +76,7 @@ struct Predictor {
         }
         dlib::deserialize(initial, in);
         dim = initial.size();
+        if (dim <= 0 || dim % 2 != 0) throw dlib::serialization_error("an initial shape of " + std::to_string(dim) + " values");
         // dlib writes the forests as a vector (its size, then each cascade's vector of trees):
         // read one cascade's trees at a time, so the model is never in memory twice.
         unsigned long count = 0;
