@@ -1,5 +1,8 @@
 #include "firmware/daemon.hpp"
 
+#include <pthread.h>
+#include <time.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -57,6 +60,17 @@ Clock::time_point captureTime(std::chrono::nanoseconds stamp, Clock::time_point 
     if (t <= arrival && arrival - t < std::chrono::seconds(2)) return t;
     return arrival;
 }
+
+// The calling thread's CPU time (seconds): what a stage costs, whoever else wants the cores.
+double threadCpu() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+
+// Names the calling thread (top -H, /proc/PID/task/TID/comm; at most 15 characters). Threads it
+// starts (the video encoder's) inherit the name, so their cost shows under this stage.
+void nameThread(const char *name) { pthread_setname_np(pthread_self(), name); }
 
 // Sleeps up to `d`, waking early when `stop` turns true.
 void sleepUnless(const std::atomic<bool> &stop, std::chrono::milliseconds d) {
@@ -330,9 +344,18 @@ void Daemon::start() {
     heartbeatNs_ = Clock::now().time_since_epoch().count();
     // The target at rest before the first frame, so viewers see something at once.
     emitOutput({}, nullptr, nullptr, Clock::now(), false);
-    capture_ = std::thread([this] { guarded("capture", &Daemon::captureLoop); });
-    process_ = std::thread([this] { guarded("processing", &Daemon::processLoop); });
-    output_ = std::thread([this] { guarded("output", &Daemon::outputLoop); });
+    capture_ = std::thread([this] {
+        nameThread("ftd-capture");
+        guarded("capture", &Daemon::captureLoop);
+    });
+    process_ = std::thread([this] {
+        nameThread("ftd-process");
+        guarded("processing", &Daemon::processLoop);
+    });
+    output_ = std::thread([this] {
+        nameThread("ftd-output");
+        guarded("output", &Daemon::outputLoop);
+    });
 }
 
 bool Daemon::markSourceLost(const std::string &warning) {
@@ -485,6 +508,7 @@ void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
                         bool fromFrame) {
     Output out;
     const auto t = Clock::now();
+    const double cpu0 = threadCpu();
     // The roll eases upright like the FAPs (about 95% of the way within avatar.ease_seconds).
     const double tn = now();
     if (result && result->hasFaps) {
@@ -500,6 +524,7 @@ void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
         return;
     }
     metrics_.addTiming(Stage::Render, std::chrono::duration<double>(Clock::now() - t).count());
+    metrics_.addCpu(Stage::Render, threadCpu() - cpu0);
     out.avatar = renderScratch_.clone();  // the renderer reuses its frame
     if (camera && config_.http.preview && http_) {
         cv::Mat p = camera->clone();
@@ -578,8 +603,10 @@ void Daemon::processLoop() {
         if (t <= lastTrackTime_) t = lastTrackTime_ + 1e-3;
         lastTrackTime_ = t;
         const auto t1 = Clock::now();
+        const double cpu1 = threadCpu();
         auto result = setup_.tracker->process(image, t);
         metrics_.addTiming(Stage::Track, std::chrono::duration<double>(Clock::now() - t1).count());
+        metrics_.addCpu(Stage::Track, threadCpu() - cpu1);
         item->frame.release();  // the buffer goes back to the camera now
         if (!result) {
             ++metrics_.badFrames;
@@ -604,6 +631,7 @@ void Daemon::outputLoop() {
             continue;
         }
         const auto t = Clock::now();
+        const double cpu0 = threadCpu();
         if (video_) {
             if (auto w = video_->write(item->avatar, std::chrono::nanoseconds(0)); !w) {
                 log::warn("output.video: " + w.error().message);
@@ -619,16 +647,10 @@ void Daemon::outputLoop() {
             p.faps = item->faps;
             udp_->send(p);
         }
-        if (http_) {
-            std::string a = jpeg(item->avatar, config_.http.jpegQuality);
-            if (!a.empty()) avatarJpeg_.publish(std::move(a));
-            if (!item->preview.empty()) {
-                std::string p = jpeg(item->preview, config_.http.jpegQuality);
-                if (!p.empty()) previewJpeg_.publish(std::move(p));
-            }
-        }
+        if (http_) publishForViewers(*item);
         const auto done = Clock::now();
         metrics_.addTiming(Stage::Output, std::chrono::duration<double>(done - t).count());
+        metrics_.addCpu(Stage::Output, threadCpu() - cpu0);
         if (item->fromFrame) {
             metrics_.addTiming(Stage::EndToEnd, std::chrono::duration<double>(done - item->arrival).count());
         }
@@ -636,6 +658,30 @@ void Daemon::outputLoop() {
         metrics_.tickOutput();
     }
     if (captureDone_ && !stopping_) finished_ = true;
+}
+
+void Daemon::publishForViewers(const Output &item) {
+    // The page's JPEGs were the output stage's largest cost (benchmarks/README.md): they are
+    // encoded only while an MJPEG viewer is connected, and only as fast as the viewers take
+    // them: when no part was sent since the last picture was published, the viewers are still
+    // busy with it (a slow link) and this frame is skipped; they get the next one, a frame period
+    // later at most. A viewer that joins gets the last picture published at once, then the next.
+    // Once a second a picture goes out regardless, so a viewer whose count was missed cannot
+    // starve.
+    const std::uint64_t sent = metrics_.streamFramesSent.load();
+    const auto now = Clock::now();
+    if (metrics_.streamClients.load() <= 0) return;
+    if (jpegPublished_ && sent == jpegSentMark_ && now - jpegAt_ < std::chrono::seconds(1)) return;
+    std::string a = jpeg(item.avatar, config_.http.jpegQuality);
+    if (!a.empty()) avatarJpeg_.publish(std::move(a));
+    if (!item.preview.empty()) {
+        std::string p = jpeg(item.preview, config_.http.jpegQuality);
+        if (!p.empty()) previewJpeg_.publish(std::move(p));
+    }
+    ++metrics_.pageJpegsEncoded;
+    jpegPublished_ = true;
+    jpegSentMark_ = sent;
+    jpegAt_ = now;
 }
 
 Result<void> Daemon::stop() {

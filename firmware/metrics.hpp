@@ -44,6 +44,7 @@ class Metrics {
     std::atomic<std::uint64_t> httpRejected{0};       // refused: too many clients, bad request
     std::atomic<int> streamClients{0};
     std::atomic<std::uint64_t> streamFramesSent{0};  // JPEG parts sent to MJPEG viewers
+    std::atomic<std::uint64_t> pageJpegsEncoded{0};  // avatar pictures encoded for the viewers
 
     void setState(DeviceState state);
     // Sets `state` only if the state is still `expected` (else `expected` becomes the current
@@ -54,6 +55,13 @@ class Metrics {
 
     // Adds one sample (seconds) to a stage's running statistics.
     void addTiming(Stage stage, double seconds);
+    // Adds the CPU time (seconds, the calling thread's clock) one frame spent in a stage: the
+    // wall-clock timings above also count the time the thread waited for a core, which on a
+    // shared machine says more about the neighbours than about the stage.
+    void addCpu(Stage stage, double seconds);
+    // The p-quantile (0..1) of a stage's last kWindow samples (seconds); NaN before the first.
+    static constexpr std::size_t kWindow = 4096;
+    double percentile(Stage stage, double p) const;
     void setFaps(const mpeg4::FapVector &faps);
     // One avatar frame output at `now` (seconds on any clock that only moves forward; without an
     // argument, seconds since this Metrics was made: what the daemon uses).
@@ -70,6 +78,7 @@ class Metrics {
         double sum = 0.0, last = 0.0, max = 0.0, ewma = 0.0;
         // Samples <= kBuckets[i] (not cumulative); the last one counts those above every bound.
         std::array<std::uint64_t, kBuckets.size() + 1> buckets{};
+        double cpu = 0.0;  // sum of addCpu() samples
     };
     StageStats stage(Stage stage) const;
     // Avatar frames output per second: the frames of the last kFpsWindowSeconds before `now`
@@ -93,6 +102,8 @@ class Metrics {
     std::atomic<std::uint64_t> stateChanges_{0};
     mutable std::mutex mutex_;
     std::array<StageStats, static_cast<std::size_t>(Stage::kCount)> stages_{};
+    // The last kWindow samples of each stage (a ring, written at count % kWindow).
+    std::array<std::vector<double>, static_cast<std::size_t>(Stage::kCount)> window_{};
     mpeg4::FapVector faps_{};
     std::deque<double> ticks_;  // output times within the fps window
     double firstTick_ = -1.0;

@@ -51,7 +51,9 @@ frame() {
     python3 - "$work/stream.bin" "$1" <<'PY'
 import sys
 b = open(sys.argv[1], 'rb').read()
-s = b.find(b'\xff\xd8'); e = b.find(b'\xff\xd9', s)
+# The last whole picture of the second: the first may be the one published before (the page's
+# JPEGs are made only while someone watches).
+e = b.rfind(b'\xff\xd9'); s = b.rfind(b'\xff\xd8', 0, e)
 if s < 0 or e < 0: sys.exit('no JPEG in the stream')
 open(sys.argv[2], 'wb').write(b[s:e + 2])
 PY
