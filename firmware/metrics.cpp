@@ -3,7 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <sstream>
+#include <vector>
+
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -120,8 +125,51 @@ mpeg4::FapVector Metrics::faps() const {
     return faps_;
 }
 
+namespace {
+
+// The process_* metrics Prometheus' own clients export, from /proc/self (Linux): a scraper's
+// dashboards and alerts for "memory grows", "fds leak", "CPU pegged" work unchanged.
+void processMetrics(std::ostringstream &o) {
+    const long tick = ::sysconf(_SC_CLK_TCK), page = ::sysconf(_SC_PAGESIZE);
+    std::ifstream stat("/proc/self/stat");
+    std::string line;
+    if (std::getline(stat, line) && line.rfind(')') != std::string::npos) {
+        // Fields after the command name, which is in parentheses and may hold spaces.
+        std::istringstream f(line.substr(line.rfind(')') + 2));
+        std::vector<std::string> v;
+        for (std::string x; f >> x;) v.push_back(x);
+        // v[0] is field 3 (state): utime 14, stime 15, threads 20, starttime 22, rss 24.
+        if (v.size() > 21 && tick > 0) {
+            const double cpu = (std::stod(v[11]) + std::stod(v[12])) / static_cast<double>(tick);
+            double boot = 0;
+            std::ifstream s("/proc/stat");
+            for (std::string l; std::getline(s, l);) {
+                if (l.rfind("btime ", 0) == 0) boot = std::stod(l.substr(6));
+            }
+            o << "# HELP process_cpu_seconds_total User and system CPU time spent, seconds.\n"
+                 "# TYPE process_cpu_seconds_total counter\nprocess_cpu_seconds_total " << cpu << "\n"
+              << "# HELP process_resident_memory_bytes Resident memory size, bytes.\n"
+                 "# TYPE process_resident_memory_bytes gauge\nprocess_resident_memory_bytes " << std::fixed
+              << std::stod(v[21]) * static_cast<double>(page) << std::defaultfloat << "\n"
+              << "# HELP process_threads Threads of the process.\n# TYPE process_threads gauge\nprocess_threads "
+              << v[17] << "\n"
+              << "# HELP process_start_time_seconds Start time since the Unix epoch, seconds.\n"
+                 "# TYPE process_start_time_seconds gauge\nprocess_start_time_seconds " << std::fixed
+              << boot + std::stod(v[19]) / static_cast<double>(tick) << std::defaultfloat << "\n";
+        }
+    }
+    std::error_code ec;
+    long fds = 0;
+    for (std::filesystem::directory_iterator it("/proc/self/fd", ec), end; !ec && it != end; it.increment(ec)) ++fds;
+    o << "# HELP process_open_fds Open file descriptors.\n# TYPE process_open_fds gauge\nprocess_open_fds " << fds
+      << "\n";
+}
+
+}  // namespace
+
 std::string Metrics::prometheus() const {
     std::ostringstream o;
+    processMetrics(o);
     o << "# HELP ftd_build_info The running ftd-puppet's version (always 1).\n"
          "# TYPE ftd_build_info gauge\nftd_build_info{version=\"" << ftd::version() << "\"} 1\n";
     auto counter = [&](const char *name, const char *help, std::uint64_t v) {

@@ -12,6 +12,8 @@
 #include <sstream>
 #include <thread>
 
+#include <cstring>
+
 #include <gtest/gtest.h>
 
 #include "firmware/bounded_queue.hpp"
@@ -202,11 +204,11 @@ TEST(Metrics, PrometheusTextHasTheCountersAndTheState) {
     EXPECT_NE(t.find("ftd_stage_seconds_bucket{stage=\"track\",le=\"0.01\"} 2\n"), std::string::npos);
     EXPECT_NE(t.find("ftd_stage_seconds_bucket{stage=\"track\",le=\"+Inf\"} 2\n"), std::string::npos);
     EXPECT_NE(t.find("ftd_stage_seconds_bucket{stage=\"render\",le=\"+Inf\"} 0\n"), std::string::npos);
-    // Every sample line is "name[{labels}] value".
+    // Every sample line is "name[{labels}] value", ours or the standard process_* ones.
     std::istringstream lines(t);
     for (std::string line; std::getline(lines, line);) {
         if (line.empty() || line[0] == '#') continue;
-        EXPECT_EQ(line.rfind("ftd_", 0), 0u) << line;
+        EXPECT_TRUE(line.rfind("ftd_", 0) == 0 || line.rfind("process_", 0) == 0) << line;
         EXPECT_NE(line.find(' '), std::string::npos) << line;
     }
     const std::string j = m.statusJson();
@@ -242,6 +244,23 @@ TEST(Metrics, StatusJsonSaysWhatTheDeviceRuns) {
     EXPECT_NE(j.find("\"source\":\"replay:a.mp4\""), std::string::npos) << j;
     EXPECT_NE(j.find("\"target\":\"mona.png\""), std::string::npos) << j;
     EXPECT_NE(j.find("\"uptime_s\":"), std::string::npos) << j;
+}
+
+TEST(Metrics, ProcessMetricsAsPrometheusClientsExportThem) {
+    Metrics m;
+    const std::string t = m.prometheus();
+    for (const char *name : {"process_cpu_seconds_total ", "process_resident_memory_bytes ", "process_threads ",
+                             "process_start_time_seconds ", "process_open_fds "}) {
+        const auto at = t.find(std::string("\n") + name);
+        ASSERT_NE(at, std::string::npos) << name;
+        const double v = std::stod(t.substr(at + 1 + std::strlen(name)));
+        EXPECT_GT(v, 0) << name;
+    }
+    // The resident size is this test's own, within reason (1 MB .. 10 GB).
+    const std::string key = "\nprocess_resident_memory_bytes ";
+    const double rss = std::stod(t.substr(t.find(key) + key.size()));
+    EXPECT_GT(rss, 1e6);
+    EXPECT_LT(rss, 1e10);
 }
 
 TEST(Metrics, TheVersionIsInBuildInfoAndStatus) {
