@@ -80,6 +80,8 @@ void sleepUnless(const std::atomic<bool> &stop, std::chrono::milliseconds d) {
     }
 }
 
+}  // namespace
+
 // The operator's token: the first line of http.control_token_file, trimmed. Short ones are
 // refused: the controls are reachable from the network.
 Result<std::string> readControlToken(const std::string &path) {
@@ -95,8 +97,6 @@ Result<std::string> readControlToken(const std::string &path) {
     }
     return token;
 }
-
-}  // namespace
 
 std::vector<std::string> listPortraits(const std::string &dir) {
     std::vector<std::string> names;

@@ -57,6 +57,10 @@ class SdlDisplay;
 
 namespace ftd::firmware {
 
+// The operator's token (http.control_token_file): its first line, trimmed; InvalidArgument when
+// shorter than 16 characters, NotFound when the file cannot be read (both name the key).
+Result<std::string> readControlToken(const std::string &path);
+
 // The portraits an operator may switch among: the image files (png, jpg, jpeg, bmp, webp, tif,
 // tiff; not hidden) directly in `dir`, sorted by name, at most 500. Empty when `dir` cannot be
 // read.

@@ -140,6 +140,12 @@ int check(const std::string &path, const Config &config) {
         std::cerr << "ftd-puppet: " << setup.error().message << "\n";
         ok = false;
     }
+    if (!config.http.controlTokenFile.empty()) {
+        if (auto token = readControlToken(config.http.controlTokenFile); !token) {
+            std::cerr << "ftd-puppet: " << token.error().message << "\n";
+            ok = false;
+        }
+    }
     if (!ok) return 2;
     std::cout << "config: " << path << ": ok\n";
     return 0;

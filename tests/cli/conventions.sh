@@ -90,9 +90,11 @@ check_bad "--bind kiosk.invalid --model $src/README.md" \
 check_bad "--port $held --target $data/franck.mp4" \
     "ftd-puppet: http: cannot listen on 127.0.0.1:$held: Address already in use" \
     "ftd-puppet: avatar.target: $data/franck.mp4: not an image whose size can be read before decoding it (PNG, JPEG, BMP, WebP, TIFF or PNM expected)"
-check_bad "--bind 192.0.2.1 --port 8080 --target $work/noface.png" \
+echo short >"$work/short-token"
+check_bad "--bind 192.0.2.1 --port 8080 --target $work/noface.png --set http.control_token_file=$work/short-token" \
     "ftd-puppet: http: cannot listen on 192.0.2.1:8080: Cannot assign requested address" \
-    "ftd-puppet: avatar.target: $work/noface.png: no face found in the target image (120x120, detector scales 1 0.5 2); it needs a frontal face of at least about 80 px"
+    "ftd-puppet: avatar.target: $work/noface.png: no face found in the target image (120x120, detector scales 1 0.5 2); it needs a frontal face of at least about 80 px" \
+    "ftd-puppet: http.control_token_file: $work/short-token: the token (its first line) must have at least 16 characters, has 5"
 kill $holder 2>/dev/null || true; trap - EXIT
 
 # The journal's priorities on every line, libcamera's included (its INFO line on starting its
