@@ -132,7 +132,8 @@ Result<SourceUri> parseSourceUri(std::string_view text) {
             return bad("bad escape '" + escape + "' in '" + key + "'");
         if (!seen.insert(key).second) return bad("'" + key + "' given twice");
         const bool replayKey =
-            key == "loop" || key == "realtime" || key == "first" || key == "last";
+            key == "loop" || key == "realtime" || key == "first" || key == "last" ||
+            key == "max_megapixels";
         if (replayKey && uri.kind != SourceKind::Replay)
             return bad("'" + key + "' applies to replay: sources only");
         long n = 0;
@@ -169,12 +170,16 @@ Result<SourceUri> parseSourceUri(std::string_view text) {
             if (!parseInt(value, 0, 1L << 40, n))
                 return bad("'" + key + "' expects a frame index >= 0, got '" + value + "'");
             (key == "first" ? uri.replay.firstFrame : uri.replay.lastFrame) = n;
+        } else if (key == "max_megapixels") {
+            if (!parseInt(value, 1, 1000, n))
+                return bad("'max_megapixels' expects an integer in 1..1000, got '" + value + "'");
+            uri.replay.maxFramePixels = n * 1'000'000;
         } else {
             return bad(
                 "unknown key '" + key +
                 "' (expected width, height, fps, format, buffers, "
                 "faults" +
-                std::string(uri.kind == SourceKind::Replay ? ", loop, realtime, first, last" : "") +
+                std::string(uri.kind == SourceKind::Replay ? ", loop, realtime, first, last, max_megapixels" : "") +
                 ")");
         }
     }

@@ -17,6 +17,7 @@
 //   keys of replay only:
 //     loop, realtime  0 | 1 | true | false | yes | no
 //     first, last     frame indices >= 0 (last inclusive)
+//     max_megapixels  integer 1..1000: larger frames are refused from the header (default 40)
 //
 // Device names, paths and values may use %XX escapes (a '?' or '&' in a path must). Keys may not
 // repeat. Errors are InvalidArgument naming the URI and the part at fault, e.g.

@@ -30,6 +30,19 @@ Error replayError(ErrorCode code, const std::string &what) {
     return makeError(code, "replay: " + what);
 }
 
+// The refusal of frames beyond ReplayOptions::maxFramePixels, naming the size, the limit and the
+// URI key that raises it.
+std::optional<Error> checkFrameSize(const std::string &path, cv::Size size, std::int64_t maxPixels) {
+    const std::int64_t pixels = std::int64_t{size.width} * size.height;
+    if (pixels <= maxPixels) return std::nullopt;
+    std::ostringstream os;
+    os.precision(1);
+    os << std::fixed << path << ": frames of " << size.width << "x" << size.height << " ("
+       << pixels / 1e6 << " megapixels) are larger than the " << maxPixels / 1e6
+       << " allowed (the source URI's max_megapixels=N raises the limit)";
+    return replayError(ErrorCode::InvalidArgument, os.str());
+}
+
 std::string lowerExt(const fs::path &p) {
     std::string e = p.extension().string();
     for (auto &c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -84,12 +97,14 @@ class Clip {
 
 class ImageClip final : public Clip {
   public:
-    explicit ImageClip(std::vector<std::string> files) : files_(std::move(files)) {
+    ImageClip(std::vector<std::string> files, std::int64_t maxPixels) : files_(std::move(files)) {
         count = static_cast<std::int64_t>(files_.size());
         fps = kDefaultImageFps;
+        limits_.maxPixels = maxPixels;
+        limits_.raisedBy = "the source URI's max_megapixels=N";
     }
     Result<void> open() {
-        auto first = readImageFile(files_.front(), ImageLimits{});
+        auto first = readImageFile(files_.front(), limits_);
         if (!first) return replayError(first.error().code, "cannot read image: " + first.error().message);
         size = first->size();
         return {};
@@ -97,7 +112,7 @@ class ImageClip final : public Clip {
     Result<std::optional<cv::Mat>> read() override {
         if (pos_ >= count) return std::optional<cv::Mat>();
         const std::string &file = files_[static_cast<std::size_t>(pos_++)];
-        auto read = readImageFile(file, ImageLimits{});
+        auto read = readImageFile(file, limits_);
         if (!read) return replayError(read.error().code, "cannot read image: " + read.error().message);
         cv::Mat m = std::move(*read);
         if (m.size() != size) {
@@ -120,12 +135,13 @@ class ImageClip final : public Clip {
 
   private:
     std::vector<std::string> files_;
+    ImageLimits limits_;
     std::int64_t pos_ = 0;
 };
 
 class VideoClip final : public Clip {
   public:
-    explicit VideoClip(std::string path) : path_(std::move(path)) {}
+    VideoClip(std::string path, std::int64_t maxPixels) : path_(std::move(path)), maxPixels_(maxPixels) {}
     Result<void> open() {
         if (!reopen())
             return replayError(ErrorCode::ParseError,
@@ -136,9 +152,12 @@ class VideoClip final : public Clip {
         fps = std::isfinite(f) && f > 0 && f <= 1000 ? f : 0;
         size = {static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_WIDTH)),
                 static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_HEIGHT))};
+        // The header's size is known before any frame is decoded.
+        if (auto refused = checkFrameSize(path_, size, maxPixels_)) return *refused;
         if (size.width <= 0 || size.height <= 0) {
             auto first = read();
-            if (!first || !first->has_value())
+            if (!first) return first.error();
+            if (!first->has_value())
                 return replayError(ErrorCode::ParseError, path_ + " holds no frames");
             size = (*first)->size();
             if (!reopen()) return replayError(ErrorCode::IoError, "cannot reopen " + path_);
@@ -155,6 +174,8 @@ class VideoClip final : public Clip {
         }
         if (!ok || m.empty()) return std::optional<cv::Mat>();
         ++pos_;
+        // A stream may change its size midway (a new sequence header): each frame is held to it.
+        if (auto refused = checkFrameSize(path_, m.size(), maxPixels_)) return *refused;
         if (m.type() != CV_8UC3) {
             cv::Mat bgr;
             if (m.channels() == 1)
@@ -206,11 +227,12 @@ class VideoClip final : public Clip {
         }
     }
     std::string path_;
+    std::int64_t maxPixels_;
     cv::VideoCapture cap_;
     std::int64_t pos_ = 0;
 };
 
-Result<std::unique_ptr<Clip>> openClip(const std::string &path) {
+Result<std::unique_ptr<Clip>> openClip(const std::string &path, std::int64_t maxPixels) {
     std::error_code ec;
     const fs::path p(path);
     if (path.empty()) return replayError(ErrorCode::InvalidArgument, "no path given");
@@ -228,16 +250,16 @@ Result<std::unique_ptr<Clip>> openClip(const std::string &path) {
                                ".webp) in folder " +
                                    path);
         std::sort(files.begin(), files.end(), naturalLess);
-        auto clip = std::make_unique<ImageClip>(std::move(files));
+        auto clip = std::make_unique<ImageClip>(std::move(files), maxPixels);
         if (auto ok = clip->open(); !ok) return ok.error();
         return std::unique_ptr<Clip>(std::move(clip));
     }
     if (isImageFile(p)) {
-        auto clip = std::make_unique<ImageClip>(std::vector<std::string>{path});
+        auto clip = std::make_unique<ImageClip>(std::vector<std::string>{path}, maxPixels);
         if (auto ok = clip->open(); !ok) return ok.error();
         return std::unique_ptr<Clip>(std::move(clip));
     }
-    auto clip = std::make_unique<VideoClip>(path);
+    auto clip = std::make_unique<VideoClip>(path, maxPixels);
     if (auto ok = clip->open(); !ok) return ok.error();
     return std::unique_ptr<Clip>(std::move(clip));
 }
@@ -295,7 +317,9 @@ struct ReplaySource::Impl {
                                    " is before first=" + std::to_string(o.firstFrame));
         if (!std::isfinite(o.fps) || o.fps < 0 || o.fps > 1000)
             return replayError(ErrorCode::InvalidArgument, "fps must be in 0..1000");
-        auto opened = openClip(o.path);
+        if (o.maxFramePixels < 1)
+            return replayError(ErrorCode::InvalidArgument, "maxFramePixels must be at least 1");
+        auto opened = openClip(o.path, o.maxFramePixels);
         if (!opened) return opened.error();
         auto newClip = std::move(*opened);
         const std::int64_t n = newClip->count;

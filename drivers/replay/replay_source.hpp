@@ -35,6 +35,10 @@ struct ReplayOptions {
     std::int64_t firstFrame = 0;  // index in the clip of the first frame played
     std::int64_t lastFrame = -1;  // index in the clip of the last frame played; -1: the end
     double fps = 0;               // playback rate; 0: the clip's own (25 for images)
+    // Frames larger than this (width x height) are refused at configure(), from the container's
+    // header (or, when it does not say, the first frame) and from each image's header, before a
+    // stream of them is decoded: 40 MP as for a target image. The URI key max_megapixels sets it.
+    std::int64_t maxFramePixels = 40'000'000;
 };
 
 class ReplaySource final : public FrameSource {
@@ -48,7 +52,7 @@ class ReplaySource final : public FrameSource {
     std::string name() const override;  // "replay:PATH"
     // Opens the clip and rewinds to the first frame. Errors: NotFound (no such file or folder,
     // or a folder without images), ParseError (not a readable video or image), InvalidArgument
-    // (first/last out of the clip, bad config), Unsupported (a pixel format other than BGR24 or
+    // (first/last out of the clip, frames beyond maxFramePixels, bad config), Unsupported (a pixel format other than BGR24 or
     // GREY). The config's fps, if set, overrides ReplayOptions::fps.
     Result<StreamFormat> configure(const SourceConfig &config) override;
     Result<void> start() override;

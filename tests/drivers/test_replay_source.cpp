@@ -4,6 +4,7 @@
 
 #include <fstream>
 
+#include "drivers/camera/source_uri.hpp"
 #include "drivers/replay/replay_source.hpp"
 #include "tests/drivers/clip_helpers.hpp"
 
@@ -264,6 +265,42 @@ TEST_F(ReplayTest, AnImageOfAnotherSizeIsAnError) {
     auto bad = src->nextFrame(1s);
     ASSERT_FALSE(bad.ok());
     EXPECT_EQ(bad.error().message, "replay: " + dir + "/f2.png is 10x10, the clip is 64x48");
+}
+
+// Frames beyond the size bound are refused at configure(), from the container's header, so a
+// clip of huge frames never streams them into memory; the error names the size, the limit and
+// the URI key. 1200x900 is 1.08 MP: over a 1 MP bound, under the default 40.
+TEST_F(ReplayTest, RefusesAVideoWhoseFramesAreLargerThanTheBound) {
+    const std::string path = tmp / "big.avi";
+    ASSERT_TRUE(test::writeVideo(path, 3, 25, {1200, 900}));
+    auto uri = parseSourceUri("replay:" + path + "?max_megapixels=1");
+    ASSERT_TRUE(uri.ok()) << uri.error().message;
+    EXPECT_EQ(uri->replay.maxFramePixels, 1'000'000);
+    auto refused = replay(uri->replay)->configure({});
+    ASSERT_FALSE(refused.ok());
+    EXPECT_EQ(refused.error().code, ErrorCode::InvalidArgument);
+    EXPECT_EQ(refused.error().message,
+              "replay: " + path + ": frames of 1200x900 (1.1 megapixels) are larger than the 1.0 "
+              "allowed (the source URI's max_megapixels=N raises the limit)");
+    // The default bound (40 MP) plays it.
+    auto src = replay({path, false, false, 0, -1, 0});
+    auto format = src->configure({});
+    ASSERT_TRUE(format.ok()) << format.error().message;
+    EXPECT_EQ(format->width, 1200);
+    EXPECT_EQ(ReplayOptions{}.maxFramePixels, 40'000'000);
+}
+
+// A folder of images is held to the same bound, from the first image's header.
+TEST_F(ReplayTest, RefusesAFolderWhoseImagesAreLargerThanTheBound) {
+    const std::string dir = tmp / "big";
+    test::writeImageFolder(dir, 2, {1200, 900});
+    ReplayOptions o{dir, false, false, 0, -1, 0};
+    o.maxFramePixels = 1'000'000;
+    auto refused = replay(o)->configure({});
+    ASSERT_FALSE(refused.ok());
+    EXPECT_EQ(refused.error().code, ErrorCode::InvalidArgument);
+    EXPECT_NE(refused.error().message.find("the source URI's max_megapixels=N"), std::string::npos)
+        << refused.error().message;
 }
 
 TEST_F(ReplayTest, ClearErrorsForBadClipsAndOptions) {

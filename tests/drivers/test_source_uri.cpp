@@ -112,7 +112,7 @@ TEST(SourceUriParse, BadUrisNameThePartAtFault) {
          "duration (500, 500ms or 2s), got 'abc'"},
         {"replay:a.mp4?speed=2",
          "source: replay:a.mp4?speed=2: unknown key 'speed' (expected width, height, fps, format, "
-         "buffers, faults, loop, realtime, first, last)"},
+         "buffers, faults, loop, realtime, first, last, max_megapixels)"},
         {"webcam:0",
          "source: webcam:0: unknown scheme 'webcam' (expected auto, v4l2, libcamera or replay)"},
         {"/dev/video0",
