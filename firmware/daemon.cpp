@@ -11,6 +11,7 @@
 #include "core/mpeg4/fap_file.hpp"
 #include "core/synth/synthesizer.hpp"
 #include "drivers/camera/source_uri.hpp"
+#include "drivers/files/file_io.hpp"
 #include "firmware/frame_screen.hpp"
 #include "firmware/log.hpp"
 
@@ -66,6 +67,8 @@ void sleepUnless(const std::atomic<bool> &stop, std::chrono::milliseconds d) {
 
 Result<Setup> loadSetup(const Config &config, const RendererFactory &factory) {
     Setup s;
+    if (auto ready = drivers::waitForInput(config.tracker.landmarks); !ready)
+        return makeError(ready.error().code, "tracker.landmarks: " + ready.error().message);
     std::ifstream in(config.tracker.landmarks, std::ios::binary);
     if (!in) {
         return makeError(ErrorCode::NotFound,
@@ -295,7 +298,8 @@ void Daemon::captureLoop() {
             }
             if (next.error().code == ErrorCode::Timeout) {
                 waited += std::chrono::milliseconds(200);
-                if (waited >= stallAfter) markLost("no frame for " + std::to_string(waited.count()) + " ms");
+                if (waited >= stallAfter) markLost("no frame for " + std::to_string(waited.count()) +
+                                                " ms (source.frame_timeout_ms)");
                 continue;
             }
             // Disconnected or a device error: close it and reopen with backoff.

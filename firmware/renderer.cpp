@@ -10,6 +10,7 @@
 #include "core/ftd/model.hpp"
 #include "core/synth/synthesizer.hpp"
 #include "core/synth/target.hpp"
+#include "drivers/files/file_io.hpp"
 #include "drivers/files/image_file.hpp"
 #include "firmware/log.hpp"
 
@@ -35,6 +36,8 @@ class SynthRenderer final : public Renderer {
 };
 
 Result<std::unique_ptr<Renderer>> build(const AvatarSettings &settings, face::FaceLandmarker &landmarker) {
+    if (auto ready = drivers::waitForInput(settings.model); !ready)
+        return makeError(ready.error().code, "avatar.model: " + ready.error().message);
     std::ifstream in(settings.model, std::ios::binary);
     if (!in) return makeError(ErrorCode::NotFound, "avatar.model: cannot read " + settings.model);
     auto model = texture::readModel(in, settings.model, std::uint64_t(settings.maxModelMb) << 20);

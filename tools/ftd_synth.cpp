@@ -157,6 +157,7 @@ cv::Mat letterbox(const cv::Mat &img, double aspect) {
 }
 
 Result<std::shared_ptr<const texture::FtdModel>> loadModel(const std::string &path, long maxMb) {
+    if (auto ready = drivers::waitForInput(path); !ready) return ready.error();
     std::ifstream in(path, std::ios::binary);
     if (!in) return makeError(ErrorCode::NotFound, path + ": cannot open");
     auto m = texture::readModel(in, path, static_cast<std::uint64_t>(maxMb) << 20);

@@ -33,6 +33,12 @@ synth=("$bin/tools/ftd-synth" --model "$model" --faps "$fap" --out "$work/synth"
 check synth-1x1 1 "ftd-synth: .*1x1.png: no face found in the target image \(1x1" -- "${synth[@]}" --target "$one"
 check synth-0x0 1 "ftd-synth: --target: .*$zero_msg" -- "${synth[@]}" --target "$zero"
 check synth-big 1 "ftd-synth: --target: .*$big_msg \(--max-target-megapixels raises it\)" -- "${synth[@]}" --target "$big"
+# A target or a model named by a FIFO nobody writes: each read waits 5 s at most (the fixed
+# stall limit of drivers/files/file_io.hpp), then fails naming it; it used to block for ever.
+mkfifo "$work/silent.png" "$work/silent.ftd"
+stall_msg="no data within 5000 ms \(it is a pipe or a device, not a file"
+check synth-target-fifo 1 "ftd-synth: --target: .*silent.png: $stall_msg" -- "${synth[@]}" --target "$work/silent.png"
+check synth-model-fifo 1 "ftd-synth: --model: .*silent.ftd: $stall_msg" -- "$bin/tools/ftd-synth" --model "$work/silent.ftd" --faps "$fap" --out "$work/synth" --target "$data/joconde.jpg"
 
 puppet=("$bin/firmware/ftd-puppet" --config "$images/../../../config/ftd-puppet.json" --model "$model"
         --port 0 --stop-after 1)

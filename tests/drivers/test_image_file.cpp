@@ -6,6 +6,13 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
+
+#include "drivers/files/file_io.hpp"
 #include "drivers/files/image_file.hpp"
 
 using namespace ftd;
@@ -93,6 +100,41 @@ TEST_F(ImageFileTest, WhatIsNotAPictureIsNamed) {
     auto c = readImageFile(cut, ImageLimits{});
     ASSERT_FALSE(c);
     EXPECT_EQ(c.error().code, ErrorCode::ParseError);
+}
+
+// A picture, a model or a config named by a FIFO that nobody writes: open() alone would block
+// for ever. The read waits up to its limit, then fails naming the path and the limit; a FIFO
+// whose writer does write is read whole.
+TEST_F(ImageFileTest, AFifoNobodyWritesFailsAtTheStallLimit) {
+    const std::string fifo = dir_ + "/silent.png";
+    ::unlink(fifo.c_str());
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    const auto t0 = std::chrono::steady_clock::now();
+    auto r = readFile(fifo, 1 << 20, std::chrono::milliseconds(200));
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::Timeout);
+    EXPECT_EQ(r.error().message, fifo + ": no data within 200 ms (it is a pipe or a device, not a "
+                                        "file; the limit is fixed: give a file)");
+    EXPECT_GE(s, 0.19);
+    EXPECT_LT(s, 3.0);
+    auto w = waitForInput(fifo, std::chrono::milliseconds(100));
+    ASSERT_FALSE(w);
+    EXPECT_EQ(w.error().code, ErrorCode::Timeout);
+    // The default limit is what the pictures' reader uses.
+    EXPECT_EQ(kInputStallLimit, std::chrono::milliseconds(5000));
+    EXPECT_TRUE(waitForInput(dir_).ok());  // a folder: the stream refuses it, not this
+    EXPECT_EQ(waitForInput(dir_ + "/none").error().code, ErrorCode::NotFound);
+
+    std::thread writer([&] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        std::ofstream(fifo) << "hello from a pipe";
+    });
+    auto got = readFile(fifo, 1 << 20, std::chrono::milliseconds(3000));
+    writer.join();
+    ASSERT_TRUE(got) << got.error().message;
+    EXPECT_EQ(*got, "hello from a pipe");
+    ::unlink(fifo.c_str());
 }
 
 }  // namespace
