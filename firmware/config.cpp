@@ -162,6 +162,8 @@ const std::map<std::string, std::map<std::string, Binder>> &schema() {
           {"max_clients", intKey(&Config::http, &HttpSettings::maxClients, 1, 256)},
           {"max_request_bytes",
            intKey(&Config::http, &HttpSettings::maxRequestBytes, 256, 1 << 20)},
+          {"request_timeout_ms",
+           intKey(&Config::http, &HttpSettings::requestTimeoutMs, 100, 600000)},
           {"jpeg_quality", intKey(&Config::http, &HttpSettings::jpegQuality, 10, 100)},
           {"preview", boolKey(&Config::http, &HttpSettings::preview)}}},
         {"output",

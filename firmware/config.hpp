@@ -48,6 +48,7 @@ struct HttpSettings {
     int port = 8080;                 // 0: any free port (tests)
     int maxClients = 8;
     int maxRequestBytes = 8192;
+    int requestTimeoutMs = 5000;     // the whole request head must arrive within this (408)
     int jpegQuality = 80;
     bool preview = true;             // the camera preview with the 32 FPs on the page
 };

@@ -28,9 +28,6 @@ constexpr std::size_t kDrainBytes = std::size_t{4} << 20;
 constexpr auto kDrainTime = std::chrono::milliseconds(2000);
 constexpr std::size_t kMaxLingering = 64;  // beyond this the oldest is closed at once
 constexpr int kIoTimeoutMs = 3000;
-// The whole request head must arrive within this: a per-recv timeout alone lets a client that
-// trickles a byte every few seconds hold one of the few connections for hours.
-constexpr auto kHeadDeadline = std::chrono::milliseconds(5000);
 constexpr const char *kBoundary = "ftdframe";
 
 void setTimeouts(int fd) {
@@ -314,14 +311,21 @@ void HttpServer::serve(Connection &c) {
     std::string received;
     HttpRequest request = parseHttpRequest(received, limit);
     char buf[1024];
-    const auto deadline = std::chrono::steady_clock::now() + kHeadDeadline;
+    // The whole head must arrive within http.request_timeout_ms: a per-recv timeout alone lets a
+    // client that trickles a byte every few seconds hold one of the few connections for hours.
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::milliseconds(settings_.requestTimeoutMs);
     while (request.outcome == HttpOutcome::NeedMore) {
         const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
             deadline - std::chrono::steady_clock::now());
         pollfd p{fd, POLLIN, 0};
         if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) == 0) {
             ++metrics_.httpRejected;
-            sendAll(fd, response(408, "Request Timeout", "text/plain", "request timeout\n", false));
+            sendAll(fd, response(408, "Request Timeout", "text/plain",
+                                 "request head not complete within " +
+                                     std::to_string(settings_.requestTimeoutMs) +
+                                     " ms (http.request_timeout_ms raises the limit)\n",
+                                 false));
             return;
         }
         const ssize_t n = ::recv(fd, buf, sizeof buf, 0);

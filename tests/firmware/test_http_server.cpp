@@ -49,11 +49,12 @@ std::string strictExchange(int port, const std::string &request, bool &reset) {
 
 class HttpTest : public ::testing::Test {
   protected:
-    void start(int maxClients = 4, bool preview = false) {
+    void start(int maxClients = 4, bool preview = false, int requestTimeoutMs = 5000) {
         HttpSettings s;
         s.port = 0;
         s.maxClients = maxClients;
         s.maxRequestBytes = 1024;
+        s.requestTimeoutMs = requestTimeoutMs;
         HttpContent c;
         c.statusJson = [this] { return metrics_.statusJson(); };
         c.health = [this] { return std::make_pair(alive_.load(), std::string("driving")); };
@@ -103,8 +104,9 @@ TEST_F(HttpTest, RefusesLongRequests) {
 
 // Slowloris: a client that sends its head a byte a second never trips the 3 s receive timeout;
 // the 5 s deadline on the whole head ends it with a 408, freeing its connection.
+// The deadline is http.request_timeout_ms (1 s here), and the 408 names it and its key.
 TEST_F(HttpTest, ATricklingClientIsCutOffAtTheHeadDeadline) {
-    start();
+    start(4, false, 1000);
     const int fd = ftd::testing::connectLocal(port_);
     ASSERT_GE(fd, 0);
     const std::string head = "GET / HTTP/1.1\r\nX-Slow: aaaaaaaaaaaaaaaaaaaaaaaa\r\n\r\n";
@@ -122,7 +124,12 @@ TEST_F(HttpTest, ATricklingClientIsCutOffAtTheHeadDeadline) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ::close(fd);
     EXPECT_EQ(reply.rfind("HTTP/1.1 408", 0), 0u) << reply;
-    EXPECT_LT(seconds, 20.0);  // the head would have taken ~50 s at this pace
+    EXPECT_NE(reply.find("request head not complete within 1000 ms (http.request_timeout_ms raises "
+                         "the limit)"),
+              std::string::npos)
+        << reply;
+    EXPECT_GE(seconds, 0.9);
+    EXPECT_LT(seconds, 4.0);  // the head would have taken ~50 s at this pace
     EXPECT_GE(metrics_.httpRejected.load(), 1u);
 }
 
