@@ -132,6 +132,7 @@ int run(int argc, char **argv) {
     args.option("sheet-to", "N", "last frame of the contact sheet (default: the end)");
     args.option("model", "PATH", "dlib's 68-point shape predictor", FTD_DLIB_LANDMARKS);
     args.option("max-frames", "N", "stop after N frames");
+    args.option("frame-timeout-ms", "MS", "fail when the source delivers no frame for this long", "5000");
     args.option("pick", "largest|central", "which face to take when several are found", "largest");
     args.option("verify-every", "N", "frames between detector re-checks of the tracked box", "5");
     args.option("lost-after", "K", "poor frames in a row after which the face is lost", "5");
@@ -164,13 +165,15 @@ int run(int argc, char **argv) {
         std::cerr << "ftd-track: --pose: expected 3d or 2d, got '" << pose << "'\n";
         return 2;
     }
-    long maxFrames = -1;
+    long maxFrames = -1, frameTimeoutMs = 5000;
+    bool stalled = false;  // the source went silent: what came before is written, exit 1
     long sheetEvery = 0, sheetFrom = 0, sheetTo = -1;
     try {
         config.tracking.verifyEvery = static_cast<int>(args.getInt("verify-every", 1, 1000));
         config.quality.lostAfter = static_cast<int>(args.getInt("lost-after", 1, 1000));
         config.search.searchWidth = args.getDouble("search-width", 80, 10000);
         if (args.has("max-frames")) maxFrames = args.getInt("max-frames", 1, 100'000'000);
+        frameTimeoutMs = args.getInt("frame-timeout-ms", 10, 600'000);
         if (args.has("sheet-every")) sheetEvery = args.getInt("sheet-every", 1, 100'000'000);
         sheetFrom = args.getInt("sheet-from", 0, 100'000'000);
         if (args.has("sheet-to")) sheetTo = args.getInt("sheet-to", 0, 100'000'000);
@@ -221,11 +224,19 @@ int run(int argc, char **argv) {
     cv::Mat frame;
     double t0 = -1;
     while (maxFrames < 0 || n < maxFrames) {
-        auto next = clip->source->nextFrame(std::chrono::seconds(5));
+        auto next = clip->source->nextFrame(std::chrono::milliseconds(frameTimeoutMs));
         if (!next) {
             if (clip->source->endOfStream()) break;
+            if (next.error().code == ErrorCode::Timeout) {
+                // A source that never delivers (a stalled camera, a hung replay) would otherwise
+                // keep the run waiting forever; what was tracked so far is still written.
+                std::cerr << "ftd-track: " << clip->path << ": no frame within " << frameTimeoutMs
+                          << " ms (--frame-timeout-ms raises the limit); stopping after " << n
+                          << " frames\n";
+                stalled = true;
+                break;
+            }
             std::cerr << "ftd-track: " << clip->path << ": " << next.error().message << "\n";
-            if (next.error().code == ErrorCode::Timeout) continue;
             break;  // unplugged: keep what was tracked so far
         }
         auto bgr = next->bgr();
@@ -332,7 +343,7 @@ int run(int argc, char **argv) {
                 "%ld losses (frames %s), %ld visitors\n",
                 clip->path.c_str(), n, withFace, 100.0 * withFace / n, withFaps, acquisitions,
                 list(acquiredAt).c_str(), losses, list(lostAt).c_str(), visitors);
-    return 0;
+    return stalled ? 1 : 0;
 }
 
 }  // namespace
