@@ -56,13 +56,17 @@ target_compile_definitions(ftd_data_tests PRIVATE
   FTD_SHARED_DATA_DIR="${FTD_SHARED_DATA_DIR}")
 gtest_discover_tests(ftd_data_tests PROPERTIES LABELS data DISCOVERY_TIMEOUT 60)
 
+# Label programs: the tests that run the real programs (ftd-train, ftd-eval, ftd-synth, ftd-track,
+# ftd-probe, ftd-fap, ftd-puppet) on the real clips and portraits, as a user does. CI runs them a
+# second time under ASan+UBSan with the unit tests (.ci/run); the asan build preset builds the
+# programs and the unit-test executables only, so these must not need another test executable.
 # A real model trained from franck.mp4 by the real ftd-train, shared by the tests that need one
 # (CTest fixture: runs first, once).
 set(FTD_TEST_MODEL "${CMAKE_BINARY_DIR}/test-models/franck.ftd")
 add_test(NAME model.train_franck
          COMMAND ftd-train --clip ${FTD_DATA_DIR}/franck.mp4 --out ${FTD_TEST_MODEL}
                  --max-frames 300 --search-seconds 5)
-set_tests_properties(model.train_franck PROPERTIES FIXTURES_SETUP franck_model LABELS data)
+set_tests_properties(model.train_franck PROPERTIES FIXTURES_SETUP franck_model LABELS "data;programs")
 file(MAKE_DIRECTORY "${CMAKE_BINARY_DIR}/test-models")
 
 # Tests that need the trained franck model (the fixture above) and the real clips.
@@ -78,7 +82,7 @@ gtest_discover_tests(ftd_model_tests PROPERTIES LABELS data FIXTURES_REQUIRED fr
 add_test(NAME cli.learning_tools
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/learning_tools.sh $<TARGET_FILE_DIR:ftd-train>
                  ${FTD_DATA_DIR} ${CMAKE_BINARY_DIR}/test-work/learning_tools)
-set_tests_properties(cli.learning_tools PROPERTIES LABELS data)
+set_tests_properties(cli.learning_tools PROPERTIES LABELS "data;programs")
 
 # Camera drivers and sinks: fast tests over the simulated V4L2 device, small generated clips and
 # a fake clock (label unit, also run under ASan+UBSan).
@@ -111,7 +115,7 @@ if(EXISTS "${FTD_DATA_DIR}/franck.mp4")
   add_test(NAME ftd_probe.capture_replay
            COMMAND ftd-probe --no-libcamera --frames 50
                    --capture "replay:${FTD_DATA_DIR}/franck.mp4?last=49")
-  set_tests_properties(ftd_probe.capture_replay PROPERTIES LABELS integration
+  set_tests_properties(ftd_probe.capture_replay PROPERTIES LABELS "integration;programs"
     PASS_REGULAR_EXPRESSION "frames   50 captured \\(BGR24 360x288\\), 0 dropped, 0 timeouts, 0 errors")
 else()
   message(STATUS "FTD: ${FTD_DATA_DIR}/franck.mp4 missing: run scripts/fetch-data.sh for the "
@@ -166,16 +170,23 @@ add_test(NAME ftd_track.franck_fap
          COMMAND ftd-track --source "replay:${FTD_DATA_DIR}/franck.mp4?realtime=0" --max-frames 72
                  --out-fap ${CMAKE_CURRENT_BINARY_DIR}/franck72.fap
                  --out-json ${CMAKE_CURRENT_BINARY_DIR}/franck72.json)
-set_tests_properties(ftd_track.franck_fap PROPERTIES LABELS data FIXTURES_SETUP franck_fap
+set_tests_properties(ftd_track.franck_fap PROPERTIES LABELS "data;programs" FIXTURES_SETUP franck_fap
   PASS_REGULAR_EXPRESSION "72 frames, face in 72 \\(100.0%\\), FAPs in [1-9][0-9]")
 add_test(NAME ftd_track.franck_fap_valid
          COMMAND ftd-fap --check ${CMAKE_CURRENT_BINARY_DIR}/franck72.fap)
-set_tests_properties(ftd_track.franck_fap_valid PROPERTIES LABELS data FIXTURES_REQUIRED franck_fap
+set_tests_properties(ftd_track.franck_fap_valid PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_fap
   PASS_REGULAR_EXPRESSION "valid .fap 2.1, 72 frames")
 add_test(NAME ftd_track.franck_fap_summary
          COMMAND ftd-fap ${CMAKE_CURRENT_BINARY_DIR}/franck72.fap)
-set_tests_properties(ftd_track.franck_fap_summary PROPERTIES LABELS data FIXTURES_REQUIRED franck_fap
+set_tests_properties(ftd_track.franck_fap_summary PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_fap
   PASS_REGULAR_EXPRESSION "50 +head_roll")
+# ... and a source that goes silent (the fault injector's stall, for 10 minutes after frame 10):
+# ftd-track stops at its frame time limit, naming it and its flag, instead of waiting for ever.
+add_test(NAME ftd_track.source_stalls
+         COMMAND ftd-track --source "replay:${FTD_DATA_DIR}/franck.mp4?realtime=0&faults=stall=600s@10"
+                 --frame-timeout-ms 300 --out-fap ${CMAKE_CURRENT_BINARY_DIR}/stalled.fap)
+set_tests_properties(ftd_track.source_stalls PROPERTIES LABELS "data;programs" TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "franck.mp4: no frame within 300 ms \\(--frame-timeout-ms raises the limit\\); stopping after 10 frames")
 
 # The firmware (ftd-puppet's library): config table, queue, state machine, metrics, FAP outputs,
 # the HTTP server on 127.0.0.1, and the pipeline on small generated clips with a Renderer test
@@ -233,20 +244,20 @@ if(EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
   add_test(NAME cli.ftd_puppet_reload
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/reload.sh ${CMAKE_BINARY_DIR} ${FTD_DATA_DIR}
                    ${FTD_TEST_MODEL} ${CMAKE_BINARY_DIR}/test-work/reload)
-  set_tests_properties(cli.ftd_puppet_reload PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
+  set_tests_properties(cli.ftd_puppet_reload PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
                        TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 
   # kill -9: the .fap.part reads, the next run removes the dead run's video temporary.
   add_test(NAME cli.ftd_puppet_crash_outputs
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/crash_outputs.sh ${CMAKE_BINARY_DIR} ${FTD_DATA_DIR}
                    ${FTD_TEST_MODEL} ${CMAKE_BINARY_DIR}/test-work/crash_outputs)
-  set_tests_properties(cli.ftd_puppet_crash_outputs PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
+  set_tests_properties(cli.ftd_puppet_crash_outputs PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
                        TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 
   add_test(NAME cli.ftd_puppet
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/ftd_puppet.sh $<TARGET_FILE_DIR:ftd-puppet>
                    ${FTD_DATA_DIR} ${FTD_TEST_MODEL} ${CMAKE_BINARY_DIR}/test-work/ftd_puppet)
-  set_tests_properties(cli.ftd_puppet PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
+  set_tests_properties(cli.ftd_puppet PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
                        TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 endif()
 
@@ -280,7 +291,7 @@ if(EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
   add_test(NAME cli.status_page
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/status_page.sh $<TARGET_FILE_DIR:ftd-puppet>
                    ${FTD_DATA_DIR} ${FTD_TEST_MODEL} ${CMAKE_BINARY_DIR}/test-work/status_page)
-  set_tests_properties(cli.status_page PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
+  set_tests_properties(cli.status_page PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
                        TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 endif()
 
@@ -311,22 +322,27 @@ set_tests_properties(ftd_synth.bad_ratio_limits PROPERTIES LABELS unit PASS_REGU
 set(SYNTH_OUT "${CMAKE_CURRENT_BINARY_DIR}/synth-out")
 add_test(NAME ftd_synth.missing_target_exit_1 COMMAND sh -c
          "${FTD_RUN} $<TARGET_FILE:ftd-synth> --model ${FTD_TEST_MODEL} --target /nonexistent.png --faps ${CMAKE_CURRENT_SOURCE_DIR}/data/smile.fap --out ${SYNTH_OUT}/none 2>&1; test $? -eq 1")
-set_tests_properties(ftd_synth.missing_target_exit_1 PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
+set_tests_properties(ftd_synth.missing_target_exit_1 PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
                      PASS_REGULAR_EXPRESSION "--target: /nonexistent.png: cannot open")
 # Every program that takes a picture, on a 1x1, a 0x0 and an oversized one (tests/data/images).
 add_test(NAME cli.bad_images
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_images.sh ${CMAKE_BINARY_DIR}
                  ${CMAKE_CURRENT_SOURCE_DIR}/data/images ${FTD_DATA_DIR} ${FTD_TEST_MODEL}
                  ${CMAKE_BINARY_DIR}/test-work/bad_images)
-set_tests_properties(cli.bad_images PROPERTIES LABELS data FIXTURES_REQUIRED franck_model TIMEOUT 300
+set_tests_properties(cli.bad_images PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model TIMEOUT 300
                      ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 add_test(NAME ftd_synth.fap_file_to_pngs COMMAND sh -c
          "rm -rf ${SYNTH_OUT}/smile && ${FTD_RUN} $<TARGET_FILE:ftd-synth> --model ${FTD_TEST_MODEL} --target ${FTD_DATA_DIR}/joconde.jpg --faps ${CMAKE_CURRENT_SOURCE_DIR}/data/smile.fap --out ${SYNTH_OUT}/smile --sheet ${SYNTH_OUT}/smile.png && test -s ${SYNTH_OUT}/smile/frame_000002.png && test ! -e ${SYNTH_OUT}/smile/frame_000003.png && test -s ${SYNTH_OUT}/smile.png")
-set_tests_properties(ftd_synth.fap_file_to_pngs PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
+set_tests_properties(ftd_synth.fap_file_to_pngs PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
                      PASS_REGULAR_EXPRESSION "3 frames at 25.00 fps")
 add_test(NAME ftd_synth.drive_video_to_avi COMMAND sh -c
          "rm -f ${SYNTH_OUT}/drive.avi && ${FTD_RUN} $<TARGET_FILE:ftd-synth> --model ${FTD_TEST_MODEL} --target ${FTD_DATA_DIR}/joconde.jpg --drive ${FTD_DATA_DIR}/franck.mp4 --first-frames 48 --out ${SYNTH_OUT}/drive.avi --sheet ${SYNTH_OUT}/drive.png --compare --sheet-rows 4 && test -s ${SYNTH_OUT}/drive.avi && test -s ${SYNTH_OUT}/drive.png")
-set_tests_properties(ftd_synth.drive_video_to_avi PROPERTIES LABELS data FIXTURES_REQUIRED franck_model
+set_tests_properties(ftd_synth.drive_video_to_avi PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
                      PASS_REGULAR_EXPRESSION "48 frames at 24.00 fps")
 file(MAKE_DIRECTORY "${SYNTH_OUT}")
+
+# CTest starts the costliest ready tests first, but on a clean clone (CI) it has no timings of its
+# own: these two, the longest runs of the real programs (30 s of CPU each at -O2, 2-3x that
+# under ASan), would otherwise start in declaration order and could finish alone at the end.
+set_tests_properties(cli.learning_tools cli.bad_images PROPERTIES COST 100)
 add_subdirectory(fuzz)
