@@ -34,8 +34,11 @@ target_compile_options(ftd_warnings INTERFACE -Wall -Wextra -Wpedantic
                        $<$<BOOL:${FTD_WERROR}>:-Werror>)
 string(TOLOWER "${FTD_SANITIZE}" _ftd_sanitize)
 if(_ftd_sanitize STREQUAL "address" OR _ftd_sanitize STREQUAL "on")
+  # -O1 (ASan's own advice): the programs' data tests (label programs) run dlib's detector and
+  # shape fit, templates compiled into our own files, which at -O0 are several times slower
+  # again; -O1 keeps the stacks exact enough and inlines little.
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
-                      -fno-sanitize-recover=undefined)
+                      -fno-sanitize-recover=undefined -O1)
   add_link_options(-fsanitize=address,undefined)
 elseif(_ftd_sanitize STREQUAL "thread")
   # -O1: TSan slows code 5-15x, and -O0 on top of that makes the daemon tests miss their
