@@ -14,7 +14,8 @@ run=("$build/firmware/ftd-puppet" --config "$config"
 "${run[@]}" >"$work/log.txt" 2>&1 &
 pid=$!
 trap 'kill -9 $pid 2>/dev/null || true' EXIT
-for _ in $(seq 100); do grep -q "state: starting -> waiting" "$work/log.txt" && break; sleep 0.1; done
+# Up to 60 s for the start (dlib's model loads first; slow under ASan or on a loaded machine).
+for _ in $(seq 600); do grep -q "state: starting -> waiting" "$work/log.txt" && break; sleep 0.1; done
 sleep 2
 kill -9 $pid; wait $pid 2>/dev/null || true
 trap - EXIT

@@ -52,7 +52,8 @@ set +e; out=$("$bin" --config "$work/broken.json" 2>&1); code=$?; set -e
 pid=$!
 trap 'kill $pid 2>/dev/null || true' EXIT
 port=""
-for _ in $(seq 100); do
+# Up to 60 s for each start (dlib's model loads first; slow under ASan or on a loaded machine).
+for _ in $(seq 600); do
     port=$(sed -n 's|.*status page: http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$work/log.txt")
     [ -n "$port" ] && break; sleep 0.1
 done
@@ -111,7 +112,7 @@ echo "ok: SIGTERM in $ms ms, video $frames frames"
 rx=$!
 trap 'kill $rx 2>/dev/null || true' EXIT
 rport=""; rhttp=""
-for _ in $(seq 150); do
+for _ in $(seq 600); do
     rport=$(sed -n 's|.*listening for FAP packets on udp 127.0.0.1:\([0-9]*\).*|\1|p' "$work/rx-log.txt")
     rhttp=$(sed -n 's|.*status page: http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$work/rx-log.txt")
     [ -n "$rport" ] && [ -n "$rhttp" ] && break; sleep 0.1

@@ -20,7 +20,8 @@ for _ in $(seq 50); do [ -S "$work/notify.sock" ] && break; sleep 0.1; done
 # WATCHDOG_USEC=1 s: the daemon pings every half of it.
 NOTIFY_SOCKET=$work/notify.sock WATCHDOG_USEC=1000000 "$bin" --config "$work/config.json" >"$work/log.txt" 2>&1 &
 pid=$!
-for _ in $(seq 100); do grep -q "READY=1" "$work/notify.txt" && break; sleep 0.1; done
+# Up to 60 s for the start (dlib's model loads first; slow under ASan or on a loaded machine).
+for _ in $(seq 600); do grep -q "READY=1" "$work/notify.txt" && break; sleep 0.1; done
 grep -q "READY=1" "$work/notify.txt" || fail "no READY=1"
 sleep 1.5
 kill -HUP $pid

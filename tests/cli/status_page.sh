@@ -18,7 +18,9 @@ command -v chromium >/dev/null || fail "chromium is not installed (scripts/debia
 pid=$!
 trap 'kill $pid 2>/dev/null || true' EXIT
 port=""
-for _ in $(seq 100); do
+# Up to 60 s for the start (dlib's model loads first): under ASan or on a loaded machine it takes
+# well over the 10 s this waited before; what is tested here comes after.
+for _ in $(seq 600); do
     port=$(sed -n 's|.*status page: http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$work/log.txt")
     [ -n "$port" ] && break; sleep 0.1
 done
