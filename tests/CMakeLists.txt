@@ -56,6 +56,8 @@ target_compile_definitions(ftd_data_tests PRIVATE
   FTD_SHARED_DATA_DIR="${FTD_SHARED_DATA_DIR}")
 gtest_discover_tests(ftd_data_tests PROPERTIES LABELS data DISCOVERY_TIMEOUT 60)
 
+# The shell tests of ftd-puppet have a TIMEOUT of 300 s against a hang: each takes 15-25 s at -O2
+# on a quiet machine, but several times that under ASan (label programs) or under load.
 # Label programs: the tests that run the real programs (ftd-train, ftd-eval, ftd-synth, ftd-track,
 # ftd-probe, ftd-fap, ftd-puppet) on the real clips and portraits, as a user does. CI runs them a
 # second time under ASan+UBSan with the unit tests (.ci/run); the asan build preset builds the
@@ -245,20 +247,20 @@ if(EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/reload.sh ${CMAKE_BINARY_DIR} ${FTD_DATA_DIR}
                    ${FTD_TEST_MODEL} ${CMAKE_BINARY_DIR}/test-work/reload)
   set_tests_properties(cli.ftd_puppet_reload PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
-                       TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+                       TIMEOUT 300 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 
   # kill -9: the .fap.part reads, the next run removes the dead run's video temporary.
   add_test(NAME cli.ftd_puppet_crash_outputs
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/crash_outputs.sh ${CMAKE_BINARY_DIR} ${FTD_DATA_DIR}
                    ${FTD_TEST_MODEL} ${CMAKE_BINARY_DIR}/test-work/crash_outputs)
   set_tests_properties(cli.ftd_puppet_crash_outputs PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
-                       TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+                       TIMEOUT 300 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 
   add_test(NAME cli.ftd_puppet
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/ftd_puppet.sh $<TARGET_FILE_DIR:ftd-puppet>
                    ${FTD_DATA_DIR} ${FTD_TEST_MODEL} ${CMAKE_BINARY_DIR}/test-work/ftd_puppet)
   set_tests_properties(cli.ftd_puppet PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
-                       TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+                       TIMEOUT 300 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 endif()
 
 # The soak (scripts/soak.sh), short: ftd-puppet for 90 s on a looping cap13 with mild faults;
@@ -292,7 +294,7 @@ if(EXISTS "${FTD_DATA_DIR}/cap13_edit2.mp4")
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/status_page.sh $<TARGET_FILE_DIR:ftd-puppet>
                    ${FTD_DATA_DIR} ${FTD_TEST_MODEL} ${CMAKE_BINARY_DIR}/test-work/status_page)
   set_tests_properties(cli.status_page PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
-                       TIMEOUT 120 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+                       TIMEOUT 300 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
 endif()
 
 # Synthesis on real data: the Mona Lisa driven by franck through the fixture's model.
