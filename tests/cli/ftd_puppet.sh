@@ -99,7 +99,14 @@ trap - EXIT
 ms=$(( (t1 - t0) / 1000000 ))
 cat "$work/log.txt"
 [ "$code" = 0 ] || fail "exit $code after SIGTERM"
-[ "$ms" -lt 1000 ] || fail "SIGTERM took $ms ms"
+# The daemon's own stop (which it logs) is held to 1 s everywhere. The process's exit is too,
+# except under ASan (the asan test preset sets FTD_SANITIZER): there the sanitizer's own work at
+# exit (its leak check of the whole heap among it) added about a second (measured: the daemon
+# stopped in 682 ms, the process exited after 1715 ms).
+stopped=$(sed -n 's/.*stopped in \([0-9]*\) ms.*/\1/p' "$work/log.txt" | tail -1)
+[ -n "$stopped" ] && [ "$stopped" -lt 1000 ] || fail "the daemon logged no stop within 1 s (${stopped:-none} ms)"
+bound=1000; [ "${FTD_SANITIZER:-}" = address ] && bound=3000
+[ "$ms" -lt "$bound" ] || fail "SIGTERM took $ms ms"
 frames=$(ffprobe -v error -count_frames -select_streams v -show_entries stream=nb_read_frames -of csv=p=0 "$work/avatar.mp4")
 [ "$frames" -gt 10 ] || fail "video has $frames frames"
 head -c 200 "$work/avatar.fap" | grep -q "^2.1 ftd-puppet" || fail ".fap header"
@@ -133,7 +140,10 @@ cat "$work/rx-log.txt"
 got=$(echo "$rxm" | sed -n 's/^ftd_frames_captured_total //p')
 sent=$(head -1 "$work/tx.fap" | awk '{print $4 + 0}')  # every frame A output, one datagram each
 echo "renderer got $got packets, the capturing process sent $sent frames"
-[ "$sent" -ge 150 ] || fail "the capturing process sent only $sent frames"
+# Enough frames for the checks below (150 of the 200 at -O2 on a quiet machine; the real tracker
+# under ASan keeps up with about half the clip's 25 fps: 113 measured). Whether the live path
+# keeps up is the benchmarks' and DaemonClip's question, not this one's.
+[ "$sent" -ge 60 ] || fail "the capturing process sent only $sent frames"
 # Loopback loses nothing (a datagram or two of slack for a busy machine).
 [ "$got" -le "$sent" ] && [ "$got" -ge $((sent - 2)) ] || fail "renderer got $got of $sent packets"
 grep -q "state: .* -> driving" "$work/rx-log.txt" || fail "the renderer never drove the target"
