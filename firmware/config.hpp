@@ -52,6 +52,7 @@ struct HttpSettings {
     int maxClients = 8;              // connections for the page, /status.json, /metrics, controls
     int maxStreams = 8;              // MJPEG viewers (/stream.mjpg, /preview.mjpg), apart
     int maxRequestBytes = 8192;
+    int requestTimeoutMs = 5000;     // the whole request head must arrive within this (408)
     int jpegQuality = 80;
     bool preview = true;             // the camera preview with the 32 FPs on the page
     // The operator's controls (recalibrate, switch the portrait, reload) are off unless this

@@ -138,6 +138,8 @@ const char *visitorBanner(DeviceState state) {
 
 Result<Setup> loadSetup(const Config &config, const RendererFactory &factory) {
     Setup s;
+    if (auto ready = drivers::waitForInput(config.tracker.landmarks); !ready)
+        return makeError(ready.error().code, "tracker.landmarks: " + ready.error().message);
     std::ifstream in(config.tracker.landmarks, std::ios::binary);
     if (!in) {
         return makeError(ErrorCode::NotFound,
@@ -422,7 +424,8 @@ void Daemon::captureLoop() {
             }
             if (next.error().code == ErrorCode::Timeout) {
                 waited += std::chrono::milliseconds(200);
-                if (waited >= stallAfter) markLost("no frame for " + std::to_string(waited.count()) + " ms");
+                if (waited >= stallAfter) markLost("no frame for " + std::to_string(waited.count()) +
+                                                " ms (source.frame_timeout_ms)");
                 continue;
             }
             // Disconnected or a device error: close it and reopen with backoff.
