@@ -447,10 +447,10 @@ void HttpServer::answerControl(int fd, const HttpRequest &request, const std::st
         answer(413, "a control's body is at most " + std::to_string(kMaxControlBody) + " bytes");
         return;
     }
-    // The body: what came with the head, then the rest, within the head's deadline.
+    // The body: what came with the head, then the rest, within http.request_timeout_ms.
     std::string body = received.substr(std::min(received.size(), request.headBytes));
     const auto want = static_cast<std::size_t>(std::max(0LL, request.contentLength));
-    const auto deadline = std::chrono::steady_clock::now() + kHeadDeadline;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(settings_.requestTimeoutMs);
     char buf[1024];
     while (body.size() < want) {
         const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
