@@ -47,6 +47,12 @@ void SdlDisplay::State::run() {
     SDL_Renderer *renderer = nullptr;
     SDL_Texture *texture = nullptr;
     cv::Size textureSize;
+    // SDL keeps the hints set below until SDL_Quit(): quit it all when nothing else in the
+    // process uses it (this display is its only user).
+    auto quitVideo = [] {
+        SDL_QuitSubSystem(SDL_INIT_VIDEO);
+        if (SDL_WasInit(SDL_INIT_EVERYTHING) == 0) SDL_Quit();
+    };
     auto fail = [&](std::string why) {
         std::lock_guard<std::mutex> lock(mutex);
         error = std::move(why);
@@ -56,8 +62,12 @@ void SdlDisplay::State::run() {
     SDL_SetHint(SDL_HINT_NO_SIGNAL_HANDLERS, "1");  // SIGINT/SIGTERM belong to the daemon
     SDL_SetHint(SDL_HINT_VIDEO_ALLOW_SCREENSAVER, "0");
     if (!settings.driver.empty()) SDL_SetHint(SDL_HINT_VIDEODRIVER, settings.driver.c_str());
+    // The offscreen driver draws into memory: without this SDL would put an OpenGL renderer
+    // (Mesa, through EGL) behind the window's surface for nothing.
+    if (settings.driver == "offscreen") SDL_SetHint(SDL_HINT_FRAMEBUFFER_ACCELERATION, "0");
     if (SDL_InitSubSystem(SDL_INIT_VIDEO) != 0) {
         fail(sdlError("SDL_Init"));
+        quitVideo();
         return;
     }
     const bool fullscreen = settings.size.width <= 0 || settings.size.height <= 0;
@@ -68,15 +78,17 @@ void SdlDisplay::State::run() {
     if (fullscreen && SDL_GetDisplayBounds(0, &bounds) != 0) bounds = {0, 0, 640, 480};
     window = SDL_CreateWindow("ftd-puppet", bounds.x, bounds.y, bounds.w, bounds.h,
                               fullscreen ? SDL_WINDOW_FULLSCREEN_DESKTOP | SDL_WINDOW_BORDERLESS : 0);
+    const bool offscreen = settings.driver == "offscreen";
     if (window) {
-        renderer = SDL_CreateRenderer(window, -1, SDL_RENDERER_ACCELERATED | SDL_RENDERER_PRESENTVSYNC);
+        // The offscreen driver has no screen to accelerate: its GL path only loads Mesa.
+        if (!offscreen) renderer = SDL_CreateRenderer(window, -1, SDL_RENDERER_ACCELERATED | SDL_RENDERER_PRESENTVSYNC);
         // No GPU driver (a board without one, the offscreen driver): the software renderer.
         if (!renderer) renderer = SDL_CreateRenderer(window, -1, SDL_RENDERER_SOFTWARE);
     }
     if (!window || !renderer) {
         fail(sdlError(window ? "SDL_CreateRenderer" : "SDL_CreateWindow"));
         if (window) SDL_DestroyWindow(window);
-        SDL_QuitSubSystem(SDL_INIT_VIDEO);
+        quitVideo();
         return;
     }
     SDL_ShowCursor(SDL_DISABLE);
@@ -153,7 +165,7 @@ void SdlDisplay::State::run() {
     if (texture) SDL_DestroyTexture(texture);
     SDL_DestroyRenderer(renderer);
     SDL_DestroyWindow(window);
-    SDL_QuitSubSystem(SDL_INIT_VIDEO);
+    quitVideo();
 }
 
 Result<std::unique_ptr<SdlDisplay>> SdlDisplay::open(const DisplaySettings &settings) {

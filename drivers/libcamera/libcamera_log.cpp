@@ -96,11 +96,23 @@ LibraryLogLine parseLibcameraLogLine(std::string_view raw) {
     return out;
 }
 
+namespace {
+// Never destroyed: libcamera's logger may write from its threads until the process ends. Held
+// here rather than only by libcamera, so LeakSanitizer sees them reachable, as they are.
+LineBuffer *routedBuffer = nullptr;
+std::ostream *routedStream = nullptr;
+}  // namespace
+
 void routeLibcameraLog(std::function<void(const LibraryLogLine &)> sink) {
-    // Never destroyed: libcamera's logger may write from its threads until the process ends.
     auto *buffer = new LineBuffer(std::move(sink));
     auto *stream = new std::ostream(buffer);
     libcamera::logSetStream(stream, false);
+    // A second call replaces the route; the first one's objects stay (libcamera may hold them
+    // in a thread still writing) and stay reachable through these.
+    static std::vector<std::pair<LineBuffer *, std::ostream *>> earlier;
+    if (routedBuffer) earlier.emplace_back(routedBuffer, routedStream);
+    routedBuffer = buffer;
+    routedStream = stream;
 }
 
 }  // namespace ftd::drivers
