@@ -142,24 +142,28 @@ void SdlDisplay::State::run() {
                 SDL_RenderCopy(renderer, texture, nullptr, nullptr);
             }
         }
+        cv::Mat pixels;
         if (read && fresh) {
             // Read before presenting: after SDL_RenderPresent the back buffer is undefined.
-            cv::Mat pixels(out, CV_8UC3);
+            pixels.create(out, CV_8UC3);
             if (SDL_RenderReadPixels(renderer, nullptr, SDL_PIXELFORMAT_BGR24, pixels.data,
                                      static_cast<int>(pixels.step)) != 0) {
                 pixels.release();
             }
-            std::lock_guard<std::mutex> lock(mutex);
-            readResult = pixels;
-            readRequested = false;
-            ++readSerial;
-            changed.notify_all();
         }
         if (fresh) {
             SDL_RenderPresent(renderer);
             ++presented;
             std::lock_guard<std::mutex> lock(mutex);
             screen = out;
+        }
+        if (read && fresh) {
+            // Answered after the present, so a caller of readBack() finds it in presented().
+            std::lock_guard<std::mutex> lock(mutex);
+            readResult = pixels;
+            readRequested = false;
+            ++readSerial;
+            changed.notify_all();
         }
     }
     if (texture) SDL_DestroyTexture(texture);
