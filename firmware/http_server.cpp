@@ -92,6 +92,30 @@ bool isStreamPath(const std::string &path) {
     return path == "/stream.mjpg" || path == "/preview.mjpg";
 }
 
+// How receiveUntil() ended.
+enum class Received { Enough, TimedOut, Closed };
+
+// Appends what the client sends to `into` until `enough()` is true, the client closes (or the
+// socket fails, or stop() shuts it down), or `deadline` passes: the one receive loop of the
+// request head and of a control's body.
+template <typename Enough>
+Received receiveUntil(int fd, std::chrono::steady_clock::time_point deadline, std::string &into, Enough enough) {
+    char buf[1024];
+    while (!enough()) {
+        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+            deadline - std::chrono::steady_clock::now());
+        pollfd p{fd, POLLIN, 0};
+        const int ready = left.count() > 0 ? ::poll(&p, 1, static_cast<int>(left.count())) : 0;
+        if (ready < 0 && errno == EINTR) continue;
+        if (ready == 0) return Received::TimedOut;
+        const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return Received::Closed;
+        into.append(buf, static_cast<std::size_t>(n));
+    }
+    return Received::Enough;
+}
+
 std::string response(int code, const char *reason, const std::string &type,
                      const std::string &body, bool head, const char *extraHeaders = "") {
     std::ostringstream o;
@@ -342,33 +366,23 @@ void HttpServer::admit(int fd) {
 void HttpServer::serve(Connection &c) {
     const int fd = c.fd;
     // The request head: received until parseHttpRequest() has an answer (http_request.hpp holds
-    // the size limit and the request-line rules). Bodies are not read (no route takes one).
+    // the size limit and the request-line rules). Only the controls read a body (answerControl).
     const auto limit = static_cast<std::size_t>(settings_.maxRequestBytes);
     std::string received;
-    HttpRequest request = parseHttpRequest(received, limit);
-    char buf[1024];
+    HttpRequest request;
     // The whole head must arrive within http.request_timeout_ms: a per-recv timeout alone lets a
     // client that trickles a byte every few seconds hold one of the few connections for hours.
     const auto deadline =
         std::chrono::steady_clock::now() + std::chrono::milliseconds(settings_.requestTimeoutMs);
-    while (request.outcome == HttpOutcome::NeedMore) {
-        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-            deadline - std::chrono::steady_clock::now());
-        pollfd p{fd, POLLIN, 0};
-        if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) == 0) {
-            ++metrics_.httpRejected;
-            sendAll(fd, response(408, "Request Timeout", "text/plain",
-                                 "request head not complete within " +
-                                     std::to_string(settings_.requestTimeoutMs) +
-                                     " ms (http.request_timeout_ms raises the limit)\n",
-                                 false));
-            return;
-        }
-        const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) return;  // closed, timed out, or shut down by stop()
-        received.append(buf, static_cast<std::size_t>(n));
+    const Received got = receiveUntil(fd, deadline, received, [&] {
         request = parseHttpRequest(received, limit);
+        return request.outcome != HttpOutcome::NeedMore;
+    });
+    if (got == Received::Closed) return;  // closed, timed out, or shut down by stop()
+    if (got == Received::TimedOut) {
+        ++metrics_.httpRejected;
+        sendAll(fd, response(408, "Request Timeout", "text/plain", timeoutText("request head") + "\n", false));
+        return;
     }
     switch (request.outcome) {
         case HttpOutcome::TooLarge:
@@ -434,6 +448,11 @@ void HttpServer::serve(Connection &c) {
     }
 }
 
+std::string HttpServer::timeoutText(const char *what) const {
+    return std::string(what) + " not complete within " + std::to_string(settings_.requestTimeoutMs) +
+           " ms (http.request_timeout_ms raises the limit)";
+}
+
 void HttpServer::answerControl(int fd, const HttpRequest &request, const std::string &received) {
     auto answer = [&](int code, const std::string &text, const char *extra = "") {
         sendAll(fd, response(code, reasonOf(code), "text/plain", text + "\n", false, extra));
@@ -451,20 +470,12 @@ void HttpServer::answerControl(int fd, const HttpRequest &request, const std::st
     std::string body = received.substr(std::min(received.size(), request.headBytes));
     const auto want = static_cast<std::size_t>(std::max(0LL, request.contentLength));
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(settings_.requestTimeoutMs);
-    char buf[1024];
-    while (body.size() < want) {
-        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-            deadline - std::chrono::steady_clock::now());
-        pollfd p{fd, POLLIN, 0};
-        if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) <= 0) {
-            ++metrics_.httpRejected;
-            answer(408, "request timeout");
-            return;
-        }
-        const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) return;
-        body.append(buf, static_cast<std::size_t>(n));
+    const Received got = receiveUntil(fd, deadline, body, [&] { return body.size() >= want; });
+    if (got == Received::Closed) return;
+    if (got == Received::TimedOut) {
+        ++metrics_.httpRejected;
+        answer(408, timeoutText("control's body"));
+        return;
     }
     body.resize(std::min(body.size(), want));
     const std::string_view given = request.authorization;

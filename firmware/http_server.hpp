@@ -110,6 +110,8 @@ class HttpServer {
     void stream(Connection &c, JpegChannel &channel);
     void answerControl(int fd, const struct HttpRequest &request, const std::string &received);
     bool takeStreamSlot(Connection &c);
+    // A 408's text: `what` did not arrive within http.request_timeout_ms, and the key that raises it.
+    std::string timeoutText(const char *what) const;
     void reapFinished();
     bool releaseHungUpViewers();
     void linger(int fd);

@@ -479,15 +479,19 @@ static int run(int argc, char **argv) {
         avatarMeter.emplace(*landmarker, scales);
         follow.emplace(*performerMeter, *avatarMeter);
     }
-    // ---- the texture report: every frame once more without the ratio (geometry-only)
-    std::optional<synth::Synthesizer> textureGeometry;
+    // ---- the texture report: every frame once more without the ratio (geometry-only; the
+    // sheet's geometry synthesizer when --compare made one)
+    std::optional<synth::Synthesizer> ownGeometry;
+    synth::Synthesizer *textureGeometry = geometry ? &*geometry : nullptr;
     std::optional<tools::TextureRecorder> texture;
     if (args.has("report") && opts.method == synth::Method::Ftd) {
-        synth::SynthOptions go = opts;
-        go.method = synth::Method::Geometry;
-        auto g = synth::Synthesizer::create(*model, targetFace, go);
-        if (!g) return fail(g.error().message);
-        textureGeometry.emplace(std::move(*g));
+        if (!textureGeometry) {
+            synth::SynthOptions go = opts;
+            go.method = synth::Method::Geometry;
+            auto g = synth::Synthesizer::create(*model, targetFace, go);
+            if (!g) return fail(g.error().message);
+            textureGeometry = &ownGeometry.emplace(std::move(*g));
+        }
         texture.emplace(tools::faceRegions(targetFace.fps, targetFace.eyeDistance, targetFace.image.size()));
     }
     cv::Mat geometryFrame;

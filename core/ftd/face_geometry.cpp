@@ -36,6 +36,10 @@ double along(const HeadFrame &h, Point p) {  // y coordinate in head units
 
 }  // namespace
 
+double controlEyeDistance(const std::vector<Point> &control) {
+    return distance(control[*mpeg4::productIndex({3, 5})], control[*mpeg4::productIndex({3, 6})]);
+}
+
 std::vector<Point> neutralControlPoints(const FeaturePoints &n) {
     std::vector<Point> out(n.points().begin(), n.points().end());
     const HeadFrame h = headFrame(n);

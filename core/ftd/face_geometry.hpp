@@ -31,6 +31,8 @@ constexpr std::size_t kControlCount = mpeg4::kFpCount + kForeheadCount + kCheekC
 // The head-rigid points of a face, built from its own FPs: the 32 FPs first, then forehead,
 // cheek and anchor points (in that order). Use on a neutral face.
 std::vector<Point> neutralControlPoints(const mpeg4::FeaturePoints &neutral);
+// The distance between the pupils (3.5, 3.6) of control points (neutralControlPoints order).
+double controlEyeDistance(const std::vector<Point> &control);
 
 // The control points of an expressive frame of the same person: its own 32 FPs, and the rigid
 // points of `neutralControl` carried by the head pose (frame's stable points onto neutral's).

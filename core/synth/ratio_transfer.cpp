@@ -133,7 +133,7 @@ Result<void> check(const TransferOptions &o) {
 cv::Mat transferMask(const texture::FtdModel &model, const TransferOptions &o) {
     if (o.mode == RatioMode::Raw) return model.mask.clone();
     const std::vector<Point> &c = model.neutralControl;
-    const double es = distance(c[*mpeg4::productIndex({3, 5})], c[*mpeg4::productIndex({3, 6})]);
+    const double es = texture::controlEyeDistance(c);
     using Id = mpeg4::FeaturePointId;
     auto holes = [&](const std::vector<std::vector<cv::Point>> &polys, double margin) {
         cv::Mat m(model.mask.size(), CV_8UC1, cv::Scalar(0));
@@ -227,9 +227,7 @@ Result<RatioTransfer> RatioTransfer::create(const texture::FtdModel &model, cons
     const Eigen::VectorXf zeros = Eigen::VectorXf::Zero(model.pca.mean.size());
     const cv::Mat outside = layout.toImage(zeros.data());  // 0 on the ERI support, 1 elsewhere
     const double sigma = o.blurSigma * model.eri.scale;
-    const std::vector<Point> &nc = model.neutralControl;
-    const double broad = o.broadSigma * distance(nc[*mpeg4::productIndex({3, 5})], nc[*mpeg4::productIndex({3, 6})]) *
-                         model.eri.scale;
+    const double broad = o.broadSigma * texture::controlEyeDistance(model.neutralControl) * model.eri.scale;
     cv::Mat support = cv::Scalar::all(1) - outside;
     for (int j = -1; j < k; ++j) {
         // The deviation from 1 of the mean (j = -1) or the change per unit of component j,

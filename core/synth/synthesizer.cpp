@@ -29,10 +29,6 @@ Result<Method> parseMethod(const std::string &text) {
 
 namespace {
 
-double eyeDistance(const std::vector<Point> &control) {
-    return distance(control[*mpeg4::productIndex({3, 5})], control[*mpeg4::productIndex({3, 6})]);
-}
-
 // The face hull (FPs, forehead, cheeks) filled, grown by one feather sigma and feathered, so the
 // composite is fully opaque on the hull and fades out beyond it. Below the mouth the hull would
 // run straight from the jaw-side cheek points to the chin and cut a V-shaped chin out of the
@@ -143,7 +139,7 @@ Result<Synthesizer> Synthesizer::create(std::shared_ptr<const texture::FtdModel>
     // Step 1: Btemp, the target in the model's neutral shape, at the target's scale. The shape
     // is scaled with resize()'s pixel-centre convention so the ratio image, resized to Btemp,
     // lands on the same pixels.
-    const double scale = o.oversample * s.target_.eyeDistance / eyeDistance(m.neutralControl);
+    const double scale = o.oversample * s.target_.eyeDistance / texture::controlEyeDistance(m.neutralControl);
     const cv::Size size(std::max(8, static_cast<int>(std::lround(crop.width * scale))),
                         std::max(8, static_cast<int>(std::lround(crop.height * scale))));
     const double sx = static_cast<double>(size.width) / crop.width, sy = static_cast<double>(size.height) / crop.height;
@@ -254,7 +250,7 @@ Result<void> Synthesizer::renderLiu(const PerformerFrame &current) {
     cv::split(liuMasks_, planes);
     planes[0].convertTo(support, CV_32F, 1.0 / 255);
     planes[1].convertTo(mask, CV_32F, 1.0 / 255);
-    const double sigma = options_.transfer.blurSigma * target_.eyeDistance / eyeDistance(m.neutralControl);
+    const double sigma = options_.transfer.blurSigma * target_.eyeDistance / texture::controlEyeDistance(m.neutralControl);
     const double broad = options_.transfer.broadSigma * target_.eyeDistance;
     ratio_ = conditionRatio(raw, a, support, mask, options_.transfer, sigma, m.eri.epsilon, broad);
     // B' = R * B̃, with the composite alpha.

@@ -214,8 +214,7 @@ TEST(RatioTransfer, FastPathEqualsTheImageConditioningOfTheReconstructedRatio) {
             t->ratio(coefficients, fast);
             cv::Mat mask;
             cv::resize(synth::transferMask(*model, o), mask, layout.size(), 0, 0, cv::INTER_AREA);
-            const auto &nc = model->neutralControl;
-            const double es = ftd::distance(nc[*mpeg4::productIndex({3, 5})], nc[*mpeg4::productIndex({3, 6})]);
+            const double es = texture::controlEyeDistance(model->neutralControl);
             const cv::Mat slow = synth::conditionRatio(rawImage, neutral, support, mask, o,
                                                        o.blurSigma * model->eri.scale, model->eri.epsilon,
                                                        o.broadSigma * es * model->eri.scale);
@@ -343,8 +342,7 @@ TEST(RatioTransfer, BroadShadingIsTakenOutFoldsStay) {
     const cv::Mat off = layout.toImage(Eigen::VectorXf::Zero(layout.dims()).eval().data());
     // The component: a Gaussian bump of sigma 0.4 eye distances over the face, and a line one
     // pixel wide across it, both of amplitude 1 per unit.
-    const auto &nc = m->neutralControl;
-    const double es = ftd::distance(nc[*mpeg4::productIndex({3, 5})], nc[*mpeg4::productIndex({3, 6})]) * m->eri.scale;
+    const double es = texture::controlEyeDistance(m->neutralControl) * m->eri.scale;
     cv::Mat bump(off.size(), CV_32FC1), line(off.size(), CV_32FC1, cv::Scalar(0));
     const cv::Point2f centre(off.cols / 2.0f, off.rows / 2.0f);
     for (int y = 0; y < off.rows; ++y) {
