@@ -90,6 +90,9 @@ nlohmann::json toJson(const track::TrackResult &r, long n) {
         nlohmann::json pts = nlohmann::json::array();
         for (const Point &p : r.fps.points()) pts.push_back({p.x, p.y});
         j["fps"] = pts;
+        nlohmann::json marks = nlohmann::json::array();
+        for (const Point &p : r.landmarks) marks.push_back({p.x, p.y});
+        j["landmarks"] = marks;
         nlohmann::json q;
         q["shapeResidual"] = r.quality.shapeResidual;
         q["nonRigidChange"] = r.quality.nonRigidChange;
@@ -107,9 +110,12 @@ nlohmann::json toJson(const track::TrackResult &r, long n) {
         j["faps"] = r.faps;
         j["rawFaps"] = r.rawFaps;
         j["headRoll"] = r.headRoll;
+        j["rawHeadRoll"] = r.rawHeadRoll;
         if (r.hasHeadPitchYaw) {
             j["headPitch"] = r.headPitch;
             j["headYaw"] = r.headYaw;
+            j["rawHeadPitch"] = r.rawHeadPitch;
+            j["rawHeadYaw"] = r.rawHeadYaw;
         }
         if (r.clampedFaps > 0) j["clampedFaps"] = r.clampedFaps;
     }
@@ -124,7 +130,7 @@ int run(int argc, char **argv) {
         "a visitor\nnot yet calibrated - is written with an empty mask).");
     args.option("source", "URI", "a clip path, or any source URI (replay:PATH?realtime=1, v4l2:/dev/video0, libcamera:0, auto)");
     args.option("out-fap", "F.fap", "the FAP stream");
-    args.option("out-json", "F.json", "every frame's tracker state, FPs and FAPs");
+    args.option("out-json", "F.json", "every frame's tracker state, 68 landmarks, FPs and FAPs");
     args.option("overlay", "OUT.mp4", "a video of the frames with the 32 FPs and the tracker state");
     args.option("contact-sheet", "OUT.png", "a PNG of every Nth overlay frame (see --sheet-every)");
     args.option("sheet-every", "N", "frames between contact-sheet tiles (default: about 80 tiles)");
@@ -138,7 +144,9 @@ int run(int argc, char **argv) {
     args.option("lost-after", "K", "poor frames in a row after which the face is lost", "5");
     args.option("search-width", "PX", "width the frame is scaled down to for detection", "320");
     args.flag("no-smoothing", "write raw FAPs (no One Euro filter)");
-    args.option("pose", "3d|2d", "head pose removal: the 3D mean face, or the 2D similarity (roll only)", "3d");
+    args.option("pose", "3d|3d-rigid|2d",
+                "head pose removal: the 3D mean face with the landmarks' turn slide, the 3D mean face "
+                "alone, or the 2D similarity (roll only)", "3d");
     int code = 0;
     if (!args.parse(argc, argv, code)) return code;
     if (!args.has("source") || !args.has("out-fap")) {
@@ -159,10 +167,13 @@ int run(int argc, char **argv) {
     const std::string pose = args.get("pose");
     if (pose == "3d") {
         config.pose.model = track::PoseModel::MeanFace3d;
+    } else if (pose == "3d-rigid") {
+        config.pose.model = track::PoseModel::MeanFace3d;
+        config.pose.turnSlide = false;
     } else if (pose == "2d") {
         config.pose.model = track::PoseModel::Similarity2d;
     } else {
-        std::cerr << "ftd-track: --pose: expected 3d or 2d, got '" << pose << "'\n";
+        std::cerr << "ftd-track: --pose: expected 3d, 3d-rigid or 2d, got '" << pose << "'\n";
         return 2;
     }
     long maxFrames = -1, frameTimeoutMs = 5000;

@@ -153,24 +153,104 @@ Result<HeadPose3d> fitHeadPose3d(const IbugLandmarks &landmarks, const MeanFace3
     return pose;
 }
 
-Result<FeaturePoints> frontalFeaturePoints(const FeaturePoints &frame, const HeadPose3d &pose,
-                                           const MeanFace3d &face) {
-    static const std::array<Point3, kFpCount> meanFps = featurePoints3d(kMeanFace3d);
-    const std::array<Point3, kFpCount> fps3 = &face == &kMeanFace3d ? meanFps : featurePoints3d(face);
+namespace {
+
+// The inverse of a pose's in-plane part: an image offset back to an offset in the face's own x-y
+// plane (see frontalFeaturePoints).
+struct FrontalMap {
+    double a, b, c, d, det;
+    Point apply(const Point &off) const {
+        return {(d * off.x - b * off.y) / det, (-c * off.x + a * off.y) / det};
+    }
+};
+
+Result<FrontalMap> frontalMap(const HeadPose3d &pose) {
     const auto &R = pose.rotation;
     // The image offset of an in-plane face offset (dx, dy): s * [R00 R01; R10 R11].
-    const double a = pose.scale * R[0][0], b = pose.scale * R[0][1];
-    const double c = pose.scale * R[1][0], d = pose.scale * R[1][1];
-    const double det = a * d - b * c;
+    FrontalMap m{pose.scale * R[0][0], pose.scale * R[0][1], pose.scale * R[1][0],
+                 pose.scale * R[1][1], 0.0};
+    m.det = m.a * m.d - m.b * m.c;
     // det / scale^2 is R's cofactor of R22, which for a rotation is R22 = cos(yaw) cos(pitch):
     // below cos(70 deg) the back-projection would amplify landmark noise threefold and more.
-    if (!(det > 0.342 * pose.scale * pose.scale)) {
+    if (!(m.det > 0.342 * pose.scale * pose.scale)) {
         return makeError(ErrorCode::Degenerate, "head pose 3D: turned too far to see from the front");
     }
+    return m;
+}
+
+}  // namespace
+
+Result<FeaturePoints> frontalFeaturePoints(const FeaturePoints &frame, const HeadPose3d &pose,
+                                           const MeanFace3d &face, const TurnSlide *slide) {
+    static const std::array<Point3, kFpCount> meanFps = featurePoints3d(kMeanFace3d);
+    static const FeaturePoints meanSlide = fromIbug68(kTurnSlide);
+    const std::array<Point3, kFpCount> fps3 = &face == &kMeanFace3d ? meanFps : featurePoints3d(face);
+    auto map = frontalMap(pose);
+    if (!map) return map.error();
+    FeaturePoints slideFps;
+    if (slide) slideFps = slide == &kTurnSlide ? meanSlide : fromIbug68(*slide);
+    const double turn = slide ? std::tan(pose.yaw) : 0.0;
     FeaturePoints out;
     for (std::size_t k = 0; k < kFpCount; ++k) {
-        const Point off = frame[k] - pose.project(fps3[k]);
-        out[k] = {fps3[k].x + (d * off.x - b * off.y) / det, fps3[k].y + (-c * off.x + a * off.y) / det};
+        const Point off = map->apply(frame[k] - pose.project(fps3[k]));
+        out[k] = Point{fps3[k].x + off.x, fps3[k].y + off.y} - turn * slideFps[k];
+    }
+    return out;
+}
+
+Result<TurnSlide> learnTurnSlide(const std::vector<std::vector<IbugLandmarks>> &clips,
+                                 const MeanFace3d &face) {
+    constexpr double kMinYawSd = 3.14159265358979323846 / 180.0;
+    Eigen::Matrix<double, kIbugCount, 2> sum = Eigen::Matrix<double, kIbugCount, 2>::Zero();
+    int used = 0;
+    for (const auto &views : clips) {
+        std::vector<Eigen::Vector3d> rows;
+        std::vector<std::array<Point, kIbugCount>> frontal;
+        for (const IbugLandmarks &v : views) {
+            auto pose = fitHeadPose3d(v, face);
+            if (!pose) continue;
+            auto map = frontalMap(*pose);
+            if (!map) continue;
+            std::array<Point, kIbugCount> f{};
+            for (std::size_t i = 0; i < kIbugCount; ++i) {
+                const Point off = map->apply(v[i] - pose->project(face[i]));
+                f[i] = {face[i].x + off.x, face[i].y + off.y};
+            }
+            rows.emplace_back(1.0, std::tan(pose->yaw), std::tan(pose->pitch));
+            frontal.push_back(f);
+        }
+        const auto n = static_cast<Eigen::Index>(rows.size());
+        if (n < 20) continue;
+        Eigen::MatrixXd X(n, 3), Y(n, 2 * static_cast<Eigen::Index>(kIbugCount));
+        for (Eigen::Index r = 0; r < n; ++r) {
+            X.row(r) = rows[static_cast<std::size_t>(r)].transpose();
+            for (std::size_t i = 0; i < kIbugCount; ++i) {
+                const Point &p = frontal[static_cast<std::size_t>(r)][i];
+                Y(r, 2 * static_cast<Eigen::Index>(i)) = p.x;
+                Y(r, 2 * static_cast<Eigen::Index>(i) + 1) = p.y;
+            }
+        }
+        const Eigen::VectorXd tanYaw = X.col(1);
+        const double yawSd = std::sqrt((tanYaw.array() - tanYaw.mean()).square().mean());
+        if (!(yawSd >= std::tan(kMinYawSd))) continue;
+        const Eigen::MatrixXd beta = X.colPivHouseholderQr().solve(Y);  // 3 x 136
+        if (!beta.allFinite()) continue;
+        for (std::size_t i = 0; i < kIbugCount; ++i) {
+            sum(static_cast<Eigen::Index>(i), 0) += beta(1, 2 * static_cast<Eigen::Index>(i));
+            sum(static_cast<Eigen::Index>(i), 1) += beta(1, 2 * static_cast<Eigen::Index>(i) + 1);
+        }
+        ++used;
+    }
+    if (used == 0) {
+        return makeError(ErrorCode::Degenerate,
+                         "turn slide: no clip has 20 views with the head turning (yaw sd >= 1 degree)");
+    }
+    sum /= static_cast<double>(used);
+    TurnSlide out{};
+    for (std::size_t i = 0; i < kIbugCount; ++i) {
+        const auto a = static_cast<Eigen::Index>(i), m = static_cast<Eigen::Index>(kMirror[i]);
+        // Mirrored, x and yaw both change sign (the x-slide stays) while y does not.
+        out[i] = {0.5 * (sum(a, 0) + sum(m, 0)), 0.5 * (sum(a, 1) - sum(m, 1))};
     }
     return out;
 }

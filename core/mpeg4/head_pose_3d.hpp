@@ -58,12 +58,36 @@ struct HeadPose3d {
 Result<HeadPose3d> fitHeadPose3d(const IbugLandmarks &landmarks,
                                  const MeanFace3d &face = kMeanFace3d);
 
+// How far each landmark, seen from the front, drifts over the face as the head turns, beyond
+// what its mean-face depth explains: per unit tan(yaw), in mean-face units (x, y). dlib places
+// a turned face's chin, outer brows and mouth corners where no single rigid depth would (the
+// chin follows the jaw's outline towards the centre of the box, the far brow's end slides), so
+// a head turn alone moved the jaw-shift and brow FAPs. kTurnSlide is learned with kMeanFace3d
+// from the same clips (learnTurnSlide); a frontal FP less tan(yaw) times its slide is what the
+// face would show had it not turned. Mirror-symmetric: a landmark's x-slide equals its
+// partner's, its y-slide is its partner's negated.
+using TurnSlide = std::array<Point, kIbugCount>;
+extern const TurnSlide kTurnSlide;
+
 // The 32 FPs of `frame` seen from the front, in the mean face's frame and units: the mean face's
 // FP plus the frame's offset from the posed mean face, turned back by the rotation (the offset
-// is taken to lie in the face's own x-y plane, as lip, brow and eyelid movements do). Fails
-// (Degenerate) past about 70 degrees of yaw or pitch, where that cannot be inverted.
+// is taken to lie in the face's own x-y plane, as lip, brow and eyelid movements do), less
+// tan(yaw) times the FP's slide when `slide` is given (it must have been learned with `face`;
+// the tracker passes &kTurnSlide). Fails (Degenerate) past about 70 degrees of yaw or pitch,
+// where that cannot be inverted.
 Result<FeaturePoints> frontalFeaturePoints(const FeaturePoints &frame, const HeadPose3d &pose,
-                                           const MeanFace3d &face = kMeanFace3d);
+                                           const MeanFace3d &face = kMeanFace3d,
+                                           const TurnSlide *slide = nullptr);
+
+// The turn slide of `face` from clips of faces (each clip one person's views, in order): per
+// clip, each landmark's frontal position (as frontalFeaturePoints makes it, without a slide) is
+// regressed on tan(yaw) and tan(pitch) over its views; the yaw slopes are averaged over the
+// clips, each clip weighing alike (one long clip would otherwise be the whole model), and made
+// mirror-symmetric. Pitch is a covariate only: nods come with expressions (a laugh lifts the
+// head), turns do not favour one side. Clips with fewer than 20 views or a yaw spread (sd)
+// under 1 degree are skipped; fails (Degenerate) when none is left.
+Result<TurnSlide> learnTurnSlide(const std::vector<std::vector<IbugLandmarks>> &clips,
+                                 const MeanFace3d &face);
 
 // Rigid factorisation (Tomasi-Kanade, scaled orthographic, with the metric upgrade) of many
 // views of faces: the 3D shape whose rotations and scalings best explain them all, oriented so

@@ -451,7 +451,9 @@ void FaceTracker::updateVisitor(const cv::Mat &frame, TrackResult &out) {
     bool calibrationPose = true;
     if (config_.pose.model == PoseModel::MeanFace3d) {
         auto pose = mpeg4::fitHeadPose3d(out.landmarks);
-        auto frontal = pose ? mpeg4::frontalFeaturePoints(out.fps, *pose)
+        auto frontal = pose ? mpeg4::frontalFeaturePoints(
+                                  out.fps, *pose, mpeg4::kMeanFace3d,
+                                  config_.pose.turnSlide ? &mpeg4::kTurnSlide : nullptr)
                             : Result<mpeg4::FeaturePoints>(pose.error());
         if (!frontal) {
             out.calibration = phase_;

@@ -127,6 +127,9 @@ struct PoseConfig {
     // calibration (their frontal FPs are less accurate); they still give FAPs.
     double maxCalibrationYawDegrees = 20.0;
     double maxCalibrationPitchDegrees = 20.0;
+    // With MeanFace3d, the frontal FPs less the landmarks' learned turn slide (mpeg4::kTurnSlide):
+    // off, a head turn alone moves the jaw-shift, brow and mouth-corner FAPs (README, "yaw leak").
+    bool turnSlide = true;
 };
 
 struct TrackerConfig {

@@ -3,6 +3,7 @@
 // recovered by rigid factorisation of its own views.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -178,4 +179,103 @@ TEST(HeadPose3d, FactorisationRecoversAShapeFromItsViews) {
     EXPECT_FALSE(factoriseMeanFace({views[0], views[1]}).ok());
     std::vector<IbugLandmarks> still(10, project(truth, rotation(0, 0, 0), 1.0, {0, 0}));
     EXPECT_FALSE(factoriseMeanFace(still).ok());
+}
+
+namespace {
+// Views of `face` whose landmarks slide over the face by tan(yaw) * slide (in the face's own
+// plane, as dlib's do on a turned head), then posed: the pose comes from the rigid landmarks,
+// which do not slide here.
+IbugLandmarks slidView(const MeanFace3d &face, const TurnSlide &slide, double yaw, double pitch,
+                       double roll, double scale, Point t) {
+    MeanFace3d slid = face;
+    for (std::size_t i = 0; i < kIbugCount; ++i) {
+        if (std::find(kRigidLandmarks.begin(), kRigidLandmarks.end(), static_cast<int>(i)) !=
+            kRigidLandmarks.end()) {
+            continue;
+        }
+        slid[i].x += std::tan(yaw) * slide[i].x;
+        slid[i].y += std::tan(yaw) * slide[i].y;
+    }
+    return project(slid, rotation(yaw, pitch, roll), scale, t);
+}
+
+// A mirror-symmetric slide on the non-rigid landmarks: the chin and jaw towards the turn, the
+// outer brows likewise, the mouth corners up on one side and down on the other.
+TurnSlide syntheticSlide() {
+    TurnSlide s{};
+    for (int i = 0; i <= 16; ++i) s[static_cast<std::size_t>(i)] = {12.0, (i - 8) * -2.0};
+    s[17] = {20, -10};
+    s[26] = {20, 10};
+    s[48] = {-6, -4};
+    s[54] = {-6, 4};
+    return s;
+}
+}  // namespace
+
+// A frontal FP less tan(yaw) times its slide is the face's own, exactly, whatever the turn; with
+// no slide given the slide shows as an offset.
+TEST(HeadPose3d, TheTurnSlideIsTakenOutOfTheFrontalPoints) {
+    const MeanFace3d face = syntheticFace();
+    const TurnSlide slide = syntheticSlide();
+    IbugLandmarks flat{};
+    for (std::size_t i = 0; i < kIbugCount; ++i) flat[i] = {face[i].x, face[i].y};
+    const FeaturePoints want = fromIbug68(flat);
+    for (const double yaw : {0.0, 15.0, -30.0}) {
+        const auto lm = slidView(face, slide, yaw * kDeg, 10 * kDeg, -4 * kDeg, 1.5, {200, 100});
+        auto pose = fitHeadPose3d(lm, face);
+        ASSERT_TRUE(pose.ok());
+        auto frontal = frontalFeaturePoints(fromIbug68(lm), *pose, face, &slide);
+        ASSERT_TRUE(frontal.ok());
+        for (std::size_t k = 0; k < kFpCount; ++k) {
+            EXPECT_NEAR((*frontal)[k].x, want[k].x, 1e-6) << yaw << " fp " << k;
+            EXPECT_NEAR((*frontal)[k].y, want[k].y, 1e-6) << yaw << " fp " << k;
+        }
+        auto unslid = frontalFeaturePoints(fromIbug68(lm), *pose, face);
+        ASSERT_TRUE(unslid.ok());
+        // The chin (landmark 8) slid by 12 tan(yaw) in x.
+        EXPECT_NEAR(unslid->at(2, 1).x - want.at(2, 1).x, 12.0 * std::tan(yaw * kDeg), 1e-6) << yaw;
+    }
+}
+
+// Learned from clips of slid views, the slide is the one they were made with; an asymmetric
+// slide comes out mirror-symmetric (its mean with its mirror image), and clips that never turn
+// teach nothing.
+TEST(HeadPose3d, TheTurnSlideIsLearnedFromTurningClips) {
+    const MeanFace3d face = syntheticFace();
+    const TurnSlide truth = syntheticSlide();
+    TurnSlide lopsided = truth;
+    lopsided[48] = {-10, -4};  // the right mouth corner slides more than the left (-6)
+    lopsided[54] = {-2, 4};
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> yaw(-25, 25), pitch(-12, 12), roll(-8, 8);
+    std::vector<std::vector<IbugLandmarks>> clips(3);
+    for (std::size_t c = 0; c < clips.size(); ++c) {
+        for (int i = 0; i < 40; ++i) {
+            clips[c].push_back(slidView(face, c == 2 ? lopsided : truth, yaw(rng) * kDeg,
+                                        pitch(rng) * kDeg, roll(rng) * kDeg, 1.0 + 0.3 * c,
+                                        {50.0 * c, 0}));
+        }
+    }
+    auto learned = learnTurnSlide(clips, face);
+    ASSERT_TRUE(learned.ok()) << learned.error().message;
+    for (std::size_t i = 0; i < kIbugCount; ++i) {
+        if (i == 48 || i == 54) continue;
+        EXPECT_NEAR((*learned)[i].x, truth[i].x, 1e-6) << i;
+        EXPECT_NEAR((*learned)[i].y, truth[i].y, 1e-6) << i;
+    }
+    // Each clip weighs alike: the corners are the mean of -6, -6 and the lopsided clip's
+    // symmetric part -6; y as the truth.
+    EXPECT_NEAR((*learned)[48].x, -6.0, 1e-6);
+    EXPECT_NEAR((*learned)[54].x, -6.0, 1e-6);
+    EXPECT_NEAR((*learned)[48].y, -4.0, 1e-6);
+    EXPECT_NEAR((*learned)[54].y, 4.0, 1e-6);
+    // One clip alone with the lopsided slide: x is the two corners' mean, -6 on both.
+    auto alone = learnTurnSlide({clips[2]}, face);
+    ASSERT_TRUE(alone.ok());
+    EXPECT_NEAR((*alone)[48].x, -6.0, 1e-6);
+    EXPECT_NEAR((*alone)[54].x, -6.0, 1e-6);
+
+    std::vector<IbugLandmarks> still(30, project(face, rotation(0, 5 * kDeg, 0), 1.0, {0, 0}));
+    EXPECT_FALSE(learnTurnSlide({still}, face).ok());
+    EXPECT_FALSE(learnTurnSlide({std::vector<IbugLandmarks>(clips[0].begin(), clips[0].begin() + 10)}, face).ok());
 }

@@ -66,15 +66,17 @@ std::vector<cv::Mat> readFrames(const std::string &path, int from, int to, doubl
 }
 
 // A clip through a fresh tracker, once per process and pose model (several tests read them).
-const Replayed &replayed(const Clip &clip, track::PoseModel model = track::PoseModel::MeanFace3d) {
+const Replayed &replayed(const Clip &clip, track::PoseModel model = track::PoseModel::MeanFace3d,
+                         bool turnSlide = true) {
     static std::map<std::pair<std::string, int>, Replayed> cache;
-    const auto key = std::make_pair(clip.path, static_cast<int>(model));
+    const auto key = std::make_pair(clip.path, static_cast<int>(model) * 2 + (turnSlide ? 1 : 0));
     auto it = cache.find(key);
     if (it != cache.end()) return it->second;
     Replayed r;
     const auto frames = readFrames(clip.path, 0, clip.maxFrames, &r.fps);
     track::TrackerConfig config;
     config.pose.model = model;
+    config.pose.turnSlide = turnSlide;
     track::FaceTracker tracker(test::sharedLandmarker(), config);
     for (std::size_t i = 0; i < frames.size(); ++i) {
         auto res = tracker.process(frames[i], static_cast<double>(i) / r.fps);
@@ -202,7 +204,9 @@ struct Leak {
     int segmentFrames = 0;
 };
 
-Leak yawLeak(const Replayed &pose, const Replayed &faps) {
+// `shift` > 0 pairs each frame's FAPs with the yaw and pitch `shift` frames later (circularly):
+// no turn then explains the FAPs, so what it reads is the measure's own floor on this clip.
+Leak yawLeak(const Replayed &pose, const Replayed &faps, std::size_t shift = 0) {
     constexpr double kDeg = 1e-5 * 180.0 / 3.14159265358979323846;  // AU to degrees
     const int window = static_cast<int>(std::lround(pose.fps));
     const std::size_t n = std::min(pose.results.size(), faps.results.size());
@@ -210,25 +214,26 @@ Leak yawLeak(const Replayed &pose, const Replayed &faps) {
     for (std::size_t i = 0; i < n; ++i) {
         if (pose.results[i].hasHeadPitchYaw && faps.results[i].hasFaps) frames.push_back(static_cast<int>(i));
     }
-    std::vector<bool> inSegment(n, false);
+    std::vector<double> yaw(frames.size()), pitch(frames.size());
+    for (std::size_t j = 0; j < frames.size(); ++j) {
+        const auto &p = pose.results[static_cast<std::size_t>(frames[(j + shift) % frames.size()])];
+        yaw[j] = p.rawHeadYaw * kDeg;
+        pitch[j] = p.rawHeadPitch * kDeg;
+    }
+    std::vector<bool> inSegment(frames.size(), false);
     for (std::size_t w = 0; w + window <= frames.size(); ++w) {
-        double lo = 1e9, hi = -1e9;
-        for (std::size_t j = w; j < w + window; ++j) {
-            const double y = pose.results[static_cast<std::size_t>(frames[j])].rawHeadYaw * kDeg;
-            lo = std::min(lo, y);
-            hi = std::max(hi, y);
-        }
-        if (hi - lo >= 8.0) {
-            for (std::size_t j = w; j < w + window; ++j) inSegment[static_cast<std::size_t>(frames[j])] = true;
+        const auto [lo, hi] = std::minmax_element(yaw.begin() + static_cast<std::ptrdiff_t>(w),
+                                                  yaw.begin() + static_cast<std::ptrdiff_t>(w) + window);
+        if (*hi - *lo >= 8.0) {
+            for (std::size_t j = w; j < w + window; ++j) inSegment[j] = true;
         }
     }
     Leak out;
     std::vector<double> yaws;
     cv::Mat X(0, 3, CV_64F);
-    for (int i : frames) {
-        if (!inSegment[static_cast<std::size_t>(i)]) continue;
-        const auto &p = pose.results[static_cast<std::size_t>(i)];
-        const double row[3] = {1.0, p.rawHeadYaw * kDeg, p.rawHeadPitch * kDeg};
+    for (std::size_t j = 0; j < frames.size(); ++j) {
+        if (!inSegment[j]) continue;
+        const double row[3] = {1.0, yaw[j], pitch[j]};
         X.push_back(cv::Mat(1, 3, CV_64F, const_cast<double *>(row)).clone());
         yaws.push_back(row[1]);
     }
@@ -239,10 +244,10 @@ Leak yawLeak(const Replayed &pose, const Replayed &faps) {
     for (std::size_t k = 0; k < mpeg4::kProductFapCount; ++k) {
         std::vector<double> all;
         cv::Mat y(0, 1, CV_64F);
-        for (int i : frames) {
-            const double v = faps.results[static_cast<std::size_t>(i)].rawFaps[k];
+        for (std::size_t j = 0; j < frames.size(); ++j) {
+            const double v = faps.results[static_cast<std::size_t>(frames[j])].rawFaps[k];
             all.push_back(v);
-            if (inSegment[static_cast<std::size_t>(i)]) y.push_back(v);
+            if (inSegment[j]) y.push_back(v);
         }
         cv::Mat beta;
         cv::solve(X, y, beta, cv::DECOMP_SVD);
@@ -252,10 +257,25 @@ Leak yawLeak(const Replayed &pose, const Replayed &faps) {
     out.leak = std::sqrt(moved / range);
     return out;
 }
+
+// The median leak read with the yaw shifted by 20-80% of the clip (25 shifts): what the measure
+// gives on this clip when the head's turns explain nothing.
+double chanceLeak(const Replayed &pose, const Replayed &faps) {
+    const std::size_t n = std::min(pose.results.size(), faps.results.size());
+    std::vector<double> leaks;
+    for (int i = 0; i < 25; ++i) {
+        const auto shift = static_cast<std::size_t>((0.2 + 0.6 * i / 24.0) * static_cast<double>(n));
+        const Leak l = yawLeak(pose, faps, shift);
+        if (std::isfinite(l.leak)) leaks.push_back(l.leak);
+    }
+    return percentile(leaks, 0.5);
+}
 }  // namespace
 
 // The clips with head turns: cap12 (npm) and, where present, d9 and d13. The 3D pose must leak
-// less than the 2D similarity on each; the numbers are the README's table.
+// less than the 2D similarity on each, and the turn slide less than the rigid 3D pose on the
+// two that turn most; the numbers are the README's table. The chance column is the measure's
+// floor on each clip (chanceLeak): a leak near it is no leak this measure can see.
 TEST(Visitors, TheThreeDPoseLeaksLessYawIntoTheFapsThanTheTwoD) {
     std::vector<Clip> turning;
     for (const Clip &c : clips()) {
@@ -266,15 +286,22 @@ TEST(Visitors, TheThreeDPoseLeaksLessYawIntoTheFapsThanTheTwoD) {
     }
     ASSERT_FALSE(turning.empty());
     for (const Clip &c : turning) {
-        const Replayed &threeD = replayed(c, track::PoseModel::MeanFace3d);
+        const Replayed &slide = replayed(c, track::PoseModel::MeanFace3d, true);
+        const Replayed &rigid = replayed(c, track::PoseModel::MeanFace3d, false);
         const Replayed &twoD = replayed(c, track::PoseModel::Similarity2d);
-        const Leak before = yawLeak(threeD, twoD), after = yawLeak(threeD, threeD);
-        std::printf("%s: head-turn frames %d, yaw span %.1f deg: leak 2D %.1f%%, 3D %.1f%%\n",
+        const Leak before = yawLeak(slide, twoD), mid = yawLeak(slide, rigid),
+                   after = yawLeak(slide, slide);
+        const double chance = chanceLeak(slide, slide);
+        std::printf("%s: head-turn frames %d, yaw span %.1f deg: leak 2D %.1f%%, 3D rigid %.1f%%, "
+                    "3D with the turn slide %.1f%% (chance %.1f%%)\n",
                     c.name.c_str(), after.segmentFrames, after.yawSpanDegrees, 100 * before.leak,
-                    100 * after.leak);
+                    100 * mid.leak, 100 * after.leak, 100 * chance);
         ASSERT_GE(after.segmentFrames, 20) << c.name;
         EXPECT_LT(after.leak, before.leak) << c.name;
-        EXPECT_LT(after.leak, 0.30) << c.name;  // measured 0.12 to 0.28
+        EXPECT_LT(after.leak, 0.30) << c.name;
+        if (after.yawSpanDegrees >= 12.0) {
+            EXPECT_LT(after.leak, mid.leak) << c.name;
+        }
     }
 }
 
