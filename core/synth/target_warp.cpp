@@ -41,6 +41,29 @@ void followLids(std::vector<Point> &out, const mpeg4::FeaturePoints &neutral, mp
     }
 }
 
+// The lids' own share of movement at a quarter of the way between the corners: the height of
+// the parabola through the corners (0) and the lid's middle (1) there.
+constexpr double kLidSideShare = 0.75;
+
+double cross(Point a, Point b, Point c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x); }
+
+// Barycentric weights of p in triangle (a, b, c); nullopt when the triangle is degenerate.
+std::optional<std::array<double, 3>> barycentric(Point p, Point a, Point b, Point c) {
+    const double area = cross(a, b, c);
+    if (std::abs(area) < 1e-9) return std::nullopt;
+    return std::array<double, 3>{cross(p, b, c) / area, cross(a, p, c) / area, cross(a, b, p) / area};
+}
+
+// The similarity taking (a0, b0) to (a1, b1), applied to p (complex: a1 + (p - a0) (b1 - a1) / (b0 - a0)).
+Point alongCorners(Point p, Point a0, Point b0, Point a1, Point b1) {
+    const Point d0 = b0 - a0, d1 = b1 - a1, q = p - a0;
+    const double n = d0.x * d0.x + d0.y * d0.y;
+    if (!(n > 0)) return p;
+    // r = d1 / d0 as a complex number
+    const double rx = (d1.x * d0.x + d1.y * d0.y) / n, ry = (d1.y * d0.x - d1.x * d0.y) / n;
+    return {a1.x + rx * q.x - ry * q.y, a1.y + ry * q.x + rx * q.y};
+}
+
 std::vector<Point> shifted(const std::vector<Point> &p, cv::Point by) {
     std::vector<Point> out;
     out.reserve(p.size());
@@ -60,6 +83,41 @@ TargetWarp::TargetWarp(const TargetFace &target, std::vector<geometry::Triangle>
     const int b = static_cast<int>(std::ceil(border));
     inner_ = cv::Rect(b, b, std::max(1, region_.width - 2 * b), std::max(1, region_.height - 2 * b));
     movingPoint_ = movingPoints();
+    // The lid points: each splits the triangle it lies in (the splits before it included).
+    std::vector<geometry::Triangle> refined = base_.triangles();
+    struct Eye {
+        mpeg4::FeaturePointId upper, lower, pupil, outer, inner;
+    };
+    const Eye eyes[] = {{{3, 1}, {3, 3}, {3, 5}, {3, 7}, {3, 11}}, {{3, 2}, {3, 4}, {3, 6}, {3, 8}, {3, 12}}};
+    for (const Eye &e : eyes) {
+        const std::size_t up = *mpeg4::productIndex(e.upper), lo = *mpeg4::productIndex(e.lower);
+        const std::size_t pu = *mpeg4::productIndex(e.pupil);
+        const std::size_t a = *mpeg4::productIndex(e.outer), b = *mpeg4::productIndex(e.inner);
+        for (const std::size_t lid : {up, lo}) {
+            const Point A = neutral_[a], B = neutral_[b], mid = 0.5 * (A + B), h = neutral_[lid] - mid;
+            for (const double t : {0.25, 0.75}) {
+                const double bulge = 1.0 - (2 * t - 1) * (2 * t - 1);
+                const Point p = A + t * (B - A) + bulge * h;
+                for (std::size_t k = 0; k < refined.size(); ++k) {
+                    const geometry::Triangle tri = refined[k];
+                    auto w = barycentric(p, neutral_[static_cast<std::size_t>(tri[0])],
+                                         neutral_[static_cast<std::size_t>(tri[1])],
+                                         neutral_[static_cast<std::size_t>(tri[2])]);
+                    // Well inside, so that no split is a sliver that any movement folds.
+                    if (!w || std::min({(*w)[0], (*w)[1], (*w)[2]}) < 0.05) continue;
+                    const int v = static_cast<int>(neutral_.size());
+                    lids_.push_back({tri, *w, lid, a, b, {up, lo, pu}});
+                    neutral_.push_back(p);
+                    movingPoint_.push_back(true);
+                    refined[k] = {tri[0], tri[1], v};
+                    refined.push_back({tri[1], tri[2], v});
+                    refined.push_back({tri[2], tri[0], v});
+                    break;
+                }
+            }
+        }
+    }
+    base_ = geometry::PiecewiseAffineWarp(neutral_, std::move(refined), region_.size());
     const std::vector<bool> &moving = movingPoint_;
     const auto &tris = base_.triangles();
     for (std::size_t i = 0; i < tris.size(); ++i) {
@@ -75,7 +133,7 @@ TargetWarp::TargetWarp(const TargetFace &target, std::vector<geometry::Triangle>
 
 std::vector<Point> TargetWarp::movedControl(const mpeg4::FapVector &faps) const {
     const mpeg4::FeaturePoints moved = mpeg4::applyFaps(fps_, fapus_, faps);
-    std::vector<Point> out = neutral_;
+    std::vector<Point> out(neutral_.begin(), neutral_.begin() + texture::kControlCount);
     const double x0 = region_.x + inner_.x, y0 = region_.y + inner_.y;
     const double x1 = x0 + inner_.width - 1, y1 = y0 + inner_.height - 1;
     for (std::size_t i = 0; i < mpeg4::kFpCount; ++i) {
@@ -110,8 +168,47 @@ std::vector<Point> TargetWarp::movedControl(const mpeg4::FapVector &faps, double
     return out;
 }
 
+std::vector<Point> TargetWarp::extended(const std::vector<Point> &control, bool lidMotion) const {
+    std::vector<Point> out = control;
+    out.reserve(neutral_.size());
+    // Where the mesh alone carries each point, with the lids at rest (destinations), to place
+    // the later lid points from.
+    std::vector<Point> carried = control;
+    for (const LidPoint &l : lids_) {
+        const Point a = control[l.cornerA], b = control[l.cornerB];
+        const Point a0 = neutral_[l.cornerA], b0 = neutral_[l.cornerB];
+        auto atRest = [&](std::size_t v) {
+            if (!lidMotion) return out[v];
+            if (v == l.eye[0] || v == l.eye[1] || v == l.eye[2]) return alongCorners(neutral_[v], a0, b0, a, b);
+            return carried[v];
+        };
+        Point p;
+        for (int i = 0; i < 3; ++i) p += l.bary[static_cast<std::size_t>(i)] * atRest(static_cast<std::size_t>(l.triangle[static_cast<std::size_t>(i)]));
+        carried.push_back(p);
+        if (lidMotion) p += kLidSideShare * (control[l.lid] - alongCorners(neutral_[l.lid], a0, b0, a, b));
+        out.push_back(p);
+    }
+    if (!lidMotion || lids_.empty()) return out;
+    // A lid point whose triangles would fold (a lid shut past its corners' line) stays where
+    // the mesh carries it.
+    const auto &tris = base_.triangles();
+    for (int pass = 0; pass < 2; ++pass) {
+        for (const geometry::Triangle &t : tris) {
+            const std::size_t i0 = static_cast<std::size_t>(t[0]), i1 = static_cast<std::size_t>(t[1]),
+                              i2 = static_cast<std::size_t>(t[2]);
+            if (std::max({i0, i1, i2}) < control.size()) continue;
+            const double before = cross(neutral_[i0], neutral_[i1], neutral_[i2]);
+            if (cross(out[i0], out[i1], out[i2]) / before >= 0.1) continue;
+            for (std::size_t v : {i0, i1, i2}) {
+                if (v >= control.size()) out[v] = carried[v];
+            }
+        }
+    }
+    return out;
+}
+
 void TargetWarp::setDestination(const std::vector<Point> &control) {
-    const std::vector<Point> dst = shifted(control, region_.tl());
+    const std::vector<Point> dst = extended(shifted(control, region_.tl()), true);
     moved_ = fullWarp_ = false;
     for (std::size_t i = 0; i < dst.size(); ++i) {
         if (dst[i] == neutral_[i]) continue;
@@ -128,7 +225,7 @@ void TargetWarp::setDestination(const std::vector<Point> &control) {
 
 CachedMaps TargetWarp::cache(std::vector<Point> source) const {
     CachedMaps c;
-    c.source = std::move(source);
+    c.source = extended(source, false);
     base_.maps(c.source, c.x, c.y);
     return c;
 }
@@ -141,9 +238,10 @@ void TargetWarp::maps(const CachedMaps &cached, cv::Mat &mapX, cv::Mat &mapY) co
 }
 
 void TargetWarp::maps(const std::vector<Point> &source, cv::Mat &mapX, cv::Mat &mapY) const {
-    if (fullWarp_) return full_->maps(source, mapX, mapY);
-    base_.maps(source, mapX, mapY);
-    if (moved_) frame_.mapsInto(source, mapX, mapY);
+    const std::vector<Point> all = extended(source, false);
+    if (fullWarp_) return full_->maps(all, mapX, mapY);
+    base_.maps(all, mapX, mapY);
+    if (moved_) frame_.mapsInto(all, mapX, mapY);
 }
 
 void compositeRegion(const cv::Mat &warped, const cv::Mat &base, cv::Mat &out) {

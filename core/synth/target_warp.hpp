@@ -12,8 +12,23 @@
 // When the head turns (movedControl with a roll) every face point moves, and the whole warp is
 // rebuilt for that frame instead.
 //
+// The lids: the model's mesh has one point per lid (the FP at its middle) between the eye's
+// corners, so a lid FAP moved a lid as a tent, its middle alone, and the lid's sides, where dlib
+// and a viewer read the eye's opening, about half as far (their barycentric weights on the lid
+// FP were 0.43-0.53 on a portrait). Each lid therefore gets two more points inside the warp, a
+// quarter and three quarters of the way between the corners on the parabola through the corners
+// and the lid's FP; they move with 0.75 of their lid FP's own movement (the parabola's height
+// there) and otherwise as the mesh would carry them. They are placed by splitting the triangle
+// they lie in at their own barycentric position, in the target and in every source alike, so the
+// warp at rest is exactly the unsplit mesh's. A point that would fall in a sliver (a barycentric
+// weight under 0.05) is not placed: on the portraits tried that is every lower lid's, whose
+// triangles hug the lid. A placed point whose triangles would fold stays where the mesh carries
+// it. Upper lids raised by 0.29 IRISD (FAPs 19, 20 = -300), as dlib read them afresh: 2.0 of
+// 4.8 px before and 2.2 after on s1, 1.3 and 1.9 of 4.2 px on s42.
+//
 // Thread-safety: not thread-safe (setDestination() changes the per-frame warp); use one per thread.
 
+#include <array>
 #include <optional>
 #include <vector>
 
@@ -28,7 +43,8 @@ namespace ftd::synth {
 // Sampling maps of one source whose control points never change, at the target's neutral
 // geometry (built once; see TargetWarp::cache).
 struct CachedMaps {
-    std::vector<Point> source;
+    std::vector<Point> source;  // the source's control points, then its lid points
+
     cv::Mat x, y;  // CV_32FC1, region size
 };
 
@@ -61,16 +77,31 @@ public:
     void maps(const std::vector<Point> &source, cv::Mat &mapX, cv::Mat &mapY) const;
 
     const cv::Rect &region() const { return region_; }
+    // The mesh the warp uses: the model's triangles with the lid points' splits; indices past
+    // kControlCount are the lid points.
     const std::vector<geometry::Triangle> &triangles() const { return base_.triangles(); }
     // The triangles with a vertex some FAP moves (indices into triangles()).
     const std::vector<int> &movingTriangles() const { return moving_; }
 
 private:
+    // A lid point (see the header comment): where it splits the mesh, and which lid carries it.
+    struct LidPoint {
+        geometry::Triangle triangle;   // the triangle it split (indices of the extended points)
+        std::array<double, 3> bary{};  // its barycentric position there, at the neutral
+        std::size_t lid = 0;           // product index of its lid's FP (3.1 .. 3.4)
+        std::size_t cornerA = 0, cornerB = 0;  // product indices of its eye's corners
+        std::array<std::size_t, 3> eye{};      // its eye's lid FPs and pupil (upper, lower, pupil)
+    };
+    // kControlCount points extended with the lid points: carried by the mesh (and, with
+    // `lidMotion`, by their lid's own movement). `control` must be in the frame of neutral_.
+    std::vector<Point> extended(const std::vector<Point> &control, bool lidMotion) const;
+
     cv::Rect region_;
     cv::Rect inner_;                      // region less the border, region coordinates
     mpeg4::FeaturePoints fps_;
     mpeg4::Fapus fapus_;
-    std::vector<Point> neutral_;          // control points, region coordinates
+    std::vector<LidPoint> lids_;
+    std::vector<Point> neutral_;          // control points and lid points, region coordinates
     geometry::PiecewiseAffineWarp base_;  // all triangles at the neutral geometry
     std::vector<int> moving_;
     std::vector<geometry::Triangle> movingTris_;
