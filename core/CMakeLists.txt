@@ -29,6 +29,7 @@ add_library(ftd_core
   track/face_appearance.cpp
   synth/target.cpp
   synth/target_warp.cpp
+  synth/head_turn.cpp
   synth/ratio_transfer.cpp
   synth/mouth.cpp
   synth/eyelids.cpp

@@ -18,6 +18,7 @@ add_executable(ftd_unit_tests
   track/test_face_shape.cpp
   track/test_neutral_calibrator.cpp
   synth/test_synth.cpp
+  synth/test_head_turn.cpp
   face/test_face_features.cpp
 )
 target_link_libraries(ftd_unit_tests PRIVATE ftd_core ftd_drivers ftd_learning_tools ${LIBSVM_LIBRARY} ZLIB::ZLIB

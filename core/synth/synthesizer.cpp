@@ -126,6 +126,12 @@ Result<Synthesizer> Synthesizer::create(std::shared_ptr<const texture::FtdModel>
     if (!(o.maxRollDegrees >= 0 && o.maxRollDegrees <= 30)) {
         return makeError(ErrorCode::InvalidArgument, "the largest head roll must be within 0..30 degrees");
     }
+    if (!(o.maxYawDegrees >= 0 && o.maxYawDegrees <= 30)) {
+        return makeError(ErrorCode::InvalidArgument, "the largest head yaw must be within 0..30 degrees");
+    }
+    if (!(o.maxPitchDegrees >= 0 && o.maxPitchDegrees <= 30)) {
+        return makeError(ErrorCode::InvalidArgument, "the largest head pitch must be within 0..30 degrees");
+    }
     if (!(o.featherSigma >= 0 && o.featherSigma <= 0.5)) {
         return makeError(ErrorCode::InvalidArgument, "composite feather must be within 0..0.5 eye distances");
     }
@@ -280,7 +286,9 @@ Result<void> Synthesizer::render(const mpeg4::FapVector &faps, cv::Mat &frame, c
 
 Result<void> Synthesizer::render(const mpeg4::FapVector &faps, cv::Mat &frame, const PerformerFrame *current,
                                  const HeadPose &head) {
-    if (!std::isfinite(head.roll)) return makeError(ErrorCode::InvalidArgument, "the head roll is not finite");
+    if (!std::isfinite(head.roll) || !std::isfinite(head.yaw) || !std::isfinite(head.pitch)) {
+        return makeError(ErrorCode::InvalidArgument, "a head angle (roll, yaw or pitch) is not finite");
+    }
     for (double v : faps) {
         if (!std::isfinite(v)) return makeError(ErrorCode::InvalidArgument, "a FAP value is not finite");
     }
@@ -291,8 +299,11 @@ Result<void> Synthesizer::render(const mpeg4::FapVector &faps, cv::Mat &frame, c
         }
     }
     if (frame.empty() || frame.size() != target_.image.size() || frame.type() != CV_8UC3) frame = target_.image.clone();
-    const double maxRoll = options_.maxRollDegrees * 3.14159265358979323846 / 180;
-    control_ = warp_->movedControl(faps, std::clamp(head.roll, -maxRoll, maxRoll));
+    constexpr double kRad = 3.14159265358979323846 / 180;
+    const double maxRoll = options_.maxRollDegrees * kRad, maxYaw = options_.maxYawDegrees * kRad;
+    const double maxPitch = options_.maxPitchDegrees * kRad;
+    control_ = warp_->movedControl(faps, HeadPose{std::clamp(head.roll, -maxRoll, maxRoll), std::clamp(head.yaw, -maxYaw, maxYaw),
+                                              std::clamp(head.pitch, -maxPitch, maxPitch)});
     warp_->setDestination(control_);
     const cv::Rect &region = warp_->region();
     if (options_.method == Method::Liu) {

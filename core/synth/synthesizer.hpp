@@ -37,6 +37,7 @@
 #include "core/ftd/model.hpp"
 #include "core/mpeg4/faps.hpp"
 #include "core/synth/eyelids.hpp"
+#include "core/synth/head_turn.hpp"
 #include "core/synth/mouth.hpp"
 #include "core/synth/ratio_transfer.hpp"
 #include "core/synth/target.hpp"
@@ -61,17 +62,12 @@ struct SynthOptions {
     // The largest head roll shown on the avatar, degrees (0: the head never turns). Beyond about
     // 15 degrees the face would leave its region and the neck would shear visibly.
     double maxRollDegrees = 12.0;
-};
-
-// The performer's head relative to their neutral, for the avatar's head motion. Only the roll
-// (in-plane tilt) is shown: the avatar's face region turns by it, bounded by
-// SynthOptions::maxRollDegrees.
-struct HeadPose {
-    // Radians in the image, in mpeg4::Similarity's convention (positive turns x towards y: a
-    // clockwise tilt on screen); the performer's frame is their neutral turned by it.
-    double roll = 0;
-    // From MPEG-4 FAP 50 (head_roll, AU) as the tracker and removePose report it.
-    static HeadPose fromHeadRollFap(double au) { return {-au * mpeg4::Fapus::kAu}; }
+    // The largest head yaw and pitch shown (0: never), degrees in the tracker's measure (the 3D
+    // mean face's, about half the true angle: head_turn.hpp). Past these a warp of a frontal
+    // portrait stretches the near cheek and squeezes the far one visibly; a turn that would fold
+    // a triangle is made smaller still (TargetWarp::movedControl).
+    double maxYawDegrees = 15.0;
+    double maxPitchDegrees = 10.0;
 };
 
 // A performer's video frame with its FPs (Liu's method).
@@ -96,7 +92,8 @@ public:
     // from) and setPerformerNeutral(); FTD and Geometry take the inside of an opened mouth from it
     // when given (mouth.hpp), and draw one otherwise.
     Result<void> render(const mpeg4::FapVector &faps, cv::Mat &frame, const PerformerFrame *current = nullptr);
-    // The same with the head's roll shown (see HeadPose).
+    // The same with the head's motion shown (HeadPose, head_turn.hpp): roll, yaw and pitch, each
+    // clamped to its SynthOptions bound.
     Result<void> render(const mpeg4::FapVector &faps, cv::Mat &frame, const PerformerFrame *current,
                         const HeadPose &head);
     // Convenience: a new full frame.

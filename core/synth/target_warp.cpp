@@ -56,7 +56,8 @@ TargetWarp::TargetWarp(const TargetFace &target, std::vector<geometry::Triangle>
       fapus_(target.fapus),
       neutral_(shifted(target.control, target.region.tl())),
       base_(neutral_, std::move(triangles), target.region.size()),
-      frame_(neutral_, {}, target.region.size()) {
+      frame_(neutral_, {}, target.region.size()),
+      turn_(target.fps, target.control) {
     const int b = static_cast<int>(std::ceil(border));
     inner_ = cv::Rect(b, b, std::max(1, region_.width - 2 * b), std::max(1, region_.height - 2 * b));
     movingPoint_ = movingPoints();
@@ -97,17 +98,44 @@ std::vector<Point> TargetWarp::movedControl(const mpeg4::FapVector &faps) const 
     return out;
 }
 
-std::vector<Point> TargetWarp::movedControl(const mpeg4::FapVector &faps, double roll) const {
-    std::vector<Point> out = movedControl(faps);
-    if (roll == 0) return out;
-    const Point pivot = 0.5 * (fps_.at(9, 15) + fps_.at(2, 1));
-    const double c = std::cos(roll), s = std::sin(roll);
-    const std::size_t face = mpeg4::kFpCount + texture::kForeheadCount + texture::kCheekCount;
-    for (std::size_t i = 0; i < face; ++i) {
-        const Point d = out[i] - pivot;
-        out[i] = pivot + Point{c * d.x - s * d.y, s * d.x + c * d.y};
+namespace {
+
+// Whether every triangle of `turned` keeps the orientation it has in `before` and at least a
+// tenth of its area: a flipped or collapsed triangle is a fold in the picture.
+bool keepsItsTriangles(const std::vector<Point> &before, const std::vector<Point> &turned,
+                       const std::vector<geometry::Triangle> &triangles) {
+    constexpr double kMinAreaShare = 0.1;
+    auto area2 = [](const std::vector<Point> &p, const geometry::Triangle &t) {
+        const Point a = p[static_cast<std::size_t>(t[0])], b = p[static_cast<std::size_t>(t[1])];
+        const Point c = p[static_cast<std::size_t>(t[2])];
+        return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+    };
+    for (const geometry::Triangle &t : triangles) {
+        const double a0 = area2(before, t), a1 = area2(turned, t);
+        if (a0 == 0) continue;  // already degenerate: the FAPs' doing, not the turn's
+        if (a1 / a0 < kMinAreaShare) return false;
     }
-    return out;
+    return true;
+}
+
+}  // namespace
+
+std::vector<Point> TargetWarp::movedControl(const mpeg4::FapVector &faps, const HeadPose &head) const {
+    std::vector<Point> out = movedControl(faps);
+    turnScale_ = 1;
+    if (head.still()) return out;
+    std::vector<Point> turned = turn_.turned(out, head);
+    const auto &tris = base_.triangles();
+    if (keepsItsTriangles(out, turned, tris)) return turned;
+    // The largest share of the yaw and pitch that folds nothing, to 1/1024.
+    double lo = 0, hi = 1;
+    for (int i = 0; i < 10; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        if (keepsItsTriangles(out, turn_.turned(out, {head.roll, mid * head.yaw, mid * head.pitch}), tris)) lo = mid;
+        else hi = mid;
+    }
+    turnScale_ = lo;
+    return turn_.turned(out, {head.roll, lo * head.yaw, lo * head.pitch});
 }
 
 void TargetWarp::setDestination(const std::vector<Point> &control) {

@@ -9,8 +9,8 @@
 // that never move, so it covers the same pixels every frame (folds included); a pixel they
 // fail to cover keeps its neutral mapping.
 //
-// When the head turns (movedControl with a roll) every face point moves, and the whole warp is
-// rebuilt for that frame instead.
+// When the head turns (movedControl with a HeadPose: head_turn.hpp) every face point moves, and
+// the whole warp is rebuilt for that frame instead; it is still one warp of the image per frame.
 //
 // Thread-safety: not thread-safe (setDestination() changes the per-frame warp); use one per thread.
 
@@ -21,6 +21,7 @@
 
 #include "core/geometry/piecewise_affine.hpp"
 #include "core/mpeg4/faps.hpp"
+#include "core/synth/head_turn.hpp"
 #include "core/synth/target.hpp"
 
 namespace ftd::synth {
@@ -45,11 +46,16 @@ public:
     // movement (the lower face turns down; the chin does not drop alone into a V). A moved FP
     // that would leave the region less its border is held at that edge.
     std::vector<Point> movedControl(const mpeg4::FapVector &faps) const;
-    // The same, and then the face (every control point but the far anchors) turned by `roll`
-    // radians in the image (the Similarity convention: positive turns x towards y) about the
-    // point between the nose base and the chin, so the head tilts while background and shoulders
-    // stay. The caller bounds the angle.
-    std::vector<Point> movedControl(const mpeg4::FapVector &faps, double roll) const;
+    // The same, and then the face (every control point but the far anchors) turned by `head` in
+    // 3D and projected back (HeadTurn, head_turn.hpp), so the head tilts, shakes and nods while
+    // background and shoulders stay. The caller bounds the angles. Ensures no triangle folds: if
+    // the turn would flip a triangle of the mesh or leave it under a tenth of its area (against
+    // the FAPs' points unturned), yaw and pitch are scaled down together until none does (the
+    // roll, a rigid turn, is kept); turnScale() says by how much.
+    std::vector<Point> movedControl(const mpeg4::FapVector &faps, const HeadPose &head) const;
+    // The share of the asked yaw and pitch the last movedControl(faps, head) applied (1: all).
+    double turnScale() const { return turnScale_; }
+    const HeadTurn &headTurn() const { return turn_; }
 
     // Sets the destination of the per-frame warp (image coordinates, kControlCount points).
     void setDestination(const std::vector<Point> &control);
@@ -81,6 +87,8 @@ private:
     std::vector<bool> movingPoint_;
     std::optional<geometry::PiecewiseAffineWarp> full_;
     bool fullWarp_ = false;
+    HeadTurn turn_;
+    mutable double turnScale_ = 1;
 };
 
 // Alpha compositing of a warped BGRA image into the frame's region:

@@ -638,7 +638,7 @@ TEST(TargetWarp, HeadRollTurnsTheFaceAndLeavesTheAnchors) {
     const synth::TargetFace t = portraitTarget();
     synth::TargetWarp warp(t, test::syntheticLinearModel()->triangles, 10);
     const double roll = 0.1;
-    const std::vector<Point> still = warp.movedControl(expression()), turned = warp.movedControl(expression(), roll);
+    const std::vector<Point> still = warp.movedControl(expression()), turned = warp.movedControl(expression(), synth::HeadPose{roll});
     const Point pivot = 0.5 * (t.fps.at(9, 15) + t.fps.at(2, 1));
     const std::size_t face = mpeg4::kFpCount + texture::kForeheadCount + texture::kCheekCount;
     for (std::size_t i = 0; i < still.size(); ++i) {

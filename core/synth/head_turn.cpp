@@ -1,0 +1,91 @@
+#include "core/synth/head_turn.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "core/ftd/face_geometry.hpp"
+#include "core/mpeg4/head_pose.hpp"
+#include "core/mpeg4/head_pose_3d.hpp"
+#include "core/mpeg4/ibug68.hpp"
+
+namespace ftd::synth {
+
+namespace {
+
+// The mean face's 32 FPs: fromIbug68 is linear in the landmarks, so it maps x-y and z alike
+// (head_pose_3d.cpp does the same for its frontal FPs, privately).
+void meanFaceFps(mpeg4::FeaturePoints &xy, std::array<double, mpeg4::kFpCount> &z) {
+    mpeg4::IbugLandmarks a{}, b{};
+    for (std::size_t i = 0; i < mpeg4::kIbugCount; ++i) {
+        a[i] = {mpeg4::kMeanFace3d[i].x, mpeg4::kMeanFace3d[i].y};
+        b[i] = {mpeg4::kMeanFace3d[i].z, 0.0};
+    }
+    xy = mpeg4::fromIbug68(a);
+    const mpeg4::FeaturePoints d = mpeg4::fromIbug68(b);
+    for (std::size_t k = 0; k < mpeg4::kFpCount; ++k) z[k] = d[k].x;
+}
+
+// The depth of a mean-face x-y point without a landmark: inverse squared distance weights over
+// the 4 nearest landmarks (their depth exactly on one of them).
+double interpolatedDepth(Point p) {
+    constexpr std::size_t kNearest = 4;
+    std::array<std::pair<double, double>, mpeg4::kIbugCount> d2z{};
+    for (std::size_t i = 0; i < mpeg4::kIbugCount; ++i) {
+        const auto &m = mpeg4::kMeanFace3d[i];
+        const double dx = p.x - m.x, dy = p.y - m.y;
+        d2z[i] = {dx * dx + dy * dy, m.z};
+    }
+    std::partial_sort(d2z.begin(), d2z.begin() + kNearest, d2z.end());
+    if (d2z[0].first < 1e-12) return d2z[0].second;
+    double w = 0, wz = 0;
+    for (std::size_t i = 0; i < kNearest; ++i) {
+        w += 1.0 / d2z[i].first;
+        wz += d2z[i].second / d2z[i].first;
+    }
+    return wz / w;
+}
+
+constexpr std::size_t kFaceCount = mpeg4::kFpCount + texture::kForeheadCount + texture::kCheekCount;
+
+}  // namespace
+
+HeadTurn::HeadTurn(const mpeg4::FeaturePoints &fps, const std::vector<Point> &control)
+    : depth_(control.size(), 0.0) {
+    const Point p = 0.5 * (fps.at(9, 15) + fps.at(2, 1));
+    pivot_ = {p.x, p.y, 0.0};
+    mpeg4::FeaturePoints meanXy;
+    std::array<double, mpeg4::kFpCount> meanZ{};
+    meanFaceFps(meanXy, meanZ);
+    auto toMean = mpeg4::fitPose(fps, meanXy);
+    if (!toMean || !(toMean->scale > 0)) return;
+    const double pxPerUnit = 1.0 / toMean->scale;
+    const std::size_t face = std::min(kFaceCount, control.size());
+    double rim = 0;
+    for (std::size_t i = 0; i < face; ++i) {
+        const double z = i < mpeg4::kFpCount ? meanZ[i] : interpolatedDepth(toMean->apply(control[i]));
+        depth_[i] = z * pxPerUnit;
+        if (i >= mpeg4::kFpCount) rim += depth_[i];
+    }
+    if (face > mpeg4::kFpCount) pivot_.z = rim / static_cast<double>(face - mpeg4::kFpCount);
+    for (std::size_t i = face; i < depth_.size(); ++i) depth_[i] = pivot_.z;
+}
+
+std::vector<Point> HeadTurn::turned(const std::vector<Point> &points, const HeadPose &pose) const {
+    std::vector<Point> out = points;
+    if (pose.still()) return out;
+    const double cr = std::cos(pose.roll), sr = std::sin(pose.roll);
+    const double cy = std::cos(pose.yaw), sy = std::sin(pose.yaw);
+    const double cp = std::cos(pose.pitch), sp = std::sin(pose.pitch);
+    // The first two rows of Rz(roll) Ry(yaw) Rx(pitch).
+    const double r00 = cr * cy, r01 = cr * sy * sp - sr * cp, r02 = cr * sy * cp + sr * sp;
+    const double r10 = sr * cy, r11 = sr * sy * sp + cr * cp, r12 = sr * sy * cp - cr * sp;
+    const std::size_t face = std::min({kFaceCount, out.size(), depth_.size()});
+    for (std::size_t i = 0; i < face; ++i) {
+        const double dx = out[i].x - pivot_.x, dy = out[i].y - pivot_.y, dz = depth_[i] - pivot_.z;
+        out[i] = {pivot_.x + r00 * dx + r01 * dy + r02 * dz, pivot_.y + r10 * dx + r11 * dy + r12 * dz};
+    }
+    return out;
+}
+
+}  // namespace ftd::synth

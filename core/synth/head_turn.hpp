@@ -1,0 +1,76 @@
+#pragma once
+// The avatar's head motion: the portrait's face turned in 3D by the performer's head pose (roll,
+// yaw, pitch) and projected back orthographically, so that the one per-frame warp (target_warp.hpp)
+// shows a nod, a shake and a tilt.
+//
+// Depth. A portrait has none, so each control point takes the project's 3D mean face's
+// (mpeg4::kMeanFace3d), scaled to the portrait's face: an FP its mean-face FP's depth; a forehead
+// or cheek point (no mean-face counterpart) the inverse-distance-weighted depth of the 4 nearest
+// mean-face landmarks, in the mean face's frontal x-y, where the portrait's points are mapped by
+// the similarity that fits its stable FPs onto the mean face's.
+// Why the mean face's depth, not an anthropometric one: the tracker measures the performer's
+// angles with this same mean face, whose depth is about twice a real face's, so its angles are
+// about half the true ones; what the fit matches is the image displacement, depth * sin(angle).
+// Turning points of the same depth by the same angle gives that displacement back (the nose
+// crosses the face as many eye distances as the performer's did); a real depth would halve it.
+// The cost: the foreshortening (cos of the smaller angle) is less than the performer's.
+//
+// Pivot. In x-y the point between the nose base (9.15) and the chin (2.1), as for the roll; its
+// depth is the mean of the forehead and cheek points', the face's rim, so the rim stays about
+// where it is and the features slide within it: hair and background around the face, held by
+// the far anchors, do not shear. The far anchors never move.
+//
+// Pure values: thread-safe to read.
+
+#include <vector>
+
+#include "core/common/point.hpp"
+#include "core/mpeg4/fapu.hpp"
+#include "core/mpeg4/feature_points.hpp"
+
+namespace ftd::synth {
+
+// The performer's head for the avatar's head motion. Radians, in mpeg4::HeadPose3d's axes (x to
+// the image's right, y down, z away from the camera); the face is turned by
+// R = Rz(roll) Ry(yaw) Rx(pitch), as HeadPose3d's rotation.
+struct HeadPose {
+    double roll = 0;   // positive turns x towards y: a clockwise tilt on screen
+    double yaw = 0;    // positive moves the nose to the image's left: the face turns to its own right
+    double pitch = 0;  // positive moves the nose down: a nod
+    // From MPEG-4 FAPs 48 (head_pitch, positive down), 49 (head_yaw, positive to the face's own
+    // left) and 50 (head_roll, positive to its own right), in AU, as the tracker reports them
+    // (mpeg4::HeadPose3d::pitchFap and so on; removePose's headRollFap for the roll).
+    static HeadPose fromFaps(double pitchAu, double yawAu, double rollAu) {
+        return {-rollAu * mpeg4::Fapus::kAu, -yawAu * mpeg4::Fapus::kAu, pitchAu * mpeg4::Fapus::kAu};
+    }
+    static HeadPose fromHeadRollFap(double au) { return fromFaps(0, 0, au); }
+    bool still() const { return roll == 0 && yaw == 0 && pitch == 0; }
+};
+
+struct Point3d {
+    double x = 0, y = 0, z = 0;
+};
+
+class HeadTurn {
+public:
+    // `fps` a neutral face's FPs and `control` its texture::neutralControlPoints (image
+    // coordinates). If its stable FPs coincide (not after enrolTarget), every depth is 0: yaw and
+    // pitch then only foreshorten.
+    HeadTurn(const mpeg4::FeaturePoints &fps, const std::vector<Point> &control);
+
+    // Per control point, pixels away from the camera (the nose tip smallest); the far anchors
+    // have the pivot's.
+    const std::vector<double> &depth() const { return depth_; }
+    const Point3d &pivot() const { return pivot_; }
+
+    // `points` (control-point order, e.g. the control points moved by the FAPs) with every point
+    // but the far anchors turned by `pose` about the pivot, at its neutral depth, and projected
+    // orthographically: x' = px + R00 dx + R01 dy + R02 dz (and y' likewise), d = point - pivot.
+    std::vector<Point> turned(const std::vector<Point> &points, const HeadPose &pose) const;
+
+private:
+    std::vector<double> depth_;
+    Point3d pivot_;
+};
+
+}  // namespace ftd::synth

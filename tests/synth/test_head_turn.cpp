@@ -1,0 +1,237 @@
+// The avatar's head motion in 3D (core/synth/head_turn.hpp and TargetWarp::movedControl) on the
+// synthetic portrait (label "unit": no data, runs under ASan).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/ftd/face_geometry.hpp"
+#include "core/mpeg4/head_pose_3d.hpp"
+#include "core/synth/head_turn.hpp"
+#include "core/synth/synthesizer.hpp"
+#include "core/synth/target.hpp"
+#include "core/synth/target_warp.hpp"
+#include "tests/support/synthetic_portrait.hpp"
+
+using namespace ftd;
+using mpeg4::FapVector;
+
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180;
+constexpr std::size_t kFace = mpeg4::kFpCount + texture::kForeheadCount + texture::kCheekCount;
+
+synth::TargetFace portraitTarget() {
+    auto t = synth::enrolTarget(test::syntheticPortrait(), test::syntheticPortraitFps());
+    if (!t) {
+        ADD_FAILURE() << t.error().message;
+        std::abort();
+    }
+    return *t;
+}
+
+std::size_t fp(int group, int index) { return *mpeg4::productIndex({group, index}); }
+
+double area2(const std::vector<Point> &p, const geometry::Triangle &t) {
+    const Point a = p[static_cast<std::size_t>(t[0])], b = p[static_cast<std::size_t>(t[1])];
+    const Point c = p[static_cast<std::size_t>(t[2])];
+    return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+}
+
+// The smallest share of its area any triangle keeps from `before` to `after` (negative: flipped).
+double smallestAreaShare(const std::vector<Point> &before, const std::vector<Point> &after,
+                         const std::vector<geometry::Triangle> &triangles) {
+    double m = 1e300;
+    for (const auto &t : triangles) m = std::min(m, area2(after, t) / area2(before, t));
+    return m;
+}
+
+}  // namespace
+
+// The signs of FAPs 48-50 (the MPEG-4 table: head_pitch positive down, head_yaw positive to the
+// face's own left, head_roll positive to its own right) in the turn's angles.
+TEST(HeadTurn, FapSignsFollowTheMpeg4Table) {
+    const synth::HeadPose p = synth::HeadPose::fromFaps(1000, 2000, 3000);
+    EXPECT_DOUBLE_EQ(p.pitch, 1000 * mpeg4::Fapus::kAu);
+    EXPECT_DOUBLE_EQ(p.yaw, -2000 * mpeg4::Fapus::kAu);
+    EXPECT_DOUBLE_EQ(p.roll, -3000 * mpeg4::Fapus::kAu);
+    // The same as the tracker's 3D pose reports them: a pose's angles back from its FAPs.
+    mpeg4::HeadPose3d h;
+    h.yaw = 0.1, h.pitch = -0.05, h.roll = 0.02;
+    const synth::HeadPose q = synth::HeadPose::fromFaps(h.pitchFap(), h.yawFap(), h.rollFap());
+    EXPECT_NEAR(q.yaw, h.yaw, 1e-12);
+    EXPECT_NEAR(q.pitch, h.pitch, 1e-12);
+    EXPECT_NEAR(q.roll, h.roll, 1e-12);
+
+    // A head turning to its own left (head_yaw > 0) takes the portrait's nose to the image's
+    // right (the face's left); nodding down (head_pitch > 0) takes it down.
+    const synth::TargetFace t = portraitTarget();
+    const synth::HeadTurn turn(t.fps, t.control);
+    const std::size_t nose = fp(9, 3);
+    const auto left = turn.turned(t.control, synth::HeadPose::fromFaps(0, 10 * kDeg / mpeg4::Fapus::kAu, 0));
+    EXPECT_GT(left[nose].x - turn.pivot().x, t.control[nose].x - turn.pivot().x + 5);
+    const auto down = turn.turned(t.control, synth::HeadPose::fromFaps(10 * kDeg / mpeg4::Fapus::kAu, 0, 0));
+    EXPECT_GT(down[nose].y, t.control[nose].y + 2);
+}
+
+// Depth per control point from the mean face at the portrait's scale: an FP's is its mean-face
+// FP's; forehead and cheek points get one between the mean face's extremes.
+TEST(HeadTurn, DepthsComeFromTheMeanFaceAtThePortraitsScale) {
+    const synth::TargetFace t = portraitTarget();
+    const synth::HeadTurn turn(t.fps, t.control);
+    const auto &z = turn.depth();
+    ASSERT_EQ(z.size(), texture::kControlCount);
+    // The nose tip (landmark 30) against the outer eye corners (36, 45), in px: the mean face's
+    // depth difference times the portrait's px per mean-face unit (outer corners 100 apart; the
+    // scale is fitted on the stable FPs, and this portrait's proportions are not quite the mean
+    // face's, so within 10%).
+    const double pxPerUnit = distance(t.fps.at(3, 7), t.fps.at(3, 8)) / 100.0;
+    const auto &m = mpeg4::kMeanFace3d;
+    EXPECT_NEAR(z[fp(3, 7)] - z[fp(9, 3)], (m[45].z - m[30].z) * pxPerUnit, 0.1 * (m[45].z - m[30].z) * pxPerUnit);
+    EXPECT_NEAR(z[fp(3, 7)], z[fp(3, 8)], 0.05 * pxPerUnit * 100);  // a symmetric portrait
+    double lo = 1e300, hi = -1e300;
+    for (const auto &p : m) lo = std::min(lo, p.z), hi = std::max(hi, p.z);
+    for (std::size_t i = mpeg4::kFpCount; i < kFace; ++i) {
+        EXPECT_GE(z[i], lo * pxPerUnit - 1e-9) << i;
+        EXPECT_LE(z[i], hi * pxPerUnit + 1e-9) << i;
+    }
+    // The temples (first cheek point each side) lie behind the outer eye corners.
+    const std::size_t cheeks = mpeg4::kFpCount + texture::kForeheadCount;
+    EXPECT_GT(z[cheeks], z[fp(3, 8)]);
+    EXPECT_GT(z[cheeks + 3], z[fp(3, 7)]);
+    // The pivot's depth is the rim's (forehead and cheek points'), and the anchors have it.
+    double rim = 0;
+    for (std::size_t i = mpeg4::kFpCount; i < kFace; ++i) rim += z[i];
+    EXPECT_NEAR(turn.pivot().z, rim / (kFace - mpeg4::kFpCount), 1e-9);
+    for (std::size_t i = kFace; i < z.size(); ++i) EXPECT_EQ(z[i], turn.pivot().z);
+}
+
+// A pure yaw of theta: x - px becomes (x - px) cos theta + (z - pz) sin theta, y stays; a pure
+// pitch: y - py becomes (y - py) cos phi - (z - pz) sin phi, x stays. Zero angles change nothing
+// and the far anchors never move.
+TEST(HeadTurn, YawAndPitchMoveEachPointByItsDepth) {
+    const synth::TargetFace t = portraitTarget();
+    const synth::HeadTurn turn(t.fps, t.control);
+    const auto &z = turn.depth();
+    const synth::Point3d c = turn.pivot();
+    EXPECT_EQ(turn.turned(t.control, {}), t.control);
+    for (const double a : {0.2, -0.12}) {
+        const auto yawed = turn.turned(t.control, {0, a, 0});
+        const auto pitched = turn.turned(t.control, {0, 0, a});
+        for (std::size_t i = 0; i < t.control.size(); ++i) {
+            const Point p = t.control[i];
+            if (i >= kFace) {
+                EXPECT_EQ(yawed[i], p) << i;
+                EXPECT_EQ(pitched[i], p) << i;
+                continue;
+            }
+            EXPECT_NEAR(yawed[i].x, c.x + (p.x - c.x) * std::cos(a) + (z[i] - c.z) * std::sin(a), 1e-9) << i;
+            EXPECT_NEAR(yawed[i].y, p.y, 1e-9) << i;
+            EXPECT_NEAR(pitched[i].x, p.x, 1e-9) << i;
+            EXPECT_NEAR(pitched[i].y, c.y + (p.y - c.y) * std::cos(a) - (z[i] - c.z) * std::sin(a), 1e-9) << i;
+        }
+        // Anchors stay under any pose, roll included.
+        const auto all = turn.turned(t.control, {0.1, a, -a});
+        for (std::size_t i = kFace; i < t.control.size(); ++i) EXPECT_EQ(all[i], t.control[i]) << i;
+    }
+    // The roll alone is the in-plane turn about the pivot, whatever the depths.
+    const auto rolled = turn.turned(t.control, {0.1, 0, 0});
+    for (std::size_t i = 0; i < kFace; ++i) {
+        const double dx = t.control[i].x - c.x, dy = t.control[i].y - c.y;
+        EXPECT_NEAR(rolled[i].x, c.x + std::cos(0.1) * dx - std::sin(0.1) * dy, 1e-9);
+        EXPECT_NEAR(rolled[i].y, c.y + std::sin(0.1) * dx + std::cos(0.1) * dy, 1e-9);
+    }
+}
+
+// The far side of a turned face narrows and the near side widens: with the nose to the image's
+// right, the distance from the right outer eye corner to the nose shrinks and the left's grows.
+TEST(HeadTurn, TheFarSideNarrowsAndTheNearSideWidens) {
+    const synth::TargetFace t = portraitTarget();
+    const synth::HeadTurn turn(t.fps, t.control);
+    const auto y = turn.turned(t.control, {0, -15 * kDeg, 0});  // nose to the image's right
+    const std::size_t nose = fp(9, 3), right = fp(3, 7), left = fp(3, 8);  // 3.7: image right
+    EXPECT_LT(y[right].x - y[nose].x, 0.9 * (t.control[right].x - t.control[nose].x));
+    EXPECT_GT(y[nose].x - y[left].x, 1.1 * (t.control[nose].x - t.control[left].x));
+}
+
+// The renderer bounds each angle by its option, and the mesh never folds: at the default bounds
+// (yaw 15, pitch 10, roll 12 degrees) the whole turn is applied and every triangle keeps its
+// orientation and over a tenth of its area; at the largest bounds allowed (30) the guard scales
+// yaw and pitch down (on this face to about half) so that still none flips or collapses, and a
+// turn far past them likewise.
+TEST(HeadTurn, BoundsClampAndNoTriangleFlips) {
+    const synth::TargetFace t = portraitTarget();
+    const auto model = test::syntheticLinearModel();
+    const synth::TargetWarp warp(t, model->triangles, 10);
+    const std::vector<Point> rest = warp.movedControl(FapVector{});
+    for (const double yawBound : {15.0, 30.0}) {
+        for (const double pitchBound : {10.0, 30.0}) {
+            for (const double sy : {-1.0, 1.0}) {
+                for (const double sp : {-1.0, 1.0}) {
+                    const synth::HeadPose h{12 * kDeg * sy, sy * yawBound * kDeg, sp * pitchBound * kDeg};
+                    const auto moved = warp.movedControl(FapVector{}, h);
+                    if (yawBound == 15.0 && pitchBound == 10.0) {
+                        EXPECT_EQ(warp.turnScale(), 1.0);
+                    } else {
+                        EXPECT_LT(warp.turnScale(), 1.0) << yawBound << " " << pitchBound;
+                        EXPECT_GT(warp.turnScale(), 0.3) << yawBound << " " << pitchBound;
+                    }
+                    EXPECT_GE(smallestAreaShare(rest, moved, model->triangles), 0.1) << yawBound << " " << pitchBound;
+                }
+            }
+        }
+    }
+    const synth::HeadPose far{0, 80 * kDeg, 0};
+    const auto unguarded = warp.headTurn().turned(rest, far);
+    EXPECT_LT(smallestAreaShare(rest, unguarded, model->triangles), 0.1);  // it would fold
+    const auto guarded = warp.movedControl(FapVector{}, far);
+    EXPECT_LT(warp.turnScale(), 1.0);
+    EXPECT_GT(warp.turnScale(), 0.0);
+    EXPECT_GE(smallestAreaShare(rest, guarded, model->triangles), 0.1);
+    EXPECT_EQ(guarded, warp.headTurn().turned(rest, {0, warp.turnScale() * far.yaw, 0}));
+
+    // Synthesizer: the bounds clamp, and are validated.
+    synth::SynthOptions o;
+    o.maxYawDegrees = 5;
+    o.maxPitchDegrees = 3;
+    auto s = synth::Synthesizer::create(model, t, o);
+    ASSERT_TRUE(s.ok()) << s.error().message;
+    cv::Mat frame;
+    ASSERT_TRUE(s->render(FapVector{}, frame, nullptr, synth::HeadPose{0, 0.5, -0.5}).ok());
+    EXPECT_EQ(s->lastControl(), warp.movedControl(FapVector{}, {0, 5 * kDeg, -3 * kDeg}));
+    ASSERT_TRUE(s->render(FapVector{}, frame, nullptr, synth::HeadPose{0, 0.02, 0.01}).ok());
+    EXPECT_EQ(s->lastControl(), warp.movedControl(FapVector{}, {0, 0.02, 0.01}));
+    EXPECT_FALSE(s->render(FapVector{}, frame, nullptr, synth::HeadPose{0, std::nan(""), 0}).ok());
+    for (const auto &[yaw, pitch] : {std::pair{31.0, 10.0}, std::pair{15.0, -1.0}}) {
+        synth::SynthOptions bad;
+        bad.maxYawDegrees = yaw;
+        bad.maxPitchDegrees = pitch;
+        auto r = synth::Synthesizer::create(model, t, bad);
+        ASSERT_FALSE(r.ok());
+        EXPECT_NE(r.error().message.find(yaw > 30 ? "yaw" : "pitch"), std::string::npos) << r.error().message;
+    }
+}
+
+// A zero pose renders the very pixels of no pose; a turned one changes the region and nothing
+// outside it (background, shoulders).
+TEST(HeadTurn, AZeroPoseIsNoTurnAndOnlyTheRegionChanges) {
+    const synth::TargetFace t = portraitTarget();
+    const auto model = test::syntheticLinearModel();
+    auto s = synth::Synthesizer::create(model, t);
+    ASSERT_TRUE(s.ok());
+    cv::Mat a, b;
+    ASSERT_TRUE(s->render(FapVector{}, a, nullptr).ok());
+    ASSERT_TRUE(s->render(FapVector{}, b, nullptr, synth::HeadPose{}).ok());
+    EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+    cv::Mat turned;
+    ASSERT_TRUE(s->render(FapVector{}, turned, nullptr, synth::HeadPose{0, 10 * kDeg, 5 * kDeg}).ok());
+    EXPECT_GT(cv::norm(a, turned, cv::NORM_INF), 20.0);  // the face moved
+    // Outside the region nothing changed (background, shoulders).
+    cv::Mat outside = cv::Mat::ones(a.size(), CV_8U);
+    outside(t.region).setTo(0);
+    cv::Mat d;
+    cv::absdiff(a, turned, d);
+    cv::cvtColor(d, d, cv::COLOR_BGR2GRAY);
+    EXPECT_EQ(cv::countNonZero(d & outside), 0);
+}
