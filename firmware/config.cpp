@@ -155,6 +155,8 @@ const std::map<std::string, std::map<std::string, Binder>> &schema() {
           {"max_target_megapixels",
            intKey(&Config::avatar, &AvatarSettings::maxTargetMegapixels, 1, 1000)},
           {"head_roll_degrees", numberKey(&Config::avatar, &AvatarSettings::headRollDegrees, 0, 30)},
+          {"head_yaw_degrees", numberKey(&Config::avatar, &AvatarSettings::headYawDegrees, 0, 30)},
+          {"head_pitch_degrees", numberKey(&Config::avatar, &AvatarSettings::headPitchDegrees, 0, 30)},
           {"targets_dir", stringKey(&Config::avatar, &AvatarSettings::targetsDir)}}},
         {"http",
          {{"enabled", boolKey(&Config::http, &HttpSettings::enabled)},

@@ -40,6 +40,8 @@ struct AvatarSettings {
     int maxModelMb = 512;            // a larger model file is refused from its header
     int maxTargetMegapixels = 40;    // a larger portrait is refused from its header
     double headRollDegrees = 12.0;   // the avatar's head tilts with the visitor's, up to this (0: never)
+    double headYawDegrees = 15.0;    // ... turns left and right with the visitor's (0: never)
+    double headPitchDegrees = 10.0;  // ... nods with the visitor's (0: never)
     // The portraits an operator may switch among (POST /control/target): image files directly
     // in this folder. "" = the folder of avatar.target.
     std::string targetsDir;

@@ -512,17 +512,23 @@ void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
     Output out;
     const auto t = Clock::now();
     const double cpu0 = threadCpu();
-    // The roll eases upright like the FAPs (about 95% of the way within avatar.ease_seconds).
+    // The head eases to the front and upright like the FAPs (about 95% of the way within
+    // avatar.ease_seconds): roll, yaw and pitch alike.
+    // Turns are shown from the visitor's own rest pose (HeadRest), not from the camera's axis.
     const double tn = now();
+    if (result && result->newVisitor) headRest_.reset();
     if (result && result->hasFaps) {
-        rollShown_ = result->headRoll;
+        headShown_ = headRest_.relative(synth::HeadPose::fromFaps(result->hasHeadPitchYaw ? result->headPitch : 0.0,
+                                                                  result->hasHeadPitchYaw ? result->headYaw : 0.0,
+                                                                  result->headRoll));
     } else {
-        rollShown_ *= std::exp(-(tn - rollTime_) * 3.0 / std::max(1e-3, setup_.easeSeconds));
+        const double k = std::exp(-(tn - headTime_) * 3.0 / std::max(1e-3, setup_.easeSeconds));
+        headShown_ = {k * headShown_.roll, k * headShown_.yaw, k * headShown_.pitch};
     }
-    rollTime_ = tn;
+    headTime_ = tn;
     std::optional<synth::PerformerFrame> performer;
     if (camera && result && result->hasFaps) performer = synth::PerformerFrame{*camera, result->fps};
-    if (auto r = setup_.renderer->render(faps, rollShown_, performer ? &*performer : nullptr, renderScratch_); !r) {
+    if (auto r = setup_.renderer->render(faps, headShown_, performer ? &*performer : nullptr, renderScratch_); !r) {
         log::warn("render: " + r.error().message);
         return;
     }

@@ -203,10 +203,11 @@ class Daemon {
     std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
     std::thread capture_, process_, output_;
     cv::Mat renderScratch_;
-    // The head roll the avatar shows (FAP 50, AU): the visitor's while driving, else easing back
-    // upright (processing thread only).
-    double rollShown_ = 0;
-    double rollTime_ = 0;
+    // The head pose the avatar shows: the visitor's while driving, else easing back to the front
+    // and upright (processing thread only).
+    synth::HeadPose headShown_;
+    double headTime_ = 0;
+    synth::HeadRest headRest_;  // the visitor's rest pose: the avatar shows turns from it
     cv::Size avatarSize_;
     std::uint64_t outputSequence_ = 0;
     double lastTrackTime_ = -1.0;

@@ -22,11 +22,11 @@ class SynthRenderer final : public Renderer {
     explicit SynthRenderer(synth::Synthesizer synthesizer)
         : synth_(std::move(synthesizer)), size_(synth_.target().image.size()) {}
 
-    Result<void> render(const mpeg4::FapVector &faps, double headRollAu, const synth::PerformerFrame *performer,
+    Result<void> render(const mpeg4::FapVector &faps, const synth::HeadPose &head, const synth::PerformerFrame *performer,
                         cv::Mat &frame) override {
         // The synthesizer rewrites only the target's region of an earlier frame of its own.
         if (frame.size() != size_ || frame.type() != CV_8UC3) frame.release();
-        return synth_.render(faps, frame, performer, synth::HeadPose::fromHeadRollFap(headRollAu));
+        return synth_.render(faps, frame, performer, head);
     }
     cv::Size size() const override { return size_; }
 
@@ -82,6 +82,8 @@ Result<std::unique_ptr<Renderer>> build(const AvatarSettings &settings, face::Fa
     synth::SynthOptions options;
     options.method = *method;
     options.maxRollDegrees = settings.headRollDegrees;
+    options.maxYawDegrees = settings.headYawDegrees;
+    options.maxPitchDegrees = settings.headPitchDegrees;
     auto shared = std::make_shared<const texture::FtdModel>(std::move(*model));
     auto synthesizer = synth::Synthesizer::create(shared, std::move(*target), options);
     if (!synthesizer) return synthesizer.error();

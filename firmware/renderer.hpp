@@ -13,6 +13,7 @@
 #include "core/common/result.hpp"
 #include "core/face/face_landmarker.hpp"
 #include "core/mpeg4/faps.hpp"
+#include "core/synth/head_turn.hpp"
 #include "firmware/config.hpp"
 
 namespace ftd::synth {
@@ -24,12 +25,12 @@ namespace ftd::firmware {
 class Renderer {
   public:
     virtual ~Renderer() = default;
-    // The target showing `faps` (all zero: the target at rest) with its head rolled by
-    // `headRollAu` (FAP 50, AU; 0 upright) into `frame`, which is empty or an earlier frame of
-    // this renderer (it is reused). Fails without throwing.
+    // The target showing `faps` (all zero: the target at rest) with its head turned by `head`
+    // (roll, yaw, pitch; all 0: facing front, upright) into `frame`, which is empty or an earlier
+    // frame of this renderer (it is reused). Fails without throwing.
     // `performer` (may be null) is the camera frame the FAPs come from with its FPs: an opened
     // mouth shows the visitor's own mouth interior from it.
-    virtual Result<void> render(const mpeg4::FapVector &faps, double headRollAu, const synth::PerformerFrame *performer,
+    virtual Result<void> render(const mpeg4::FapVector &faps, const synth::HeadPose &head, const synth::PerformerFrame *performer,
                                 cv::Mat &frame) = 0;
     virtual cv::Size size() const = 0;  // every frame's size
 };

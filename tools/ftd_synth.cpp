@@ -24,6 +24,7 @@
 #include "core/mpeg4/fapu.hpp"
 #include "core/mpeg4/faps.hpp"
 #include "core/mpeg4/head_pose.hpp"
+#include "core/mpeg4/head_pose_3d.hpp"
 #include "core/synth/synthesizer.hpp"
 #include "drivers/files/file_io.hpp"
 #include "drivers/files/image_file.hpp"
@@ -213,6 +214,10 @@ static int run(int argc, char **argv) {
     args.flag("no-lids", "do not draw the lid over a closing eye");
     args.option("feather", "F", "composite feather, in eye distances", "0.05");
     args.option("head-roll", "DEG", "the avatar's head tilts with the performer's, up to DEG degrees (0: never)", "12");
+    args.option("head-yaw", "DEG", "the avatar's head turns left and right with the performer's (FAP 49, the\n"
+                "3D mean face's measure), up to DEG degrees (0: never)", "15");
+    args.option("head-pitch", "DEG", "the avatar's head nods with the performer's (FAP 48), up to DEG degrees\n"
+                "(0: never)", "10");
     args.option("oversample", "F", "Btemp resolution over the target's own", "2");
     args.option("fps", "F", "frame rate of an output video (default: the input's)");
     args.option("landmarks", "PATH", "dlib's 68-point shape predictor", "/usr/share/dlib/shape_predictor_68_face_landmarks.dat");
@@ -285,6 +290,8 @@ static int run(int argc, char **argv) {
         opts.eyeLids = !args.isSet("no-lids");
         opts.featherSigma = args.getDouble("feather", 0, 0.5);
         opts.maxRollDegrees = args.getDouble("head-roll", 0, 30);
+        opts.maxYawDegrees = args.getDouble("head-yaw", 0, 30);
+        opts.maxPitchDegrees = args.getDouble("head-pitch", 0, 30);
         opts.oversample = args.getDouble("oversample", 0.25, 4);
         if (args.has("face")) enrol.face = static_cast<int>(args.getInt("face", 0, 1000));
         if (args.has("detect-scale")) enrol.detectScales = {args.getDouble("detect-scale", 0.05, 4)};
@@ -339,7 +346,7 @@ static int run(int argc, char **argv) {
 
     // ---- the FAPs (and, with --drive, the performer's frames)
     std::vector<mpeg4::FapVector> faps;
-    std::vector<double> rolls;  // per output frame: head roll, FAP 50 (AU)
+    std::vector<synth::HeadPose> heads;  // per output frame: the head's roll, yaw and pitch
     std::vector<int> frameOf;  // per output frame: index into performer frames (drive), or -1
     std::vector<synth::PerformerFrame> performer;
     std::optional<synth::PerformerFrame> performerNeutral;
@@ -358,7 +365,9 @@ static int run(int argc, char **argv) {
         for (const auto &f : seq->frames) {
             if (firstFrames > 0 && static_cast<int>(faps.size()) >= firstFrames) break;
             faps.push_back(mpeg4::toFapVector(f));
-            rolls.push_back(f.mask[49] ? f.values[49] : 0.0);
+            // FAPs 48-50 (head pitch, yaw, roll) at 47-49.
+            heads.push_back(synth::HeadPose::fromFaps(f.mask[47] ? f.values[47] : 0.0, f.mask[48] ? f.values[48] : 0.0,
+                                                      f.mask[49] ? f.values[49] : 0.0));
             frameOf.push_back(-1);
         }
         double best = 1e300;
@@ -385,7 +394,13 @@ static int run(int argc, char **argv) {
         const int last = std::max(clip->frames.back().index, clip->lastDecoded);
         std::size_t next = 0;
         mpeg4::FapVector held{};
-        double heldRoll = 0;
+        synth::HeadPose heldHead;
+        // The head's 3D pose (the tracker's mean face) relative to the neutral frame's, from
+        // dlib's landmarks; without them (annotations) the 2D roll alone.
+        std::optional<mpeg4::HeadPose3d> neutralPose;
+        if (auto it = clip->landmarks.find(clip->neutral.index); it != clip->landmarks.end()) {
+            if (auto p = mpeg4::fitHeadPose3d(it->second); p) neutralPose = *p;
+        }
         int heldFrame = -1;
         mpeg4::FapEaser easer(0.5);
         bool easing = false;
@@ -398,7 +413,13 @@ static int run(int argc, char **argv) {
                 auto posed = mpeg4::removePose(f.fps, clip->neutral.fps);
                 if (posed) {
                     held = mpeg4::extractFaps(posed->points, clip->neutral.fps, performerFapus);
-                    heldRoll = posed->headRollFap;
+                    heldHead = synth::HeadPose::fromHeadRollFap(posed->headRollFap);
+                    const auto lm = clip->landmarks.find(f.index);
+                    if (neutralPose && lm != clip->landmarks.end()) {
+                        if (auto p = mpeg4::fitHeadPose3d(lm->second); p) {
+                            heldHead = {p->roll - neutralPose->roll, p->yaw - neutralPose->yaw, p->pitch - neutralPose->pitch};
+                        }
+                    }
                     performer.push_back({f.image, f.fps});
                     heldFrame = static_cast<int>(performer.size()) - 1;
                     found = true;
@@ -410,8 +431,9 @@ static int run(int argc, char **argv) {
             if (!found && !easing) easer.start(held, t), easeStart = t;
             easing = !found;
             faps.push_back(easing ? easer.at(t) : held);
-            // The head comes upright over the same half second.
-            rolls.push_back(easing ? heldRoll * std::max(0.0, 1.0 - (t - easeStart) / 0.5) : heldRoll);
+            // The head comes to the front and upright over the same half second.
+            const double share = easing ? std::max(0.0, 1.0 - (t - easeStart) / 0.5) : 1.0;
+            heads.push_back({share * heldHead.roll, share * heldHead.yaw, share * heldHead.pitch});
             frameOf.push_back(heldFrame);
         }
         if (faps.empty()) return fail(args.get("drive") + ": no frame with a usable face");
@@ -510,15 +532,14 @@ static int run(int argc, char **argv) {
     for (std::size_t i = 0; i < faps.size(); ++i) {
         const synth::PerformerFrame *cur = frameOf[i] >= 0 ? &performer[static_cast<std::size_t>(frameOf[i])] : nullptr;
         const auto t0 = std::chrono::steady_clock::now();
-        if (auto r = synth->render(faps[i], frame, cur, synth::HeadPose::fromHeadRollFap(rolls[i])); !r) {
+        if (auto r = synth->render(faps[i], frame, cur, heads[i]); !r) {
             return fail("frame " + std::to_string(i) + ": " + r.error().message);
         }
         synthSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (auto w = sink->write(frame); !w) return fail(w.error().message);
         if (follow && cur) follow->add(cur->image, frame, grown(region, 0.5, frame.size()));
         if (texture) {
-            const auto pose = synth::HeadPose::fromHeadRollFap(rolls[i]);
-            if (auto r = textureGeometry->render(faps[i], geometryFrame, cur, pose); !r) return fail(r.error().message);
+            if (auto r = textureGeometry->render(faps[i], geometryFrame, cur, heads[i]); !r) return fail(r.error().message);
             texture->add(frame, geometryFrame, score[i]);
         }
         if (opts.method == synth::Method::Ftd && i % 5 == 0) {

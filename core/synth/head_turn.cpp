@@ -50,6 +50,39 @@ constexpr std::size_t kFaceCount = mpeg4::kFpCount + texture::kForeheadCount + t
 
 }  // namespace
 
+HeadRest::HeadRest(std::size_t window) : window_(std::max<std::size_t>(1, window)) {}
+
+void HeadRest::reset() {
+    roll_.clear();
+    yaw_.clear();
+    pitch_.clear();
+    next_ = 0;
+}
+
+namespace {
+double median(const std::vector<double> &v, std::vector<double> &scratch) {
+    scratch = v;
+    const auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(scratch.size() / 2);
+    std::nth_element(scratch.begin(), mid, scratch.end());
+    if (scratch.size() % 2 == 1) return *mid;
+    return 0.5 * (*mid + *std::max_element(scratch.begin(), mid));
+}
+}  // namespace
+
+HeadPose HeadRest::relative(const HeadPose &a) {
+    if (roll_.size() < window_) {
+        roll_.push_back(a.roll);
+        yaw_.push_back(a.yaw);
+        pitch_.push_back(a.pitch);
+    } else {
+        roll_[next_] = a.roll;
+        yaw_[next_] = a.yaw;
+        pitch_[next_] = a.pitch;
+        next_ = (next_ + 1) % window_;
+    }
+    return {a.roll - median(roll_, scratch_), a.yaw - median(yaw_, scratch_), a.pitch - median(pitch_, scratch_)};
+}
+
 HeadTurn::HeadTurn(const mpeg4::FeaturePoints &fps, const std::vector<Point> &control)
     : depth_(control.size(), 0.0) {
     const Point p = 0.5 * (fps.at(9, 15) + fps.at(2, 1));

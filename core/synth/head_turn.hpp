@@ -51,6 +51,28 @@ struct Point3d {
     double x = 0, y = 0, z = 0;
 };
 
+// The visitor's head at rest, so that the avatar shows turns from it rather than the camera's
+// angle on the visitor: a camera above or below the screen, or off to a side, sees a visitor
+// who looks at the screen pitched or turned (the tracker's pitch medians over whole clips run
+// from -7.4 to +7.5 degrees, its yaw medians from -3.0 to +2.2), and the portrait would stare up,
+// down or aside the whole visit. The rest is the median of the visitor's last `window` poses,
+// each angle on its own, so turns that come and go leave it where the visitor mostly looks.
+// Not thread-safe (it keeps the window).
+class HeadRest {
+public:
+    explicit HeadRest(std::size_t window = 900);  // 30 s at 30 frames/s
+    void reset();  // a new visitor
+    // Adds `absolute` to the window and returns it less the rest pose (the window's median,
+    // this frame included: the first frame of a visitor is at rest).
+    HeadPose relative(const HeadPose &absolute);
+    std::size_t size() const { return roll_.size(); }
+
+private:
+    std::size_t window_;
+    std::vector<double> roll_, yaw_, pitch_, scratch_;
+    std::size_t next_ = 0;
+};
+
 class HeadTurn {
 public:
     // `fps` a neutral face's FPs and `control` its texture::neutralControlPoints (image

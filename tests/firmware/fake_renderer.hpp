@@ -13,7 +13,7 @@ namespace ftd::testing {
 class FakeRenderer final : public firmware::Renderer {
   public:
     FakeRenderer(cv::Size size, std::chrono::milliseconds cost) : size_(size), cost_(cost) {}
-    Result<void> render(const mpeg4::FapVector &faps, double, const synth::PerformerFrame *, cv::Mat &frame) override {
+    Result<void> render(const mpeg4::FapVector &faps, const synth::HeadPose &, const synth::PerformerFrame *, cv::Mat &frame) override {
         if (cost_.count() > 0) std::this_thread::sleep_for(cost_);
         frame.create(size_, CV_8UC3);
         frame.setTo(cv::Scalar::all(std::clamp(128.0 + faps[0] / 4.0, 0.0, 255.0)));

@@ -235,3 +235,31 @@ TEST(HeadTurn, AZeroPoseIsNoTurnAndOnlyTheRegionChanges) {
     cv::cvtColor(d, d, cv::COLOR_BGR2GRAY);
     EXPECT_EQ(cv::countNonZero(d & outside), 0);
 }
+
+// The rest pose is the median of the window: a visitor seen pitched by the camera is shown
+// level, a turn that comes and goes is shown whole, and a new visitor starts afresh.
+TEST(HeadRest, TurnsAreShownFromTheMedianPose) {
+    synth::HeadRest rest(5);
+    const synth::HeadPose first = rest.relative({0.01, 0.02, -0.12});
+    EXPECT_EQ(first.roll, 0.0);
+    EXPECT_EQ(first.yaw, 0.0);
+    EXPECT_EQ(first.pitch, 0.0);
+    rest.relative({0.01, 0.02, -0.12});
+    rest.relative({0.01, 0.02, -0.12});
+    const synth::HeadPose turn = rest.relative({0.01, 0.22, -0.12});  // window: 3 at rest, 1 turned
+    EXPECT_NEAR(turn.yaw, 0.2, 1e-12);
+    EXPECT_NEAR(turn.pitch, 0.0, 1e-12);
+    EXPECT_NEAR(turn.roll, 0.0, 1e-12);
+    // Even counts take the mean of the two middle values: {0, 0.02 x3, 0.22} has 5, then the
+    // oldest is replaced (window 5).
+    rest.relative({0.01, 0.22, -0.12});
+    rest.relative({0.01, 0.22, -0.12});  // window: 0.02 x2, 0.22 x3: the rest moves to the turn
+    EXPECT_NEAR(rest.relative({0.01, 0.22, -0.12}).yaw, 0.0, 1e-12);
+    EXPECT_EQ(rest.size(), 5u);
+    rest.reset();
+    EXPECT_EQ(rest.size(), 0u);
+    EXPECT_EQ(rest.relative({0.3, -0.3, 0.3}).yaw, 0.0);
+    synth::HeadRest two(4);
+    two.relative({0, 0.0, 0});
+    EXPECT_NEAR(two.relative({0, 0.1, 0}).yaw, 0.05, 1e-12);  // median of {0, 0.1}: 0.05
+}

@@ -211,7 +211,9 @@ Result<PerformerClip> loadPerformerClip(const std::string &path, const ClipOptio
         }
         const auto faces = landmarker->detect(image, {o.detectScale});
         if (faces.empty()) return std::nullopt;
-        return mpeg4::fromIbug68(landmarker->fit(image, faces[0].rect));
+        const mpeg4::IbugLandmarks l = landmarker->fit(image, faces[0].rect);
+        clip.landmarks[k] = l;
+        return mpeg4::fromIbug68(l);
     };
     bool neutralSeen = false;
     for (std::size_t n = 0; n < order.size(); ++n) {

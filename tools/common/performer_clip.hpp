@@ -3,6 +3,7 @@
 // which wins when given), key-frames chosen, and the neutral frame chosen and checked.
 // Used by ftd-train and ftd-eval. Not thread-safe.
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -10,6 +11,7 @@
 #include "core/common/result.hpp"
 #include "core/face/face_landmarker.hpp"
 #include "core/ftd/trainer.hpp"
+#include "core/mpeg4/ibug68.hpp"
 
 namespace ftd::tools {
 
@@ -32,6 +34,9 @@ struct PerformerClip {
     int noFace = 0;    // frames skipped for want of a face
     texture::TrainingFrame neutral;
     std::vector<texture::TrainingFrame> frames;   // key-frames, neutral included, in clip order
+    // dlib's 68 landmarks of each frame it fitted (all of them, not only the key-frames), by clip
+    // frame number; empty when the FPs came from annotations.
+    std::map<int, mpeg4::IbugLandmarks> landmarks;
     std::vector<std::string> warnings;        // e.g. the neutral does not look neutral
 };
 
