@@ -141,6 +141,34 @@ void bmSynth(benchmark::State &state, synth::Method method, const std::string &t
                    ", Btemp " + std::to_string(s->btemp().cols) + "x" + std::to_string(s->btemp().rows));
 }
 
+// FTD per frame with the head still, rolled only (the face's whole warp rebuilt per frame, as
+// before yaw and pitch), and turned in 3D (yaw and pitch too, and the fold check): the pose
+// changes every frame, as a visitor's does.
+void bmSynthHead(benchmark::State &state, int motion) {
+    const Fixture &f = fixture();
+    auto s = synth::Synthesizer::create(f.model, f.targets.at("640x480"));
+    if (!s) {
+        state.SkipWithError(s.error().message.c_str());
+        return;
+    }
+    cv::Mat frame;
+    std::size_t i = 0;
+    for (auto _ : state) {
+        const std::size_t k = i++ % f.faps.size();
+        const double a = 0.5 + 0.5 * std::sin(0.1 * static_cast<double>(k));  // 0..1
+        synth::HeadPose h;
+        if (motion >= 1) h.roll = 0.15 * a;
+        if (motion >= 2) h.yaw = 0.25 * a, h.pitch = -0.15 * a;  // up to the bounds, 15 and 10 degrees
+        auto r = s->render(f.faps[k], frame, &f.frames[k], h);
+        if (!r) {
+            state.SkipWithError(r.error().message.c_str());
+            return;
+        }
+        benchmark::DoNotOptimize(frame.data);
+    }
+    state.SetLabel("640x480, ftd, oversample 2");
+}
+
 // Per benchmark name, the CPU time per iteration in ms, the least over the repetitions: other
 // load on a shared machine only ever adds time, for the closing ratios.
 class RatioReporter : public benchmark::ConsoleReporter {
@@ -167,11 +195,17 @@ public:
                 }
             }
         }
+        const double still = get("head:still"), roll = get("head:roll"), turned = get("head:turned");
+        if (still > 0 && roll > 0 && turned > 0) {
+            std::printf("\nhead motion, 640x480 ftd: still %.3f ms, roll %.3f ms (%.2fx), roll+yaw+pitch %.3f ms (%.2fx)\n",
+                        still, roll, roll / still, turned, turned / still);
+        }
     }
 
 private:
     double get(const std::string &key) const {  // "ftd/crop/oversample:1"
         for (const auto &[name, ms] : ms_) {
+            if (name.rfind("BM_SynthHead/" + key.substr(key.find(':') + 1) + "/", 0) == 0 && key.rfind("head:", 0) == 0) return ms;
             if (name.rfind("BM_Synth/" + key + "/", 0) == 0) return ms;
         }
         return 0;
@@ -193,6 +227,10 @@ int main(int argc, char **argv) {
                     ->MinTime(0.2);
             }
         }
+    }
+    for (auto [name, motion] : {std::pair{"still", 0}, std::pair{"roll", 1}, std::pair{"turned", 2}}) {
+        const std::string n = std::string("BM_SynthHead/") + name;
+        benchmark::RegisterBenchmark(n.c_str(), bmSynthHead, motion)->Unit(benchmark::kMillisecond)->Repetitions(5)->MinTime(0.2);
     }
     // One core: OpenCV would otherwise spread remaps over the (shared) cores, and per-frame cost
     // on one core is what the device budget is about.
