@@ -101,6 +101,7 @@ HeadTurn::HeadTurn(const mpeg4::FeaturePoints &fps, const std::vector<Point> &co
         if (i >= mpeg4::kFpCount) rim += depth_[i];
     }
     if (face > mpeg4::kFpCount) pivot_.z = rim / static_cast<double>(face - mpeg4::kFpCount);
+    pitchDepth_ = depth_[*mpeg4::productIndex({2, 1})];
     for (std::size_t i = face; i < depth_.size(); ++i) depth_[i] = pivot_.z;
 }
 
@@ -115,8 +116,9 @@ std::vector<Point> HeadTurn::turned(const std::vector<Point> &points, const Head
     const double r10 = sr * cy, r11 = sr * sy * sp + cr * cp, r12 = sr * sy * cp - cr * sp;
     const std::size_t face = std::min({kFaceCount, out.size(), depth_.size()});
     for (std::size_t i = 0; i < face; ++i) {
-        const double dx = out[i].x - pivot_.x, dy = out[i].y - pivot_.y, dz = depth_[i] - pivot_.z;
-        out[i] = {pivot_.x + r00 * dx + r01 * dy + r02 * dz, pivot_.y + r10 * dx + r11 * dy + r12 * dz};
+        const double dx = out[i].x - pivot_.x, dy = out[i].y - pivot_.y;
+        const double dzx = depth_[i] - pivot_.z, dzy = depth_[i] - pitchDepth_;
+        out[i] = {pivot_.x + r00 * dx + r01 * dy + r02 * dzx, pivot_.y + r10 * dx + r11 * dy + r12 * dzy};
     }
     return out;
 }

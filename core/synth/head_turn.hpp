@@ -15,10 +15,15 @@
 // crosses the face as many eye distances as the performer's did); a real depth would halve it.
 // The cost: the foreshortening (cos of the smaller angle) is less than the performer's.
 //
-// Pivot. In x-y the point between the nose base (9.15) and the chin (2.1), as for the roll; its
-// depth is the mean of the forehead and cheek points', the face's rim, so the rim stays about
-// where it is and the features slide within it: hair and background around the face, held by
-// the far anchors, do not shear. The far anchors never move.
+// Pivot. In x-y the point between the nose base (9.15) and the chin (2.1), as for the roll. Its
+// depth only shifts the turned face as a whole, so it is chosen for what the composite shows
+// (the face is blended over the unmoved portrait, and a contour that moves shows twice): for
+// the image's x (yaw) it is the mean of the forehead and cheek points', the face's rim, so the
+// cheeks' outline stays about where it is and the features slide within it; for the image's y
+// (pitch) it is the chin's, so a nod keeps the chin on the neck (with the rim's depth a nod up
+// lifted the chin off the portrait's own and showed a second chin line on five of seven
+// portraits). Either way it is one rigid 3D turn of every face point plus one translation. The
+// far anchors never move: hair and background around the face do not shear.
 //
 // Pure values: thread-safe to read.
 
@@ -83,16 +88,21 @@ public:
     // Per control point, pixels away from the camera (the nose tip smallest); the far anchors
     // have the pivot's.
     const std::vector<double> &depth() const { return depth_; }
+    // The pivot: x, y, and the depth for the image's x (the rim's); pitchDepth() the depth for
+    // the image's y (the chin's).
     const Point3d &pivot() const { return pivot_; }
+    double pitchDepth() const { return pitchDepth_; }
 
     // `points` (control-point order, e.g. the control points moved by the FAPs) with every point
     // but the far anchors turned by `pose` about the pivot, at its neutral depth, and projected
-    // orthographically: x' = px + R00 dx + R01 dy + R02 dz (and y' likewise), d = point - pivot.
+    // orthographically: x' = px + R00 dx + R01 dy + R02 (z - pz),
+    // y' = py + R10 dx + R11 dy + R12 (z - pitchDepth()), (dx, dy) = point - pivot.
     std::vector<Point> turned(const std::vector<Point> &points, const HeadPose &pose) const;
 
 private:
     std::vector<double> depth_;
     Point3d pivot_;
+    double pitchDepth_ = 0;
 };
 
 }  // namespace ftd::synth

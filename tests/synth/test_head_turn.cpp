@@ -105,10 +105,11 @@ TEST(HeadTurn, DepthsComeFromTheMeanFaceAtThePortraitsScale) {
     for (std::size_t i = mpeg4::kFpCount; i < kFace; ++i) rim += z[i];
     EXPECT_NEAR(turn.pivot().z, rim / (kFace - mpeg4::kFpCount), 1e-9);
     for (std::size_t i = kFace; i < z.size(); ++i) EXPECT_EQ(z[i], turn.pivot().z);
+    EXPECT_EQ(turn.pitchDepth(), z[fp(2, 1)]);  // a nod keeps the chin on the neck
 }
 
 // A pure yaw of theta: x - px becomes (x - px) cos theta + (z - pz) sin theta, y stays; a pure
-// pitch: y - py becomes (y - py) cos phi - (z - pz) sin phi, x stays. Zero angles change nothing
+// pitch: y - py becomes (y - py) cos phi - (z - pz') sin phi, x stays (pz' the chin's depth). Zero angles change nothing
 // and the far anchors never move.
 TEST(HeadTurn, YawAndPitchMoveEachPointByItsDepth) {
     const synth::TargetFace t = portraitTarget();
@@ -129,7 +130,7 @@ TEST(HeadTurn, YawAndPitchMoveEachPointByItsDepth) {
             EXPECT_NEAR(yawed[i].x, c.x + (p.x - c.x) * std::cos(a) + (z[i] - c.z) * std::sin(a), 1e-9) << i;
             EXPECT_NEAR(yawed[i].y, p.y, 1e-9) << i;
             EXPECT_NEAR(pitched[i].x, p.x, 1e-9) << i;
-            EXPECT_NEAR(pitched[i].y, c.y + (p.y - c.y) * std::cos(a) - (z[i] - c.z) * std::sin(a), 1e-9) << i;
+            EXPECT_NEAR(pitched[i].y, c.y + (p.y - c.y) * std::cos(a) - (z[i] - turn.pitchDepth()) * std::sin(a), 1e-9) << i;
         }
         // Anchors stay under any pose, roll included.
         const auto all = turn.turned(t.control, {0.1, a, -a});
