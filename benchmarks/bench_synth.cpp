@@ -169,6 +169,27 @@ void bmSynthHead(benchmark::State &state, int motion) {
     state.SetLabel("640x480, ftd, oversample 2");
 }
 
+// The control points alone (FAPs applied, the turn, and for yaw/pitch the fold check): what the
+// 3D turn adds to the roll's in-plane one, away from the remap's noise.
+void bmHeadControl(benchmark::State &state, int motion) {
+    const Fixture &f = fixture();
+    auto s = synth::Synthesizer::create(f.model, f.targets.at("640x480"));
+    if (!s) {
+        state.SkipWithError(s.error().message.c_str());
+        return;
+    }
+    std::size_t i = 0;
+    for (auto _ : state) {
+        const std::size_t k = i++ % f.faps.size();
+        const double a = 0.5 + 0.5 * std::sin(0.1 * static_cast<double>(k));
+        synth::HeadPose h;
+        if (motion >= 1) h.roll = 0.15 * a;
+        if (motion >= 2) h.yaw = 0.25 * a, h.pitch = -0.15 * a;
+        auto c = s->warp().movedControl(f.faps[k], h);
+        benchmark::DoNotOptimize(c.data());
+    }
+}
+
 // Per benchmark name, the CPU time per iteration in ms, the least over the repetitions: other
 // load on a shared machine only ever adds time, for the closing ratios.
 class RatioReporter : public benchmark::ConsoleReporter {
@@ -231,6 +252,8 @@ int main(int argc, char **argv) {
     for (auto [name, motion] : {std::pair{"still", 0}, std::pair{"roll", 1}, std::pair{"turned", 2}}) {
         const std::string n = std::string("BM_SynthHead/") + name;
         benchmark::RegisterBenchmark(n.c_str(), bmSynthHead, motion)->Unit(benchmark::kMillisecond)->Repetitions(5)->MinTime(0.2);
+        const std::string c = std::string("BM_HeadControl/") + name;
+        benchmark::RegisterBenchmark(c.c_str(), bmHeadControl, motion)->Unit(benchmark::kMicrosecond)->Repetitions(5)->MinTime(0.1);
     }
     // One core: OpenCV would otherwise spread remaps over the (shared) cores, and per-frame cost
     // on one core is what the device budget is about.
