@@ -41,6 +41,14 @@ TEST_F(ConfigTest, DefaultsAndRelativePaths) {
     EXPECT_EQ(c->pipeline.queueDepth, 2);
     EXPECT_DOUBLE_EQ(c->avatar.easeSeconds, 0.5);
     EXPECT_EQ(c->avatar.model, dir_ + "/m.ftd");
+    // The kiosk's head motion is on by default: roll, yaw and pitch.
+    EXPECT_DOUBLE_EQ(c->avatar.headRollDegrees, 12);
+    EXPECT_DOUBLE_EQ(c->avatar.headYawDegrees, 15);
+    EXPECT_DOUBLE_EQ(c->avatar.headPitchDegrees, 10);
+    auto off = parse(base(), {"avatar.head_yaw_degrees=0", "avatar.head_pitch_degrees=4.5"});
+    ASSERT_TRUE(off) << off.error().message;
+    EXPECT_DOUBLE_EQ(off->avatar.headYawDegrees, 0);
+    EXPECT_DOUBLE_EQ(off->avatar.headPitchDegrees, 4.5);
 }
 
 TEST_F(ConfigTest, OverridesWinAndAreChecked) {
@@ -100,6 +108,10 @@ TEST_F(ConfigTest, EachBadConfigGivesItsLine) {
          "config: tracker.pick: expected one of largest, central, got \"left\""},
         {"number range", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "ease_seconds": -1}, "tracker": {"landmarks": "lm.dat"}})",
          "config: avatar.ease_seconds: expected a number in [0, 10], got -1"},
+        {"head yaw range", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "head_yaw_degrees": 31}, "tracker": {"landmarks": "lm.dat"}})",
+         "config: avatar.head_yaw_degrees: expected a number in [0, 30], got 31"},
+        {"head pitch range", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "head_pitch_degrees": -1}, "tracker": {"landmarks": "lm.dat"}})",
+         "config: avatar.head_pitch_degrees: expected a number in [0, 30], got -1"},
         {"missing model file", R"({"avatar": {"model": "nope.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat"}})",
          "config: avatar.model: no such file: " + dir_ + "/nope.ftd"},
         {"model not given", R"({"avatar": {"target": "t.jpg"}, "tracker": {"landmarks": "lm.dat"}})",
