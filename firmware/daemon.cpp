@@ -522,8 +522,7 @@ void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
                                                                   result->hasHeadPitchYaw ? result->headYaw : 0.0,
                                                                   result->headRoll));
     } else {
-        const double k = std::exp(-(tn - headTime_) * 3.0 / std::max(1e-3, setup_.easeSeconds));
-        headShown_ = {k * headShown_.roll, k * headShown_.yaw, k * headShown_.pitch};
+        headShown_ = synth::easedToRest(headShown_, tn - headTime_, setup_.easeSeconds);
     }
     headTime_ = tn;
     std::optional<synth::PerformerFrame> performer;

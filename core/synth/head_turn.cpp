@@ -50,6 +50,11 @@ constexpr std::size_t kFaceCount = mpeg4::kFpCount + texture::kForeheadCount + t
 
 }  // namespace
 
+HeadPose easedToRest(const HeadPose &shown, double dt, double easeSeconds) {
+    const double k = std::exp(-std::max(0.0, dt) * 3.0 / std::max(1e-3, easeSeconds));
+    return {k * shown.roll, k * shown.yaw, k * shown.pitch};
+}
+
 HeadRest::HeadRest(std::size_t window) : window_(std::max<std::size_t>(1, window)) {}
 
 void HeadRest::reset() {

@@ -52,6 +52,11 @@ struct HeadPose {
     bool still() const { return roll == 0 && yaw == 0 && pitch == 0; }
 };
 
+// The head shown when no face drives it, `dt` seconds after `shown`: each angle decays
+// exponentially towards the front and upright, about 95% of the way within `easeSeconds` (the
+// FAPs' easing in the daemon). Requires dt >= 0; easeSeconds <= 1 ms counts as 1 ms.
+HeadPose easedToRest(const HeadPose &shown, double dt, double easeSeconds);
+
 struct Point3d {
     double x = 0, y = 0, z = 0;
 };

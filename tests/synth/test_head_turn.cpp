@@ -264,3 +264,20 @@ TEST(HeadRest, TurnsAreShownFromTheMedianPose) {
     two.relative({0, 0.0, 0});
     EXPECT_NEAR(two.relative({0, 0.1, 0}).yaw, 0.05, 1e-12);  // median of {0, 0.1}: 0.05
 }
+
+// The daemon's easing when the face leaves: roll, yaw and pitch alike, 95% of the way within
+// the ease time, in any number of steps.
+TEST(HeadRest, AnUndrivenHeadEasesToTheFrontAndUpright) {
+    const synth::HeadPose shown{0.1, -0.2, 0.15};
+    const synth::HeadPose once = synth::easedToRest(shown, 0.5, 0.5);
+    EXPECT_NEAR(once.roll, 0.1 * std::exp(-3.0), 1e-12);
+    EXPECT_NEAR(once.yaw, -0.2 * std::exp(-3.0), 1e-12);
+    EXPECT_NEAR(once.pitch, 0.15 * std::exp(-3.0), 1e-12);
+    synth::HeadPose stepped = shown;
+    for (int i = 0; i < 25; ++i) stepped = synth::easedToRest(stepped, 0.02, 0.5);  // 25 frames at 50/s
+    EXPECT_NEAR(stepped.yaw, once.yaw, 1e-12);
+    EXPECT_NEAR(stepped.pitch, once.pitch, 1e-12);
+    const synth::HeadPose same = synth::easedToRest(shown, 0.0, 0.5);
+    EXPECT_EQ(same.yaw, shown.yaw);
+    EXPECT_LT(std::abs(synth::easedToRest(shown, 0.01, 0.0).yaw), 1e-12);  // no ease time: at once
+}
