@@ -183,13 +183,16 @@ std::vector<Point> TargetWarp::movedControl(const mpeg4::FapVector &faps, const 
     turnScale_ = 1;
     if (head.still()) return out;
     std::vector<Point> turned = turn_.turned(out, head);
+    // The mesh the warp uses has the lid points (extended() places them in any frame).
     const auto &tris = base_.triangles();
-    if (keepsItsTriangles(out, turned, tris)) return turned;
+    const std::vector<Point> before = extended(out, true);
+    if (keepsItsTriangles(before, extended(turned, true), tris)) return turned;
     // The largest share of the yaw and pitch that folds nothing, to 1/1024.
     double lo = 0, hi = 1;
     for (int i = 0; i < 10; ++i) {
         const double mid = 0.5 * (lo + hi);
-        if (keepsItsTriangles(out, turn_.turned(out, {head.roll, mid * head.yaw, mid * head.pitch}), tris)) lo = mid;
+        const auto t = turn_.turned(out, {head.roll, mid * head.yaw, mid * head.pitch});
+        if (keepsItsTriangles(before, extended(t, true), tris)) lo = mid;
         else hi = mid;
     }
     turnScale_ = lo;

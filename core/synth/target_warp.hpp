@@ -99,7 +99,8 @@ private:
         std::array<std::size_t, 3> eye{};      // its eye's lid FPs and pupil (upper, lower, pupil)
     };
     // kControlCount points extended with the lid points: carried by the mesh (and, with
-    // `lidMotion`, by their lid's own movement). `control` must be in the frame of neutral_.
+    // `lidMotion`, by their lid's own movement). `control` may be in any frame (image or region
+    // coordinates): the lid's own movement is measured against its eye corners there.
     std::vector<Point> extended(const std::vector<Point> &control, bool lidMotion) const;
 
     cv::Rect region_;
