@@ -50,7 +50,8 @@ static void BM_HeadPose3dAndFrontalFps(benchmark::State &state) {
     const FeaturePoints fps = fromIbug68(lm);
     for (auto _ : state) {
         auto pose = fitHeadPose3d(lm);
-        benchmark::DoNotOptimize(frontalFeaturePoints(fps, *pose));
+        // As the tracker does it: with the landmarks' turn slide.
+        benchmark::DoNotOptimize(frontalFeaturePoints(fps, *pose, kMeanFace3d, &kTurnSlide));
     }
 }
 BENCHMARK(BM_HeadPose3dAndFrontalFps);
