@@ -524,6 +524,8 @@ static int run(int argc, char **argv) {
     cv::Mat frame;
     cli::Progress bar("synthesis", static_cast<long>(faps.size()));
     double synthSeconds = 0;
+    int turnsScaled = 0;
+    double leastTurnScale = 1;
     std::vector<double> faceMean;  // mean intensity inside the face region, per frame
     std::vector<float> ratioSample;  // applied ratio values inside the face (every 4th pixel, every 5th frame)
     long ratioLow = 0, ratioHigh = 0, ratioCount = 0;
@@ -536,6 +538,8 @@ static int run(int argc, char **argv) {
             return fail("frame " + std::to_string(i) + ": " + r.error().message);
         }
         synthSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        // Frames whose yaw and pitch the fold guard scaled down (TargetWarp::movedControl).
+        if (synth->warp().turnScale() < 1) ++turnsScaled, leastTurnScale = std::min(leastTurnScale, synth->warp().turnScale());
         if (auto w = sink->write(frame); !w) return fail(w.error().message);
         if (follow && cur) follow->add(cur->image, frame, grown(region, 0.5, frame.size()));
         if (texture) {
@@ -656,7 +660,8 @@ static int run(int argc, char **argv) {
                 {"target_region", {region.x, region.y, region.width, region.height}},
                 {"btemp_scale", synth->btempScale()},
                 {"ms_per_frame", 1000 * synthSeconds / std::max<std::size_t>(1, faps.size())},
-                {"face_intensity_flicker", flicker}, {"applied_ratio", ratioStats}, {"seconds", seconds},
+                {"face_intensity_flicker", flicker},
+                {"head_turns_scaled", {{"frames", turnsScaled}, {"least_share", leastTurnScale}}}, {"applied_ratio", ratioStats}, {"seconds", seconds},
                 {"follow", followSummary}, {"texture", textureSummary}, {"warnings", warnings}};
     for (const auto &w : warnings) std::cerr << "ftd-synth: warning: " << w << "\n";
     if (args.isSet("json")) {
@@ -664,11 +669,12 @@ static int run(int argc, char **argv) {
     } else {
         std::printf("out         %s (%d frames at %.2f fps)\nmethod      %s, ratio %s\ntarget      %s: %.0f px "
                     "between the pupils, region %dx%d at (%d,%d)\nsynthesis   %.2f ms per frame\nflicker     "
-                    "%.4f (s.d. of the frame-to-frame change of mean face intensity)\ntime        %.1f s\n",
+                    "%.4f (s.d. of the frame-to-frame change of mean face intensity)\nhead turn   %d frames "
+                    "scaled down against a fold (least share %.2f)\ntime        %.1f s\n",
                     args.get("out").c_str(), sink->count(), outFps, synth::toString(opts.method),
                     synth::toString(opts.transfer.mode), targetPath.c_str(), targetFace.eyeDistance, region.width,
                     region.height, region.x, region.y, 1000 * synthSeconds / std::max<std::size_t>(1, faps.size()),
-                    flicker, seconds);
+                    flicker, turnsScaled, leastTurnScale, seconds);
     }
     return 0;
 }

@@ -100,11 +100,14 @@ std::vector<Point> TargetWarp::movedControl(const mpeg4::FapVector &faps) const 
 
 namespace {
 
-// Whether every triangle of `turned` keeps the orientation it has in `before` and at least a
-// tenth of its area: a flipped or collapsed triangle is a fold in the picture.
+// Whether every triangle of `turned` keeps the orientation it has in `before`: a flipped
+// triangle is a fold in the picture. A triangle may get thin: the side of the nose the face
+// turns away from does, as a real one hides behind the tip. Slivers at rest are left out (the
+// lips of a closed mouth, whose height is a few hundredths of their width): their flip shows
+// nothing (the mouth is drawn over them when it opens).
 bool keepsItsTriangles(const std::vector<Point> &before, const std::vector<Point> &turned,
                        const std::vector<geometry::Triangle> &triangles) {
-    constexpr double kMinAreaShare = 0.1;
+    constexpr double kSliver = 0.05;  // twice the area over the longest edge squared
     auto area2 = [](const std::vector<Point> &p, const geometry::Triangle &t) {
         const Point a = p[static_cast<std::size_t>(t[0])], b = p[static_cast<std::size_t>(t[1])];
         const Point c = p[static_cast<std::size_t>(t[2])];
@@ -112,8 +115,13 @@ bool keepsItsTriangles(const std::vector<Point> &before, const std::vector<Point
     };
     for (const geometry::Triangle &t : triangles) {
         const double a0 = area2(before, t), a1 = area2(turned, t);
-        if (a0 == 0) continue;  // already degenerate: the FAPs' doing, not the turn's
-        if (a1 / a0 < kMinAreaShare) return false;
+        double edge2 = 0;
+        for (int k = 0; k < 3; ++k) {
+            const Point d = before[static_cast<std::size_t>(t[k])] - before[static_cast<std::size_t>(t[(k + 1) % 3])];
+            edge2 = std::max(edge2, d.x * d.x + d.y * d.y);
+        }
+        if (!(std::abs(a0) > kSliver * edge2)) continue;  // a sliver already
+        if (!(a1 / a0 > 0)) return false;
     }
     return true;
 }

@@ -49,8 +49,8 @@ public:
     // The same, and then the face (every control point but the far anchors) turned by `head` in
     // 3D and projected back (HeadTurn, head_turn.hpp), so the head tilts, shakes and nods while
     // background and shoulders stay. The caller bounds the angles. Ensures no triangle folds: if
-    // the turn would flip a triangle of the mesh or leave it under a tenth of its area (against
-    // the FAPs' points unturned), yaw and pitch are scaled down together until none does (the
+    // the turn would flip a triangle of the mesh (against the FAPs' points unturned; triangles
+    // already slivers left out), yaw and pitch are scaled down together until none does (the
     // roll, a rigid turn, is kept); turnScale() says by how much.
     std::vector<Point> movedControl(const mpeg4::FapVector &faps, const HeadPose &head) const;
     // The share of the asked yaw and pitch the last movedControl(faps, head) applied (1: all).

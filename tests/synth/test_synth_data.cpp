@@ -311,7 +311,7 @@ TEST(SynthData, TheAvatarsHeadYawAndPitchFollowThePerformers) {
               << " gain " << gpitch << " (" << pp.size() << " frames)\n";
     EXPECT_GT(spanYaw, 8.0);  // the clip does turn
     EXPECT_GE(ryaw, 0.9);
-    // dlib reads about 0.7 of the turn on the avatar: the nose bridge (landmarks 27-29, in the
+    // dlib reads about 0.8 of the turn on the avatar: the nose bridge (landmarks 27-29, in the
     // pose fit) is not a control point, and the warp carries it with the eye corners' depth.
     EXPECT_GT(gyaw, 0.6);
     EXPECT_LT(gyaw, 1.4);
