@@ -39,7 +39,17 @@ Matrix3d nearestRotation(const Matrix3d &m) {
 
 bool finite(const Eigen::MatrixXd &m) { return m.allFinite(); }
 
-// The 32 FPs of a 3D face: the iBUG mapping is linear, so it maps x, y and z alike.
+// iBUG-68 mirror pairs: the landmark on the other side of the face (itself on the midline).
+constexpr std::array<int, kIbugCount> kMirror = {
+    16, 15, 14, 13, 12, 11, 10, 9,  8,  7,  6,  5,  4,  3,  2,  1,  0,   // jaw
+    26, 25, 24, 23, 22, 21, 20, 19, 18, 17,                              // brows
+    27, 28, 29, 30, 35, 34, 33, 32, 31,                                  // nose
+    45, 44, 43, 42, 47, 46, 39, 38, 37, 36, 41, 40,                      // eyes
+    54, 53, 52, 51, 50, 49, 48, 59, 58, 57, 56, 55,                      // outer lips
+    64, 63, 62, 61, 60, 67, 66, 65};                                     // inner lips
+
+}  // namespace
+
 std::array<Point3, kFpCount> featurePoints3d(const MeanFace3d &face) {
     IbugLandmarks xy{}, z0{};
     for (std::size_t i = 0; i < kIbugCount; ++i) {
@@ -51,17 +61,6 @@ std::array<Point3, kFpCount> featurePoints3d(const MeanFace3d &face) {
     for (std::size_t k = 0; k < kFpCount; ++k) out[k] = {a[k].x, a[k].y, b[k].x};
     return out;
 }
-
-// iBUG-68 mirror pairs: the landmark on the other side of the face (itself on the midline).
-constexpr std::array<int, kIbugCount> kMirror = {
-    16, 15, 14, 13, 12, 11, 10, 9,  8,  7,  6,  5,  4,  3,  2,  1,  0,   // jaw
-    26, 25, 24, 23, 22, 21, 20, 19, 18, 17,                              // brows
-    27, 28, 29, 30, 35, 34, 33, 32, 31,                                  // nose
-    45, 44, 43, 42, 47, 46, 39, 38, 37, 36, 41, 40,                      // eyes
-    54, 53, 52, 51, 50, 49, 48, 59, 58, 57, 56, 55,                      // outer lips
-    64, 63, 62, 61, 60, 67, 66, 65};                                     // inner lips
-
-}  // namespace
 
 Point HeadPose3d::project(const Point3 &x) const {
     const double px = rotation[0][0] * x.x + rotation[0][1] * x.y + rotation[0][2] * x.z;

@@ -34,6 +34,9 @@ extern const MeanFace3d kMeanFace3d;
 // that slides over the cheek as the head turns, and brows and mouth move with expression.
 constexpr std::array<int, 13> kRigidLandmarks = {27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 39, 42, 45};
 
+// The 32 FPs of a 3D face (fromIbug68 is linear in the landmarks, so it maps x, y and z alike).
+std::array<Point3, kFpCount> featurePoints3d(const MeanFace3d &face);
+
 // image point = scale * first two rows of (R X) + translation, for a mean-face point X.
 struct HeadPose3d {
     double rotation[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};  // R, row-major, det +1

@@ -13,19 +13,6 @@ namespace ftd::synth {
 
 namespace {
 
-// The mean face's 32 FPs: fromIbug68 is linear in the landmarks, so it maps x-y and z alike
-// (head_pose_3d.cpp does the same for its frontal FPs, privately).
-void meanFaceFps(mpeg4::FeaturePoints &xy, std::array<double, mpeg4::kFpCount> &z) {
-    mpeg4::IbugLandmarks a{}, b{};
-    for (std::size_t i = 0; i < mpeg4::kIbugCount; ++i) {
-        a[i] = {mpeg4::kMeanFace3d[i].x, mpeg4::kMeanFace3d[i].y};
-        b[i] = {mpeg4::kMeanFace3d[i].z, 0.0};
-    }
-    xy = mpeg4::fromIbug68(a);
-    const mpeg4::FeaturePoints d = mpeg4::fromIbug68(b);
-    for (std::size_t k = 0; k < mpeg4::kFpCount; ++k) z[k] = d[k].x;
-}
-
 // The depth of a mean-face x-y point without a landmark: inverse squared distance weights over
 // the 4 nearest landmarks (their depth exactly on one of them).
 double interpolatedDepth(Point p) {
@@ -94,7 +81,11 @@ HeadTurn::HeadTurn(const mpeg4::FeaturePoints &fps, const std::vector<Point> &co
     pivot_ = {p.x, p.y, 0.0};
     mpeg4::FeaturePoints meanXy;
     std::array<double, mpeg4::kFpCount> meanZ{};
-    meanFaceFps(meanXy, meanZ);
+    const auto mean3 = mpeg4::featurePoints3d(mpeg4::kMeanFace3d);
+    for (std::size_t k = 0; k < mpeg4::kFpCount; ++k) {
+        meanXy[k] = {mean3[k].x, mean3[k].y};
+        meanZ[k] = mean3[k].z;
+    }
     auto toMean = mpeg4::fitPose(fps, meanXy);
     if (!toMean || !(toMean->scale > 0)) return;
     const double pxPerUnit = 1.0 / toMean->scale;
