@@ -1,6 +1,10 @@
 # ftd_drivers: everything that touches the outside world (files, cameras, sinks).
 # libcamera's headers are used by drivers/libcamera/*.cpp only; nothing public includes them.
 pkg_check_modules(LIBCAMERA REQUIRED IMPORTED_TARGET libcamera)
+# The MJPEG video sink: libjpeg-turbo's encoder (sinks/jpeg_encoder.cpp) and FFmpeg's muxers
+# (sinks/frame_sink.cpp); private, no public header includes them.
+pkg_check_modules(LIBJPEG REQUIRED IMPORTED_TARGET libjpeg)
+pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil)
 
 add_library(ftd_drivers
   files/file_io.cpp
@@ -21,10 +25,11 @@ add_library(ftd_drivers
   libcamera/libcamera_source.cpp
   libcamera/libcamera_log.cpp
   sinks/frame_sink.cpp
+  sinks/jpeg_encoder.cpp
 )
 target_include_directories(ftd_drivers PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ftd_drivers PUBLIC ftd_core ${OpenCV_LIBS} Threads::Threads
-                      PRIVATE PkgConfig::LIBCAMERA ftd_warnings)
+                      PRIVATE PkgConfig::LIBCAMERA PkgConfig::LIBJPEG PkgConfig::LIBAV ftd_warnings)
 target_include_directories(ftd_drivers SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 # The simulated V4L2 camera: a test double that follows the kernel's streaming semantics, for the

@@ -96,6 +96,7 @@ add_executable(ftd_driver_tests
   drivers/test_source_uri.cpp
   drivers/test_libcamera.cpp
   drivers/test_sinks.cpp
+  drivers/test_jpeg_encoder.cpp
   drivers/test_frame.cpp
   drivers/test_image_file.cpp
   drivers/test_display.cpp

@@ -10,10 +10,18 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+
+extern "C" {
+#include <libavformat/avformat.h>
+#include <libavutil/error.h>
+}
+
+#include "drivers/sinks/jpeg_encoder.hpp"
 
 namespace ftd::drivers {
 
@@ -41,6 +49,9 @@ Result<void> checkFormat(const std::string &who, const SinkFormat &f) {
                                                          "x" + std::to_string(f.height));
     if (!std::isfinite(f.fps) || f.fps <= 0 || f.fps > 1000)
         return makeError(ErrorCode::InvalidArgument, who + ": fps must be in (0, 1000]");
+    if (f.jpegQuality < 1 || f.jpegQuality > 100)
+        return makeError(ErrorCode::InvalidArgument, who + ": JPEG quality " +
+                                                         std::to_string(f.jpegQuality) + " is not in 1..100");
     return {};
 }
 
@@ -81,7 +92,85 @@ void removeStalePartials(const fs::path &dir, const std::string &stem, const std
     }
 }
 
+
+std::string avError(int code) {
+    char text[AV_ERROR_MAX_STRING_SIZE] = {};
+    av_strerror(code, text, sizeof text);
+    return text;
+}
+
+// Motion-JPEG pictures into an .avi or .mkv through FFmpeg's muxer: each JPEG is one packet, a
+// key frame, stored as it comes (no decoding, no re-encoding).
+class JpegMuxer {
+  public:
+    ~JpegMuxer() { abandon(); }
+    // An empty string, else why it failed.
+    std::string open(const std::string &path, const std::string &ext, const SinkFormat &f) {
+        const char *container = ext == ".mkv" ? "matroska" : "avi";
+        if (int e = avformat_alloc_output_context2(&out_, nullptr, container, path.c_str()); e < 0 || !out_)
+            return "FFmpeg has no " + std::string(container) + " muxer (" + avError(e) + ")";
+        stream_ = avformat_new_stream(out_, nullptr);
+        if (!stream_) return "FFmpeg could not add a stream";
+        AVCodecParameters *p = stream_->codecpar;
+        p->codec_type = AVMEDIA_TYPE_VIDEO;
+        p->codec_id = AV_CODEC_ID_MJPEG;
+        p->width = f.width;
+        p->height = f.height;
+        p->format = AV_PIX_FMT_YUVJ420P;
+        p->color_range = AVCOL_RANGE_JPEG;
+        rate_ = av_d2q(f.fps, 1000000);
+        stream_->time_base = av_inv_q(rate_);
+        stream_->avg_frame_rate = rate_;
+        stream_->r_frame_rate = rate_;
+        if (int e = avio_open(&out_->pb, path.c_str(), AVIO_FLAG_WRITE); e < 0) return avError(e);
+        if (int e = avformat_write_header(out_, nullptr); e < 0) return avError(e);
+        packet_ = av_packet_alloc();
+        if (!packet_) return "out of memory";
+        return {};
+    }
+    std::string write(std::string_view jpeg) {
+        packet_->data = reinterpret_cast<std::uint8_t *>(const_cast<char *>(jpeg.data()));
+        packet_->size = static_cast<int>(jpeg.size());
+        packet_->stream_index = stream_->index;
+        packet_->pts = packet_->dts = next_++;
+        packet_->duration = 1;
+        packet_->flags = AV_PKT_FLAG_KEY;
+        av_packet_rescale_ts(packet_, av_inv_q(rate_), stream_->time_base);
+        const int e = av_write_frame(out_, packet_);
+        av_packet_unref(packet_);  // the data is the caller's: nothing to free
+        return e < 0 ? avError(e) : std::string();
+    }
+    std::string finish() {
+        std::string why;
+        if (out_ && out_->pb) {
+            if (int e = av_write_trailer(out_); e < 0) why = avError(e);
+            if (int e = avio_closep(&out_->pb); e < 0 && why.empty()) why = avError(e);
+        }
+        abandon();
+        return why;
+    }
+
+  private:
+    void abandon() {
+        av_packet_free(&packet_);
+        if (out_) {
+            if (out_->pb) avio_closep(&out_->pb);
+            avformat_free_context(out_);
+            out_ = nullptr;
+        }
+    }
+    AVFormatContext *out_ = nullptr;
+    AVStream *stream_ = nullptr;
+    AVPacket *packet_ = nullptr;
+    AVRational rate_{25, 1};
+    std::int64_t next_ = 0;
+};
+
 }  // namespace
+
+Result<void> FrameSink::writeJpeg(std::string_view, std::chrono::nanoseconds) {
+    return makeError(ErrorCode::InvalidArgument, name() + ": does not store JPEGs");
+}
 
 Result<void> FrameSink::write(const Frame &frame) {
     auto bgr = frame.bgr();
@@ -92,7 +181,10 @@ Result<void> FrameSink::write(const Frame &frame) {
 // VideoFileSink
 
 struct VideoFileSink::Impl {
-    cv::VideoWriter writer;
+    cv::VideoWriter writer;             // .mp4, .m4v, .mov
+    std::optional<JpegMuxer> mjpeg;      // .avi, .mkv
+    std::optional<JpegEncoder> encoder;  // write(cv::Mat) into an MJPEG video
+    cv::Mat bgr;                         // a grey picture made BGR
     std::string temp;
     SinkFormat format;
     bool open = false;
@@ -128,16 +220,27 @@ Result<void> VideoFileSink::open(const SinkFormat &format) {
     // The temporary keeps the extension: the writer picks the container by it.
     impl_->temp =
         (dir / ("." + p.stem().string() + ".partial-" + std::to_string(::getpid()) + ext)).string();
-    bool ok = false;
-    try {
-        ok = impl_->writer.open(impl_->temp, cv::CAP_FFMPEG, fourcc, format.fps,
-                                cv::Size(format.width, format.height), true);
-    } catch (const cv::Exception &) {
-        ok = false;
-    }
-    if (!ok || !impl_->writer.isOpened()) {
-        fs::remove(impl_->temp, ec);
-        return makeError(ErrorCode::IoError, who + ": cannot create the video (FFmpeg refused it)");
+    if (ext == ".avi" || ext == ".mkv") {
+        impl_->mjpeg.emplace();
+        if (std::string why = impl_->mjpeg->open(impl_->temp, ext, format); !why.empty()) {
+            impl_->mjpeg.reset();
+            fs::remove(impl_->temp, ec);
+            return makeError(ErrorCode::IoError, who + ": cannot create the video (" + why + ")");
+        }
+        if (!impl_->encoder || impl_->encoder->quality() != format.jpegQuality)
+            impl_->encoder.emplace(format.jpegQuality);
+    } else {
+        bool ok = false;
+        try {
+            ok = impl_->writer.open(impl_->temp, cv::CAP_FFMPEG, fourcc, format.fps,
+                                    cv::Size(format.width, format.height), true);
+        } catch (const cv::Exception &) {
+            ok = false;
+        }
+        if (!ok || !impl_->writer.isOpened()) {
+            fs::remove(impl_->temp, ec);
+            return makeError(ErrorCode::IoError, who + ": cannot create the video (FFmpeg refused it)");
+        }
     }
     impl_->format = format;
     impl_->open = true;
@@ -145,20 +248,39 @@ Result<void> VideoFileSink::open(const SinkFormat &format) {
     return {};
 }
 
-Result<void> VideoFileSink::write(const cv::Mat &image, std::chrono::nanoseconds) {
+Result<void> VideoFileSink::write(const cv::Mat &image, std::chrono::nanoseconds timestamp) {
     const std::string who = "video sink " + path_;
     if (auto ok = checkImage(who, impl_->open, impl_->format, image); !ok) return ok;
+    const cv::Mat *bgr = &image;
+    if (image.type() == CV_8UC1) {
+        cv::cvtColor(image, impl_->bgr, cv::COLOR_GRAY2BGR);
+        bgr = &impl_->bgr;
+    }
+    if (impl_->mjpeg) {
+        auto jpeg = impl_->encoder->encode(*bgr);
+        if (!jpeg) return makeError(jpeg.error().code, who + ": " + jpeg.error().message);
+        return writeJpeg(**jpeg, timestamp);
+    }
     try {
-        if (image.type() == CV_8UC1) {
-            cv::Mat bgr;
-            cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
-            impl_->writer.write(bgr);
-        } else {
-            impl_->writer.write(image);
-        }
+        impl_->writer.write(*bgr);
     } catch (const cv::Exception &e) {
         return makeError(ErrorCode::IoError, who + ": writing failed (" + e.err + ")");
     }
+    ++written_;
+    return {};
+}
+
+int VideoFileSink::storesJpegAt() const noexcept {
+    return impl_->open && impl_->mjpeg ? impl_->format.jpegQuality : 0;
+}
+
+Result<void> VideoFileSink::writeJpeg(std::string_view jpeg, std::chrono::nanoseconds) {
+    const std::string who = "video sink " + path_;
+    if (!impl_->open) return makeError(ErrorCode::InvalidArgument, who + ": write() before open()");
+    if (!impl_->mjpeg) return makeError(ErrorCode::InvalidArgument, who + ": an MPEG-4 video does not store JPEGs");
+    if (jpeg.size() < 4) return makeError(ErrorCode::InvalidArgument, who + ": empty JPEG");
+    if (std::string why = impl_->mjpeg->write(jpeg); !why.empty())
+        return makeError(ErrorCode::IoError, who + ": writing failed (" + why + ")");
     ++written_;
     return {};
 }
@@ -167,6 +289,15 @@ Result<void> VideoFileSink::close() {
     if (!impl_->open) return {};
     impl_->open = false;
     const std::string who = "video sink " + path_;
+    if (impl_->mjpeg) {
+        const std::string why = impl_->mjpeg->finish();
+        impl_->mjpeg.reset();
+        if (!why.empty()) {
+            std::error_code ec;
+            fs::remove(impl_->temp, ec);
+            return makeError(ErrorCode::IoError, who + ": finishing the video failed (" + why + ")");
+        }
+    }
     try {
         impl_->writer.release();
     } catch (const cv::Exception &e) {

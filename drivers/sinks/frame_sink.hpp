@@ -26,6 +26,7 @@ struct SinkFormat {
     int width = 0;    // > 0
     int height = 0;   // > 0
     double fps = 25;  // > 0; the rate a video is played back at
+    int jpegQuality = 80;  // 1..100: the JPEGs of an MJPEG video (.avi, .mkv)
 };
 
 class FrameSink {
@@ -42,12 +43,23 @@ class FrameSink {
     virtual Result<void> close() = 0;
     virtual std::int64_t framesWritten() const noexcept = 0;
 
+    // The JPEG quality at which the sink stores each picture as a JPEG of its own (an MJPEG
+    // video), 0 when it does not. A caller that already holds a picture's JPEG at this quality
+    // (JpegEncoder) hands it to writeJpeg() and spares the sink encoding it again.
+    virtual int storesJpegAt() const noexcept { return 0; }
+    // Writes `jpeg` (a baseline JPEG of the open() size, as JpegEncoder makes; not decoded
+    // here) as the next picture. InvalidArgument when not open, for an empty JPEG, or when the
+    // sink does not store JPEGs (storesJpegAt() == 0); IoError when writing fails.
+    virtual Result<void> writeJpeg(std::string_view jpeg, std::chrono::nanoseconds timestamp);
+
     // The frame's BGR picture (its conversion error otherwise) with its time stamp.
     Result<void> write(const Frame &frame);
 };
 
-// A video file; the codec follows the extension: .mp4, .m4v, .mov -> MPEG-4 Part 2 (mp4v);
-// .avi, .mkv -> Motion-JPEG. Frames go to a hidden temporary file beside the path, renamed over
+// A video file; the codec follows the extension: .mp4, .m4v, .mov -> MPEG-4 Part 2 (mp4v,
+// FFmpeg's encoder through OpenCV); .avi, .mkv -> Motion-JPEG: each picture a JPEG at
+// SinkFormat::jpegQuality (JpegEncoder, or the caller's through writeJpeg()), put into the
+// container by FFmpeg's muxer without re-encoding (OpenDML AVI past 1 GB). Frames go to a hidden temporary file beside the path, renamed over
 // it by close(), so the path never holds half a video; closing after no frames leaves no file
 // and says so (InvalidArgument). open() removes the temporaries of this path that earlier runs
 // left when they died (same name pattern, same owner, their process gone). Time stamps are not
@@ -61,6 +73,8 @@ class VideoFileSink final : public FrameSink {
     Result<void> write(const cv::Mat &image, std::chrono::nanoseconds timestamp) override;
     Result<void> close() override;
     std::int64_t framesWritten() const noexcept override { return written_; }
+    int storesJpegAt() const noexcept override;
+    Result<void> writeJpeg(std::string_view jpeg, std::chrono::nanoseconds timestamp) override;
     using FrameSink::write;
 
   private:

@@ -12,6 +12,7 @@
 
 #include "drivers/replay/replay_source.hpp"
 #include "drivers/sinks/frame_sink.hpp"
+#include "drivers/sinks/jpeg_encoder.hpp"
 #include "tests/drivers/clip_helpers.hpp"
 
 using namespace ftd;
@@ -94,6 +95,46 @@ TEST_F(SinkTest, FramesFromASourceGoIntoAVideo) {
     while (cap.read(m)) ids.push_back(test::frameIdOf(m));
     EXPECT_EQ(ids, (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11}));
     EXPECT_DOUBLE_EQ(cap.get(cv::CAP_PROP_FPS), 25);
+}
+
+// An MJPEG video stores the caller's JPEGs as they are (the daemon's, shared with the page):
+// read back, each frame is the one encoded; an MPEG-4 video takes pictures only.
+TEST_F(SinkTest, AnMjpegVideoStoresTheCallersJpegs) {
+    for (const char *name : {"j.avi", "j.mkv"}) {
+        VideoFileSink sink(tmp / name);
+        EXPECT_EQ(sink.storesJpegAt(), 0);  // not open
+        SinkFormat f{64, 48, 30};
+        f.jpegQuality = 90;
+        ASSERT_TRUE(sink.open(f).ok()) << name;
+        EXPECT_EQ(sink.storesJpegAt(), 90);
+        JpegEncoder enc(90);
+        for (int k = 0; k < 12; ++k) {
+            auto j = enc.encode(test::flatFrame(k));
+            ASSERT_TRUE(j.ok());
+            ASSERT_TRUE(sink.writeJpeg(**j, k * 33ms).ok()) << name;
+        }
+        EXPECT_EQ(sink.writeJpeg("", 0ns).error().message, "video sink " + tmp / name + ": empty JPEG");
+        ASSERT_TRUE(sink.close().ok()) << name;
+        EXPECT_EQ(sink.framesWritten(), 12);
+        cv::VideoCapture cap(tmp / name, cv::CAP_FFMPEG);
+        std::vector<int> ids;
+        cv::Mat m;
+        while (cap.read(m)) ids.push_back(test::frameIdOf(m));
+        EXPECT_EQ(ids, (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11})) << name;
+        EXPECT_DOUBLE_EQ(cap.get(cv::CAP_PROP_FPS), 30) << name;
+    }
+    VideoFileSink mp4(tmp / "j.mp4");
+    ASSERT_TRUE(mp4.open({64, 48, 30}).ok());
+    EXPECT_EQ(mp4.storesJpegAt(), 0);
+    EXPECT_EQ(mp4.writeJpeg("\xff\xd8\xff\xd9", 0ns).error().message,
+              "video sink " + tmp / "j.mp4" + ": an MPEG-4 video does not store JPEGs");
+    ASSERT_TRUE(mp4.write(test::flatFrame(0), 0ns).ok());
+    ASSERT_TRUE(mp4.close().ok());
+    SinkFormat bad{64, 48, 30};
+    bad.jpegQuality = 0;
+    EXPECT_EQ(VideoFileSink(tmp / "q.avi").open(bad).error().message,
+              "video sink " + tmp / "q.avi" + ": JPEG quality 0 is not in 1..100");
+    EXPECT_EQ(NullSink().writeJpeg("x", 0ns).error().message, "null: does not store JPEGs");
 }
 
 TEST_F(SinkTest, GreyImagesAreWrittenAsBgr) {
