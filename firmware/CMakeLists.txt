@@ -13,6 +13,7 @@ add_library(ftd_firmware STATIC
   status_page.cpp
   fap_outputs.cpp
   daemon.cpp
+  video_recorder.cpp
 )
 target_include_directories(ftd_firmware PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ftd_firmware PUBLIC ftd_drivers ftd_display ftd_core ftd_version nlohmann_json::nlohmann_json

@@ -174,6 +174,7 @@ const std::map<std::string, std::map<std::string, Binder>> &schema() {
           {"fap", stringKey(&Config::output, &OutputSettings::fap)},
           {"udp", stringKey(&Config::output, &OutputSettings::udp)},
           {"video_fps", numberKey(&Config::output, &OutputSettings::videoFps, 1, 120)},
+          {"video_quality", intKey(&Config::output, &OutputSettings::videoQuality, 10, 100)},
           {"display", boolKey(&Config::output, &OutputSettings::display)},
           {"display_driver", stringKey(&Config::output, &OutputSettings::displayDriver,
                                        {"auto", "kmsdrm", "x11", "wayland", "offscreen"})},

@@ -66,6 +66,9 @@ struct OutputSettings {
     std::string fap;                 // a .fap recording ("" = none)
     std::string udp;                 // HOST:PORT for the UDP FAP stream ("" = none)
     double videoFps = 25.0;
+    // The JPEG quality of an MJPEG video (.avi, .mkv). Equal to http.jpeg_quality (the default),
+    // the video and the page's viewers share one JPEG per frame.
+    int videoQuality = 80;
     // The avatar full-screen on the kiosk's own screen (drivers/display/sdl_display.hpp).
     bool display = false;
     std::string displayDriver = "auto";  // auto (SDL chooses) | kmsdrm | x11 | wayland | offscreen

@@ -41,16 +41,6 @@ track::TrackerConfig trackerConfig(const TrackerSettings &s) {
     return c;
 }
 
-std::string jpeg(const cv::Mat &image, int quality) {
-    std::vector<unsigned char> buf;
-    try {
-        cv::imencode(".jpg", image, buf, {cv::IMWRITE_JPEG_QUALITY, quality});
-    } catch (const cv::Exception &) {
-        return {};
-    }
-    return std::string(buf.begin(), buf.end());
-}
-
 // The time a frame was taken, for the latency: its driver time stamp when that is on this
 // clock (V4L2 and libcamera stamp CLOCK_MONOTONIC, which steady_clock is on Linux, and so does a
 // real-time replay), else `arrival`. A stamp on another time base (a clip's media time, a test
@@ -188,11 +178,14 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const Config &config, RendererFac
         f.width = size.width;
         f.height = size.height;
         f.fps = config.output.videoFps;
+        f.jpegQuality = config.output.videoQuality;
         if (auto opened = (*sink)->open(f); !opened) {
             return makeError(opened.error().code, "output.video: " + opened.error().message);
         }
-        d->video_ = std::move(*sink);
+        d->video_ = std::make_unique<VideoRecorder>(std::move(*sink));
     }
+    d->avatarEncoder_ = std::make_unique<drivers::JpegEncoder>(config.http.jpegQuality);
+    d->previewEncoder_ = std::make_unique<drivers::JpegEncoder>(config.http.jpegQuality);
     if (!config.output.fap.empty()) {
         const double fps = d->sourceFps_ > 0.0 ? d->sourceFps_ : config.output.videoFps;
         auto recorder = FapRecorder::open(config.output.fap, fps);
@@ -635,10 +628,23 @@ void Daemon::outputLoop() {
         }
         const auto t = Clock::now();
         const double cpu0 = threadCpu();
-        if (video_) {
-            if (auto w = video_->write(item->avatar, std::chrono::nanoseconds(0)); !w) {
-                log::warn("output.video: " + w.error().message);
+        // One JPEG of the avatar for whoever wants one: the viewers (when they took the last)
+        // and an MJPEG video of the same quality (every frame).
+        const std::uint64_t sent = metrics_.streamFramesSent.load();
+        const bool forViewers = http_ && viewersWantAPicture(sent, t);
+        const bool forVideo = video_ && video_->jpegQuality() == avatarEncoder_->quality();
+        std::shared_ptr<const std::string> jpeg;
+        if (forViewers || forVideo) {
+            if (auto j = avatarEncoder_->encode(item->avatar); j) {
+                jpeg = std::move(*j);
+                ++metrics_.pageJpegsEncoded;
+            } else {
+                log::warn("output: " + j.error().message);
             }
+        }
+        if (video_) {
+            video_->add(item->avatar, forVideo ? jpeg : nullptr);
+            metrics_.videoFramesDropped = video_->dropped();
         }
         if (fapRecorder_) fapRecorder_->add(&item->faps);
         if (display_) display_->show(item->avatar, item->inset, visitorBanner(item->state));
@@ -650,7 +656,7 @@ void Daemon::outputLoop() {
             p.faps = item->faps;
             udp_->send(p);
         }
-        if (http_) publishForViewers(*item);
+        if (forViewers) publishForViewers(*item, std::move(jpeg), sent, t);
         const auto done = Clock::now();
         metrics_.addTiming(Stage::Output, std::chrono::duration<double>(done - t).count());
         metrics_.addCpu(Stage::Output, threadCpu() - cpu0);
@@ -663,7 +669,7 @@ void Daemon::outputLoop() {
     if (captureDone_ && !stopping_) finished_ = true;
 }
 
-void Daemon::publishForViewers(const Output &item) {
+bool Daemon::viewersWantAPicture(std::uint64_t sent, Clock::time_point now) const {
     // The page's JPEGs were the output stage's largest cost (benchmarks/README.md): they are
     // encoded only while an MJPEG viewer is connected, and only as fast as the viewers take
     // them: when no part was sent since the last picture was published, the viewers are still
@@ -671,17 +677,21 @@ void Daemon::publishForViewers(const Output &item) {
     // later at most. A viewer that joins gets the last picture published at once, then the next.
     // Once a second a picture goes out regardless, so a viewer whose count was missed cannot
     // starve.
-    const std::uint64_t sent = metrics_.streamFramesSent.load();
-    const auto now = Clock::now();
-    if (metrics_.streamClients.load() <= 0) return;
-    if (jpegPublished_ && sent == jpegSentMark_ && now - jpegAt_ < std::chrono::seconds(1)) return;
-    std::string a = jpeg(item.avatar, config_.http.jpegQuality);
-    if (!a.empty()) avatarJpeg_.publish(std::move(a));
+    if (metrics_.streamClients.load() <= 0) return false;
+    return !(jpegPublished_ && sent == jpegSentMark_ &&
+             now - jpegAt_ < std::chrono::seconds(1));
+}
+
+void Daemon::publishForViewers(const Output &item, std::shared_ptr<const std::string> avatar,
+                               std::uint64_t sent, Clock::time_point now) {
+    if (avatar) avatarJpeg_.publish(std::move(avatar));
     if (!item.preview.empty()) {
-        std::string p = jpeg(item.preview, config_.http.jpegQuality);
-        if (!p.empty()) previewJpeg_.publish(std::move(p));
+        if (auto p = previewEncoder_->encode(item.preview); p) {
+            previewJpeg_.publish(std::move(*p));
+        } else {
+            log::warn("output: preview: " + p.error().message);
+        }
     }
-    ++metrics_.pageJpegsEncoded;
     jpegPublished_ = true;
     jpegSentMark_ = sent;
     jpegAt_ = now;

@@ -3,9 +3,13 @@
 //
 //   capture thread     source->nextFrame() -> captureQueue          (only enqueues)
 //   processing thread  captureQueue -> tracker -> StateMachine -> renderer -> outputQueue
-//   output thread      outputQueue -> video file, .fap recorder, UDP FAPs, JPEG for the HTTP
-//                      channels (/stream.mjpg, /preview.mjpg), the kiosk's screen
-//                      (output.display: hands the frame to the display's own thread)
+//   output thread      outputQueue -> one JPEG of the avatar (JpegEncoder: only the tiles
+//                      that changed) when the viewers want one or the video stores it; the
+//                      HTTP channels (/stream.mjpg, /preview.mjpg), .fap recorder, UDP FAPs,
+//                      the kiosk's screen (output.display: hands the frame to the display's
+//                      own thread), the video (hands picture and JPEG to the recorder)
+//   record thread      VideoRecorder: output.video, behind a queue of its own (a disk stall
+//                      drops recorded frames, never delays the live path)
 //   HTTP threads       HttpServer (accept + one per connection)
 //
 // Both queues hold PipelineSettings::queueDepth items and drop the oldest, so the avatar shown
@@ -43,6 +47,7 @@
 #include "core/track/face_tracker.hpp"
 #include "drivers/camera/open_source.hpp"
 #include "drivers/sinks/frame_sink.hpp"
+#include "drivers/sinks/jpeg_encoder.hpp"
 #include "firmware/bounded_queue.hpp"
 #include "firmware/config.hpp"
 #include "firmware/device_state.hpp"
@@ -50,6 +55,7 @@
 #include "firmware/http_server.hpp"
 #include "firmware/metrics.hpp"
 #include "firmware/renderer.hpp"
+#include "firmware/video_recorder.hpp"
 
 namespace ftd::drivers {
 class SdlDisplay;
@@ -157,8 +163,13 @@ class Daemon {
     bool markSourceBack(const std::string &message);
     void processLoop();
     void outputLoop();
-    // The output thread's JPEGs for the page (/stream.mjpg, /preview.mjpg), when viewers want one.
-    void publishForViewers(const Output &item);
+    // Whether the page's MJPEG viewers want a picture now, `sent` parts having gone out so far
+    // (output thread).
+    bool viewersWantAPicture(std::uint64_t sent, std::chrono::steady_clock::time_point now) const;
+    // The avatar's JPEG (encoded once for the viewers and the video) and the preview's, to the
+    // page (output thread).
+    void publishForViewers(const Output &item, std::shared_ptr<const std::string> avatar,
+                           std::uint64_t sent, std::chrono::steady_clock::time_point now);
     void guarded(const char *name, void (Daemon::*body)());
     void setState(DeviceState s);
     void emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
@@ -185,7 +196,10 @@ class Daemon {
     BoundedQueue<Output> outputQueue_;
     JpegChannel avatarJpeg_, previewJpeg_;
     std::unique_ptr<HttpServer> http_;
-    std::unique_ptr<drivers::FrameSink> video_;
+    std::unique_ptr<VideoRecorder> video_;
+    // The output thread's encoders at http.jpeg_quality: the avatar's (shared by the viewers and
+    // an MJPEG video of the same quality) and the camera preview's.
+    std::unique_ptr<drivers::JpegEncoder> avatarEncoder_, previewEncoder_;
     std::optional<FapRecorder> fapRecorder_;
     std::optional<UdpFapSender> udp_;
     std::unique_ptr<drivers::SdlDisplay> display_;

@@ -129,7 +129,10 @@ std::string response(int code, const char *reason, const std::string &type,
 }  // namespace
 
 void JpegChannel::publish(std::string jpeg) {
-    auto p = std::make_shared<const std::string>(std::move(jpeg));
+    publish(std::make_shared<const std::string>(std::move(jpeg)));
+}
+
+void JpegChannel::publish(std::shared_ptr<const std::string> p) {
     {
         std::lock_guard<std::mutex> lock(mutex_);
         jpeg_ = std::move(p);

@@ -53,6 +53,8 @@ namespace ftd::firmware {
 class JpegChannel {
   public:
     void publish(std::string jpeg);
+    // The same JPEG the video is given (shared, not copied). Requires non-null.
+    void publish(std::shared_ptr<const std::string> jpeg);
     // Waits until a JPEG newer than `seen` is there (then updates `seen`), up to `timeout`, or
     // until close(). Null when none came.
     std::shared_ptr<const std::string> next(std::uint64_t &seen, std::chrono::milliseconds timeout);

@@ -204,8 +204,12 @@ std::string Metrics::prometheus() const {
     counter("http_requests_total", "HTTP requests served.", httpRequests);
     counter("http_rejected_total", "HTTP requests or connections refused.", httpRejected);
     counter("stream_frames_sent_total", "JPEG parts sent to MJPEG viewers.", streamFramesSent);
-    counter("page_jpegs_encoded_total", "Avatar pictures JPEG-encoded for MJPEG viewers (only while one is connected).",
+    counter("page_jpegs_encoded_total",
+            "Avatar pictures JPEG-encoded (once each, for the MJPEG viewers while one is connected and an MJPEG "
+            "output.video of the same quality).",
             pageJpegsEncoded);
+    counter("video_frames_dropped_total", "Avatar frames output.video dropped: its queue was full (a slow disk).",
+            videoFramesDropped);
     counter("state_changes_total", "Device state changes.", stateChanges());
     o << "# HELP ftd_stream_clients MJPEG viewers connected.\n# TYPE ftd_stream_clients gauge\n"
       << "ftd_stream_clients " << streamClients.load() << "\n";

@@ -44,7 +44,9 @@ class Metrics {
     std::atomic<std::uint64_t> httpRejected{0};       // refused: too many clients, bad request
     std::atomic<int> streamClients{0};
     std::atomic<std::uint64_t> streamFramesSent{0};  // JPEG parts sent to MJPEG viewers
-    std::atomic<std::uint64_t> pageJpegsEncoded{0};  // avatar pictures encoded for the viewers
+    // avatar pictures JPEG-encoded, once each for the viewers and an MJPEG video alike
+    std::atomic<std::uint64_t> pageJpegsEncoded{0};
+    std::atomic<std::uint64_t> videoFramesDropped{0};  // dropped by output.video's full queue (a slow disk)
 
     void setState(DeviceState state);
     // Sets `state` only if the state is still `expected` (else `expected` becomes the current
