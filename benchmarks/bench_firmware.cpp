@@ -109,8 +109,8 @@ struct Viewer {
 struct Run {
     double wall = 0, cpu = 0;
     Metrics::StageStats track, render, output, e2e;
-    double p50 = 0, p99 = 0;
-    std::uint64_t captured = 0, processed = 0, dropped = 0, output_ = 0, sent = 0;
+    double p50 = 0, p90 = 0, p99 = 0;
+    std::uint64_t captured = 0, processed = 0, dropped = 0, output_ = 0, sent = 0, encoded = 0, videoDropped = 0;
     std::map<std::string, double> threads;  // CPU seconds by thread name
     std::vector<double> healthz;  // seconds per /healthz request, read to EOF
 };
@@ -153,9 +153,12 @@ Result<Run> runOnce(const Config &c, int viewers) {
     r.output = m.stage(Stage::Output);
     r.e2e = m.stage(Stage::EndToEnd);
     r.p50 = m.percentile(Stage::EndToEnd, 0.5);
+    r.p90 = m.percentile(Stage::EndToEnd, 0.9);
     r.p99 = m.percentile(Stage::EndToEnd, 0.99);
     r.output_ = m.framesOutput;
     r.sent = m.streamFramesSent;
+    r.encoded = m.pageJpegsEncoded;
+    r.videoDropped = m.videoFramesDropped;
     r.captured = m.framesCaptured;
     r.processed = m.framesProcessed;
     r.dropped = m.framesQueueDropped + m.framesSourceDropped;
@@ -218,7 +221,7 @@ int main(int argc, char **argv) {
                 static_cast<unsigned long long>(live->captured),
                 static_cast<unsigned long long>(live->processed),
                 static_cast<unsigned long long>(live->dropped), live->wall);
-    std::printf("  per frame (wall): track %.2f ms, render (FTD) %.2f ms, output (video sink + JPEG) "
+    std::printf("  per frame (wall): track %.2f ms, render (FTD) %.2f ms, output (JPEG, viewers, recorder's queue) "
                 "%.2f ms; total %.2f ms (max track %.1f, render %.1f)\n",
                 mean(live->track) * 1e3, mean(live->render) * 1e3, mean(live->output) * 1e3,
                 (mean(live->track) + mean(live->render) + mean(live->output)) * 1e3,
@@ -232,11 +235,13 @@ int main(int argc, char **argv) {
     std::printf("  CPU per thread (%% of one core):");
     for (const auto &[name, seconds] : live->threads) std::printf(" %s %.1f%%", name.c_str(), share(seconds));
     std::printf("\n");
-    std::printf("  output: %llu avatar frames, %llu JPEG parts sent to viewers\n",
-                static_cast<unsigned long long>(live->output_), static_cast<unsigned long long>(live->sent));
-    std::printf("  latency (capture stamp -> output done): mean %.1f ms, p50 %.1f ms, p99 %.1f ms, "
+    std::printf("  output: %llu avatar frames, %llu JPEGs encoded, %llu JPEG parts sent to viewers, %llu "
+                "video frames dropped\n",
+                static_cast<unsigned long long>(live->output_), static_cast<unsigned long long>(live->encoded),
+                static_cast<unsigned long long>(live->sent), static_cast<unsigned long long>(live->videoDropped));
+    std::printf("  latency (capture stamp -> output done): mean %.1f ms, p50 %.1f ms, p90 %.1f ms, p99 %.1f ms, "
                 "max %.1f ms\n",
-                mean(live->e2e) * 1e3, live->p50 * 1e3, live->p99 * 1e3, live->e2e.max * 1e3);
+                mean(live->e2e) * 1e3, live->p50 * 1e3, live->p90 * 1e3, live->p99 * 1e3, live->e2e.max * 1e3);
     std::printf("  CPU: %.2f s over %.2f s = %.0f%% of one core (%.2f ms per processed frame)\n",
                 live->cpu, live->wall, 100.0 * live->cpu / live->wall,
                 1e3 * live->cpu / static_cast<double>(std::max<std::uint64_t>(1, live->processed)));

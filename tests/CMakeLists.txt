@@ -204,6 +204,7 @@ add_executable(ftd_firmware_tests
   firmware/test_listen_socket.cpp
   firmware/test_daemon.cpp
   firmware/test_daemon_threads.cpp
+  firmware/test_video_recorder.cpp
 )
 target_link_libraries(ftd_firmware_tests PRIVATE ftd_firmware opencv_videoio GTest::gtest_main
                       ftd_warnings)

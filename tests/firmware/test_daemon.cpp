@@ -151,6 +151,41 @@ TEST(Daemon, EncodesThePagesJpegsOnlyWhileAViewerWatches) {
     EXPECT_GE(ftd::testing::countOf(stream, "Content-Type: image/jpeg"), 5);
 }
 
+// With an MJPEG video of the page's quality, each frame is encoded once and the viewers are
+// given the very JPEG the video stores (another quality: VideoRecorder's tests).
+TEST(Daemon, TheVideoAndTheViewersShareOneJpegPerFrame) {
+    ftd::test::TempDir dir;
+    ASSERT_TRUE(ftd::test::writeVideo(dir / "clip.avi", 40, 25.0, {64, 48}));
+    Config c = baseConfig("replay:" + (dir / "clip.avi") + "?realtime=1");
+    c.output.video = dir / "avatar.avi";
+    ASSERT_EQ(c.output.videoQuality, c.http.jpegQuality);
+    auto d = Daemon::create(c, ftd::testing::fakeRendererFactory());
+    ASSERT_TRUE(d) << d.error().message;
+    (*d)->start();
+    std::string stream;
+    std::thread viewer([&] { stream = ftd::testing::httpGet((*d)->httpPort(), "/stream.mjpg"); });
+    runToEnd(**d, 20s);
+    ASSERT_TRUE((*d)->finished());
+    ASSERT_TRUE((*d)->stop());
+    viewer.join();
+    Metrics &m = (*d)->metrics();
+    EXPECT_EQ(m.pageJpegsEncoded.load(), m.framesOutput.load()) << "one JPEG per frame, for both";
+    EXPECT_EQ(m.videoFramesDropped.load(), 0u);
+    cv::VideoCapture v(dir / "avatar.avi");
+    ASSERT_TRUE(v.isOpened());
+    EXPECT_EQ(static_cast<std::uint64_t>(v.get(cv::CAP_PROP_FRAME_COUNT)), m.framesOutput.load());
+    // The last part the viewer got is, byte for byte, one of the video's frames.
+    const auto soi = stream.rfind("\xff\xd8");
+    ASSERT_NE(soi, std::string::npos);
+    const auto eoi = stream.find("\xff\xd9", soi);
+    ASSERT_NE(eoi, std::string::npos);
+    const std::string part = stream.substr(soi, eoi + 2 - soi);
+    std::ifstream in(dir / "avatar.avi", std::ios::binary);
+    const std::string video((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(video.find(part), std::string::npos);
+
+}
+
 TEST(Daemon, StopsPromptlyWhileTheCameraIsAway) {
     ftd::test::TempDir dir;
     ASSERT_TRUE(ftd::test::writeVideo(dir / "clip.avi", 30, 25.0, {64, 48}));
