@@ -515,14 +515,16 @@ void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
     rollTime_ = tn;
     std::optional<synth::PerformerFrame> performer;
     if (camera && result && result->hasFaps) performer = synth::PerformerFrame{*camera, result->fps};
-    if (auto r = setup_.renderer->render(faps, rollShown_, performer ? &*performer : nullptr, renderScratch_); !r) {
+    cv::Mat &frame = freeFrame();
+    if (auto r = setup_.renderer->render(faps, rollShown_, performer ? &*performer : nullptr, frame); !r) {
         log::warn("render: " + r.error().message);
         return;
     }
     metrics_.addTiming(Stage::Render, std::chrono::duration<double>(Clock::now() - t).count());
     metrics_.addCpu(Stage::Render, threadCpu() - cpu0);
-    out.avatar = renderScratch_.clone();  // the renderer reuses its frame
-    if (camera && config_.http.preview && http_) {
+    out.avatar = frame;  // shared, not copied: the pool does not hand it out while it is held
+    // The preview (a copy of the camera frame, drawn on) only while someone watches it.
+    if (camera && config_.http.preview && http_ && previewJpeg_.watchers() > 0) {
         cv::Mat p = camera->clone();
         if (result && (result->hasFace() || result->state == track::TrackState::Lost)) {
             const cv::Scalar colour = result->hasFaps ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 200, 255);
@@ -545,6 +547,22 @@ void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
     if (outputQueue_.push(std::move(out))) ++metrics_.avatarFramesDropped;
 }
 
+cv::Mat &Daemon::freeFrame() {
+    for (cv::Mat &m : framePool_) {
+        // Held by the pool alone: the output queue, the output thread, the recorder and the
+        // display have let it go. The acquire pairs with the release of their last reference
+        // (cv::Mat::release's CV_XADD), so their reads of the pixels are done.
+        if (m.empty() || !m.u || __atomic_load_n(&m.u->refcount, __ATOMIC_ACQUIRE) == 1) return m;
+    }
+    if (framePool_.size() < kFramePool) {
+        framePool_.emplace_back();  // empty: the renderer starts it from the target
+        return framePool_.back();
+    }
+    // Every pooled frame held (not expected: the queues hold fewer): a new one, not pooled.
+    spareFrame_ = cv::Mat();
+    return spareFrame_;
+}
+
 void Daemon::processLoop() {
     double lastIdle = -1.0;
     while (true) {
@@ -556,7 +574,7 @@ void Daemon::processLoop() {
                 retired_.push_back(std::move(*pending_));
                 pending_.reset();
                 machine_.reset();
-                renderScratch_.release();
+                framePool_.clear();  // frames of the old renderer
                 log::info("reload: new tracker, model and target in use");
             }
         }
@@ -634,7 +652,7 @@ void Daemon::outputLoop() {
         const bool forViewers = http_ && viewersWantAPicture(sent, t);
         const bool forVideo = video_ && video_->jpegQuality() == avatarEncoder_->quality();
         std::shared_ptr<const std::string> jpeg;
-        if (forViewers || forVideo) {
+        if ((forViewers && avatarJpeg_.watchers() > 0) || forVideo) {
             if (auto j = avatarEncoder_->encode(item->avatar); j) {
                 jpeg = std::move(*j);
                 ++metrics_.pageJpegsEncoded;
@@ -677,7 +695,7 @@ bool Daemon::viewersWantAPicture(std::uint64_t sent, Clock::time_point now) cons
     // later at most. A viewer that joins gets the last picture published at once, then the next.
     // Once a second a picture goes out regardless, so a viewer whose count was missed cannot
     // starve.
-    if (metrics_.streamClients.load() <= 0) return false;
+    if (avatarJpeg_.watchers() <= 0 && previewJpeg_.watchers() <= 0) return false;
     return !(jpegPublished_ && sent == jpegSentMark_ &&
              now - jpegAt_ < std::chrono::seconds(1));
 }
@@ -685,7 +703,7 @@ bool Daemon::viewersWantAPicture(std::uint64_t sent, Clock::time_point now) cons
 void Daemon::publishForViewers(const Output &item, std::shared_ptr<const std::string> avatar,
                                std::uint64_t sent, Clock::time_point now) {
     if (avatar) avatarJpeg_.publish(std::move(avatar));
-    if (!item.preview.empty()) {
+    if (!item.preview.empty() && previewJpeg_.watchers() > 0) {
         if (auto p = previewEncoder_->encode(item.preview); p) {
             previewJpeg_.publish(std::move(*p));
         } else {

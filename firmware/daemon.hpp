@@ -216,7 +216,13 @@ class Daemon {
     std::string failure_;
     std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
     std::thread capture_, process_, output_;
-    cv::Mat renderScratch_;
+    // The avatar frames rendered into (processing thread). Renderer::render takes any earlier
+    // frame of the renderer and rewrites what differs from the target, so a frame nobody holds
+    // any more is rendered into again: no full-frame copy per frame (a 640x994 portrait is 1.9 MB).
+    static constexpr std::size_t kFramePool = 24;
+    cv::Mat &freeFrame();
+    std::vector<cv::Mat> framePool_;
+    cv::Mat spareFrame_;
     // The head roll the avatar shows (FAP 50, AU): the visitor's while driving, else easing back
     // upright (processing thread only).
     double rollShown_ = 0;

@@ -505,6 +505,7 @@ void HttpServer::stream(Connection &c, JpegChannel &channel) {
     const int fd = c.fd;
     c.streaming = true;
     ++metrics_.streamClients;
+    channel.watch(1);
     std::string headers = std::string("HTTP/1.1 200 OK\r\nContent-Type: multipart/x-mixed-replace; "
                                       "boundary=") +
                           kBoundary + "\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n";
@@ -522,6 +523,7 @@ void HttpServer::stream(Connection &c, JpegChannel &channel) {
         }
         jpeg = channel.next(seen, kStreamWait);
     }
+    channel.watch(-1);
     --metrics_.streamClients;
 }
 

@@ -61,6 +61,10 @@ class JpegChannel {
     // The newest JPEG (null before the first) and, when asked, its sequence number for next().
     std::shared_ptr<const std::string> latest(std::uint64_t *sequence = nullptr) const;
     void close();
+    // The viewers streaming this channel now (HttpServer counts them): the producer encodes a
+    // channel's pictures only while it has one.
+    int watchers() const noexcept { return watchers_.load(); }
+    void watch(int delta) noexcept { watchers_ += delta; }
 
   private:
     mutable std::mutex mutex_;
@@ -68,6 +72,7 @@ class JpegChannel {
     std::shared_ptr<const std::string> jpeg_;
     std::uint64_t sequence_ = 0;
     bool closed_ = false;
+    std::atomic<int> watchers_{0};
 };
 
 // The answer to an operator's control: an HTTP status (202 accepted, 400/404 a bad request,

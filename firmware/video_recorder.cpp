@@ -20,6 +20,7 @@ VideoRecorder::~VideoRecorder() { (void)close(); }
 
 void VideoRecorder::add(cv::Mat picture, std::shared_ptr<const std::string> jpeg) {
     if (jpegQuality_ == 0) jpeg.reset();  // the sink would not take it
+    if (jpeg) picture.release();          // not needed: the daemon renders into it again sooner
     queue_.push(Item{std::move(picture), std::move(jpeg)});
 }
 

@@ -36,8 +36,9 @@ class VideoRecorder {
 
     // The quality of the JPEGs the sink takes as they are (0: it wants pictures).
     int jpegQuality() const noexcept { return jpegQuality_; }
-    // Queues `picture` (not copied: the caller must not write to it afterwards) and, when the
-    // sink stores JPEGs at jpegQuality(), `jpeg` (null: the sink encodes the picture itself).
+    // Queues `picture` (not copied: the caller must not write to it while it is held) or, when
+    // the sink stores JPEGs at jpegQuality() and `jpeg` is given, only `jpeg` (the picture is
+    // let go at once).
     void add(cv::Mat picture, std::shared_ptr<const std::string> jpeg);
     // Writes what is queued, ends the thread and finishes the file: the sink's close() error
     // (write failures are logged as they happen, as warnings). Idempotent.

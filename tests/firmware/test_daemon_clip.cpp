@@ -31,6 +31,36 @@ double norm(const mpeg4::FapVector &f) {
     return std::sqrt(s);
 }
 
+// The daemon renders each frame into whichever of its pooled frames nobody holds any more
+// (Daemon::freeFrame), not into the one frame before: the real renderer's pictures must not
+// depend on which earlier frame they are drawn into (an open jaw, a smile, a tilt, then rest).
+TEST(DaemonClip, TheRenderersPicturesDoNotDependOnTheFrameDrawnInto) {
+    Config c;
+    c.tracker.landmarks = FTD_DLIB_LANDMARKS;
+    c.avatar.model = FTD_TEST_MODEL;
+    c.avatar.target = FTD_DATA_DIR "/joconde.jpg";
+    auto setup = loadSetup(c, makeRenderer);
+    ASSERT_TRUE(setup) << setup.error().message;
+    Renderer &r = *setup->renderer;
+    cv::Mat single;
+    std::vector<cv::Mat> pool(3);
+    cv::Mat driven;
+    for (int k = 0; k < 12; ++k) {
+        mpeg4::FapVector f{};
+        const double a = k < 9 ? k / 8.0 : 0.0;  // the last three at rest
+        f[0] = 900 * a;                          // open_jaw
+        f[9] = f[10] = 300 * a;                  // more of the mouth
+        const double roll = k < 9 ? (k % 2 ? 0.05 : -0.05) : 0.0;
+        ASSERT_TRUE(r.render(f, roll, nullptr, single));
+        cv::Mat &into = pool[static_cast<std::size_t>(k) % pool.size()];
+        ASSERT_TRUE(r.render(f, roll, nullptr, into));
+        ASSERT_EQ(into.size(), single.size());
+        EXPECT_EQ(cv::norm(into, single, cv::NORM_INF), 0.0) << "frame " << k;
+        if (k == 8) driven = single.clone();
+    }
+    EXPECT_GT(cv::norm(driven, single, cv::NORM_INF), 0.0) << "the FAPs changed nothing";
+}
+
 TEST(DaemonClip, WaitingCalibratingDrivingLostDrivingOnCap13) {
     ftd::test::TempDir dir;
     const std::string clip = dir / "cap13_covered.avi";
