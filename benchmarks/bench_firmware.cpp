@@ -111,6 +111,7 @@ struct Run {
     Metrics::StageStats track, render, output, e2e;
     double p50 = 0, p90 = 0, p99 = 0;
     std::uint64_t captured = 0, processed = 0, dropped = 0, output_ = 0, sent = 0, encoded = 0, videoDropped = 0;
+    std::uint64_t tiles = 0, tilesEncoded = 0;
     std::map<std::string, double> threads;  // CPU seconds by thread name
     std::vector<double> healthz;  // seconds per /healthz request, read to EOF
 };
@@ -159,6 +160,8 @@ Result<Run> runOnce(const Config &c, int viewers) {
     r.sent = m.streamFramesSent;
     r.encoded = m.pageJpegsEncoded;
     r.videoDropped = m.videoFramesDropped;
+    r.tiles = m.jpegTiles;
+    r.tilesEncoded = m.jpegTilesEncoded;
     r.captured = m.framesCaptured;
     r.processed = m.framesProcessed;
     r.dropped = m.framesQueueDropped + m.framesSourceDropped;
@@ -239,6 +242,11 @@ int main(int argc, char **argv) {
                 "video frames dropped\n",
                 static_cast<unsigned long long>(live->output_), static_cast<unsigned long long>(live->encoded),
                 static_cast<unsigned long long>(live->sent), static_cast<unsigned long long>(live->videoDropped));
+    if (live->tiles > 0) {
+        std::printf("  JPEG tiles encoded afresh: %.1f%% of %llu (the rest unchanged since the last JPEG)\n",
+                    100.0 * static_cast<double>(live->tilesEncoded) / static_cast<double>(live->tiles),
+                    static_cast<unsigned long long>(live->tiles));
+    }
     std::printf("  latency (capture stamp -> output done): mean %.1f ms, p50 %.1f ms, p90 %.1f ms, p99 %.1f ms, "
                 "max %.1f ms\n",
                 mean(live->e2e) * 1e3, live->p50 * 1e3, live->p90 * 1e3, live->p99 * 1e3, live->e2e.max * 1e3);

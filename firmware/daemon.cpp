@@ -656,6 +656,8 @@ void Daemon::outputLoop() {
             if (auto j = avatarEncoder_->encode(item->avatar); j) {
                 jpeg = std::move(*j);
                 ++metrics_.pageJpegsEncoded;
+                metrics_.jpegTiles += static_cast<std::uint64_t>(avatarEncoder_->tiles());
+                metrics_.jpegTilesEncoded += static_cast<std::uint64_t>(avatarEncoder_->tilesEncoded());
             } else {
                 log::warn("output: " + j.error().message);
             }

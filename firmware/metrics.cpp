@@ -208,6 +208,9 @@ std::string Metrics::prometheus() const {
             "Avatar pictures JPEG-encoded (once each, for the MJPEG viewers while one is connected and an MJPEG "
             "output.video of the same quality).",
             pageJpegsEncoded);
+    counter("avatar_jpeg_tiles_total", "Tiles of the avatar's JPEGs (JpegEncoder).", jpegTiles);
+    counter("avatar_jpeg_tiles_encoded_total", "Tiles of the avatar's JPEGs encoded afresh (the others had not changed).",
+            jpegTilesEncoded);
     counter("video_frames_dropped_total", "Avatar frames output.video dropped: its queue was full (a slow disk).",
             videoFramesDropped);
     counter("state_changes_total", "Device state changes.", stateChanges());

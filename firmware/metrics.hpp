@@ -46,7 +46,9 @@ class Metrics {
     std::atomic<std::uint64_t> streamFramesSent{0};  // JPEG parts sent to MJPEG viewers
     // avatar pictures JPEG-encoded, once each for the viewers and an MJPEG video alike
     std::atomic<std::uint64_t> pageJpegsEncoded{0};
-    std::atomic<std::uint64_t> videoFramesDropped{0};  // dropped by output.video's full queue (a slow disk)
+    std::atomic<std::uint64_t> videoFramesDropped{0};
+    // Of those JPEGs: their tiles, and the tiles encoded afresh (the rest had not changed).
+    std::atomic<std::uint64_t> jpegTiles{0}, jpegTilesEncoded{0};  // dropped by output.video's full queue (a slow disk)
 
     void setState(DeviceState state);
     // Sets `state` only if the state is still `expected` (else `expected` becomes the current
