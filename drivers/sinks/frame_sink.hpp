@@ -59,7 +59,7 @@ class FrameSink {
 // A video file; the codec follows the extension: .mp4, .m4v, .mov -> MPEG-4 Part 2 (mp4v,
 // FFmpeg's encoder through OpenCV); .avi, .mkv -> Motion-JPEG: each picture a JPEG at
 // SinkFormat::jpegQuality (JpegEncoder, or the caller's through writeJpeg()), put into the
-// container by FFmpeg's muxer without re-encoding (OpenDML AVI past 1 GB). Frames go to a hidden temporary file beside the path, renamed over
+// container by FFmpeg's muxer without re-encoding (its AVI muxer goes OpenDML past 1 GB). Frames go to a hidden temporary file beside the path, renamed over
 // it by close(), so the path never holds half a video; closing after no frames leaves no file
 // and says so (InvalidArgument). open() removes the temporaries of this path that earlier runs
 // left when they died (same name pattern, same owner, their process gone). Time stamps are not
