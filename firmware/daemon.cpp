@@ -41,16 +41,6 @@ track::TrackerConfig trackerConfig(const TrackerSettings &s) {
     return c;
 }
 
-std::string jpeg(const cv::Mat &image, int quality) {
-    std::vector<unsigned char> buf;
-    try {
-        cv::imencode(".jpg", image, buf, {cv::IMWRITE_JPEG_QUALITY, quality});
-    } catch (const cv::Exception &) {
-        return {};
-    }
-    return std::string(buf.begin(), buf.end());
-}
-
 // The time a frame was taken, for the latency: its driver time stamp when that is on this
 // clock (V4L2 and libcamera stamp CLOCK_MONOTONIC, which steady_clock is on Linux, and so does a
 // real-time replay), else `arrival`. A stamp on another time base (a clip's media time, a test
@@ -188,11 +178,14 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const Config &config, RendererFac
         f.width = size.width;
         f.height = size.height;
         f.fps = config.output.videoFps;
+        f.jpegQuality = config.output.videoQuality;
         if (auto opened = (*sink)->open(f); !opened) {
             return makeError(opened.error().code, "output.video: " + opened.error().message);
         }
-        d->video_ = std::move(*sink);
+        d->video_ = std::make_unique<VideoRecorder>(std::move(*sink));
     }
+    d->avatarEncoder_ = std::make_unique<drivers::JpegEncoder>(config.http.jpegQuality);
+    d->previewEncoder_ = std::make_unique<drivers::JpegEncoder>(config.http.jpegQuality);
     if (!config.output.fap.empty()) {
         const double fps = d->sourceFps_ > 0.0 ? d->sourceFps_ : config.output.videoFps;
         auto recorder = FapRecorder::open(config.output.fap, fps);
@@ -527,14 +520,16 @@ void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
     headTime_ = tn;
     std::optional<synth::PerformerFrame> performer;
     if (camera && result && result->hasFaps) performer = synth::PerformerFrame{*camera, result->fps};
-    if (auto r = setup_.renderer->render(faps, headShown_, performer ? &*performer : nullptr, renderScratch_); !r) {
+    cv::Mat &frame = freeFrame();
+    if (auto r = setup_.renderer->render(faps, headShown_, performer ? &*performer : nullptr, frame); !r) {
         log::warn("render: " + r.error().message);
         return;
     }
     metrics_.addTiming(Stage::Render, std::chrono::duration<double>(Clock::now() - t).count());
     metrics_.addCpu(Stage::Render, threadCpu() - cpu0);
-    out.avatar = renderScratch_.clone();  // the renderer reuses its frame
-    if (camera && config_.http.preview && http_) {
+    out.avatar = frame;  // shared, not copied: the pool does not hand it out while it is held
+    // The preview (a copy of the camera frame, drawn on) only while someone watches it.
+    if (camera && config_.http.preview && http_ && previewJpeg_.watchers() > 0) {
         cv::Mat p = camera->clone();
         if (result && (result->hasFace() || result->state == track::TrackState::Lost)) {
             const cv::Scalar colour = result->hasFaps ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 200, 255);
@@ -557,6 +552,22 @@ void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
     if (outputQueue_.push(std::move(out))) ++metrics_.avatarFramesDropped;
 }
 
+cv::Mat &Daemon::freeFrame() {
+    for (cv::Mat &m : framePool_) {
+        // Held by the pool alone: the output queue, the output thread, the recorder and the
+        // display have let it go. The acquire pairs with the release of their last reference
+        // (cv::Mat::release's CV_XADD), so their reads of the pixels are done.
+        if (m.empty() || !m.u || __atomic_load_n(&m.u->refcount, __ATOMIC_ACQUIRE) == 1) return m;
+    }
+    if (framePool_.size() < kFramePool) {
+        framePool_.emplace_back();  // empty: the renderer starts it from the target
+        return framePool_.back();
+    }
+    // Every pooled frame held (not expected: the queues hold fewer): a new one, not pooled.
+    spareFrame_ = cv::Mat();
+    return spareFrame_;
+}
+
 void Daemon::processLoop() {
     double lastIdle = -1.0;
     while (true) {
@@ -568,7 +579,7 @@ void Daemon::processLoop() {
                 retired_.push_back(std::move(*pending_));
                 pending_.reset();
                 machine_.reset();
-                renderScratch_.release();
+                framePool_.clear();  // frames of the old renderer
                 log::info("reload: new tracker, model and target in use");
             }
         }
@@ -640,10 +651,25 @@ void Daemon::outputLoop() {
         }
         const auto t = Clock::now();
         const double cpu0 = threadCpu();
-        if (video_) {
-            if (auto w = video_->write(item->avatar, std::chrono::nanoseconds(0)); !w) {
-                log::warn("output.video: " + w.error().message);
+        // One JPEG of the avatar for whoever wants one: the viewers (when they took the last)
+        // and an MJPEG video of the same quality (every frame).
+        const std::uint64_t sent = metrics_.streamFramesSent.load();
+        const bool forViewers = http_ && viewersWantAPicture(sent, t);
+        const bool forVideo = video_ && video_->jpegQuality() == avatarEncoder_->quality();
+        std::shared_ptr<const std::string> jpeg;
+        if ((forViewers && avatarJpeg_.watchers() > 0) || forVideo) {
+            if (auto j = avatarEncoder_->encode(item->avatar); j) {
+                jpeg = std::move(*j);
+                ++metrics_.pageJpegsEncoded;
+                metrics_.jpegTiles += static_cast<std::uint64_t>(avatarEncoder_->tiles());
+                metrics_.jpegTilesEncoded += static_cast<std::uint64_t>(avatarEncoder_->tilesEncoded());
+            } else {
+                log::warn("output: " + j.error().message);
             }
+        }
+        if (video_) {
+            video_->add(item->avatar, forVideo ? jpeg : nullptr);
+            metrics_.videoFramesDropped = video_->dropped();
         }
         if (fapRecorder_) fapRecorder_->add(&item->faps);
         if (display_) display_->show(item->avatar, item->inset, visitorBanner(item->state));
@@ -655,7 +681,7 @@ void Daemon::outputLoop() {
             p.faps = item->faps;
             udp_->send(p);
         }
-        if (http_) publishForViewers(*item);
+        if (forViewers) publishForViewers(*item, std::move(jpeg), sent, t);
         const auto done = Clock::now();
         metrics_.addTiming(Stage::Output, std::chrono::duration<double>(done - t).count());
         metrics_.addCpu(Stage::Output, threadCpu() - cpu0);
@@ -668,7 +694,7 @@ void Daemon::outputLoop() {
     if (captureDone_ && !stopping_) finished_ = true;
 }
 
-void Daemon::publishForViewers(const Output &item) {
+bool Daemon::viewersWantAPicture(std::uint64_t sent, Clock::time_point now) const {
     // The page's JPEGs were the output stage's largest cost (benchmarks/README.md): they are
     // encoded only while an MJPEG viewer is connected, and only as fast as the viewers take
     // them: when no part was sent since the last picture was published, the viewers are still
@@ -676,17 +702,21 @@ void Daemon::publishForViewers(const Output &item) {
     // later at most. A viewer that joins gets the last picture published at once, then the next.
     // Once a second a picture goes out regardless, so a viewer whose count was missed cannot
     // starve.
-    const std::uint64_t sent = metrics_.streamFramesSent.load();
-    const auto now = Clock::now();
-    if (metrics_.streamClients.load() <= 0) return;
-    if (jpegPublished_ && sent == jpegSentMark_ && now - jpegAt_ < std::chrono::seconds(1)) return;
-    std::string a = jpeg(item.avatar, config_.http.jpegQuality);
-    if (!a.empty()) avatarJpeg_.publish(std::move(a));
-    if (!item.preview.empty()) {
-        std::string p = jpeg(item.preview, config_.http.jpegQuality);
-        if (!p.empty()) previewJpeg_.publish(std::move(p));
+    if (avatarJpeg_.watchers() <= 0 && previewJpeg_.watchers() <= 0) return false;
+    return !(jpegPublished_ && sent == jpegSentMark_ &&
+             now - jpegAt_ < std::chrono::seconds(1));
+}
+
+void Daemon::publishForViewers(const Output &item, std::shared_ptr<const std::string> avatar,
+                               std::uint64_t sent, Clock::time_point now) {
+    if (avatar) avatarJpeg_.publish(std::move(avatar));
+    if (!item.preview.empty() && previewJpeg_.watchers() > 0) {
+        if (auto p = previewEncoder_->encode(item.preview); p) {
+            previewJpeg_.publish(std::move(*p));
+        } else {
+            log::warn("output: preview: " + p.error().message);
+        }
     }
-    ++metrics_.pageJpegsEncoded;
     jpegPublished_ = true;
     jpegSentMark_ = sent;
     jpegAt_ = now;

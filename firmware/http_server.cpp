@@ -129,7 +129,10 @@ std::string response(int code, const char *reason, const std::string &type,
 }  // namespace
 
 void JpegChannel::publish(std::string jpeg) {
-    auto p = std::make_shared<const std::string>(std::move(jpeg));
+    publish(std::make_shared<const std::string>(std::move(jpeg)));
+}
+
+void JpegChannel::publish(std::shared_ptr<const std::string> p) {
     {
         std::lock_guard<std::mutex> lock(mutex_);
         jpeg_ = std::move(p);
@@ -502,6 +505,7 @@ void HttpServer::stream(Connection &c, JpegChannel &channel) {
     const int fd = c.fd;
     c.streaming = true;
     ++metrics_.streamClients;
+    channel.watch(1);
     std::string headers = std::string("HTTP/1.1 200 OK\r\nContent-Type: multipart/x-mixed-replace; "
                                       "boundary=") +
                           kBoundary + "\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n";
@@ -519,6 +523,7 @@ void HttpServer::stream(Connection &c, JpegChannel &channel) {
         }
         jpeg = channel.next(seen, kStreamWait);
     }
+    channel.watch(-1);
     --metrics_.streamClients;
 }
 

@@ -97,6 +97,7 @@ add_executable(ftd_driver_tests
   drivers/test_source_uri.cpp
   drivers/test_libcamera.cpp
   drivers/test_sinks.cpp
+  drivers/test_jpeg_encoder.cpp
   drivers/test_frame.cpp
   drivers/test_image_file.cpp
   drivers/test_display.cpp
@@ -204,6 +205,7 @@ add_executable(ftd_firmware_tests
   firmware/test_listen_socket.cpp
   firmware/test_daemon.cpp
   firmware/test_daemon_threads.cpp
+  firmware/test_video_recorder.cpp
 )
 target_link_libraries(ftd_firmware_tests PRIVATE ftd_firmware opencv_videoio GTest::gtest_main
                       ftd_warnings)
