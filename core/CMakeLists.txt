@@ -38,3 +38,10 @@ target_include_directories(ftd_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ftd_core PUBLIC opencv_core opencv_imgproc opencv_photo Eigen3::Eigen
                                PRIVATE dlib::dlib ${LIBSVM_LIBRARY} ZLIB::ZLIB ftd_warnings)
 target_include_directories(ftd_core SYSTEM PRIVATE ${LIBSVM_INCLUDE_DIR})
+# The ASan build compiles at -O1, except this file at -O2 (still instrumented): dlib's face
+# detector and its model loading are templates compiled here, and they are most of the CPU of
+# every test that runs a real program (ftd-train on 60 frames of franck under ASan: 34 s of CPU
+# with this file at -O1, 22 s at -O2); its compile takes 110 s of CPU instead of 69 s.
+if(_ftd_sanitize STREQUAL "address" OR _ftd_sanitize STREQUAL "on")
+  set_source_files_properties(face/face_landmarker.cpp PROPERTIES COMPILE_OPTIONS -O2)
+endif()
