@@ -42,8 +42,9 @@ if(_ftd_sanitize STREQUAL "address" OR _ftd_sanitize STREQUAL "on")
   add_link_options(-fsanitize=address,undefined)
 elseif(_ftd_sanitize STREQUAL "thread")
   # -O1: TSan slows code 5-15x, and -O0 on top of that makes the daemon tests miss their
-  # deadlines; -O1 keeps line-exact stacks.
-  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer -O1 -g)
+  # deadlines; -O1 keeps line-exact stacks. The debug info comes from the build type (the tsan
+  # preset is Debug: -g), so that CI can ask for less (.ci/run: -g1, line tables only).
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer -O1)
   add_link_options(-fsanitize=thread)
 elseif(NOT _ftd_sanitize STREQUAL "off" AND NOT _ftd_sanitize STREQUAL "")
   message(FATAL_ERROR "FTD_SANITIZE=${FTD_SANITIZE}: expected OFF, address or thread")
