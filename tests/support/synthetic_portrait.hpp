@@ -4,7 +4,10 @@
 // basis, and a ridge bank that maps FAPs linearly to coefficients (zero FAPs to exactly zero:
 // the training FAPs come in +/- pairs), so the ratio at zero FAPs is exactly the mean, 1.
 
+#include <gtest/gtest.h>
+
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <random>
 
@@ -14,6 +17,7 @@
 #include "core/ftd/face_geometry.hpp"
 #include "core/ftd/model.hpp"
 #include "core/mpeg4/faps.hpp"
+#include "core/synth/target.hpp"
 #include "tests/support/synthetic_face.hpp"
 
 namespace ftd::test {
@@ -53,6 +57,16 @@ inline mpeg4::FeaturePoints syntheticPortraitFps(Point offset = {10, 20}) {
     mpeg4::FeaturePoints f = syntheticNeutralFace();
     for (auto &p : f.points()) p += offset;
     return f;
+}
+
+// The synthetic portrait enrolled as a target (a test failure and abort when it cannot be).
+inline synth::TargetFace syntheticPortraitTarget() {
+    auto t = synth::enrolTarget(syntheticPortrait(), syntheticPortraitFps());
+    if (!t) {
+        ADD_FAILURE() << t.error().message;
+        std::abort();
+    }
+    return *t;
 }
 
 inline std::shared_ptr<const texture::FtdModel> syntheticLinearModel(bool colour = true) {

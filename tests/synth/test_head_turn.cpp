@@ -22,14 +22,7 @@ namespace {
 constexpr double kDeg = 3.14159265358979323846 / 180;
 constexpr std::size_t kFace = mpeg4::kFpCount + texture::kForeheadCount + texture::kCheekCount;
 
-synth::TargetFace portraitTarget() {
-    auto t = synth::enrolTarget(test::syntheticPortrait(), test::syntheticPortraitFps());
-    if (!t) {
-        ADD_FAILURE() << t.error().message;
-        std::abort();
-    }
-    return *t;
-}
+synth::TargetFace portraitTarget() { return test::syntheticPortraitTarget(); }
 
 std::size_t fp(int group, int index) { return *mpeg4::productIndex({group, index}); }
 

@@ -18,14 +18,7 @@ using mpeg4::FapVector;
 
 namespace {
 
-synth::TargetFace portraitTarget() {
-    auto t = synth::enrolTarget(test::syntheticPortrait(), test::syntheticPortraitFps());
-    if (!t) {
-        ADD_FAILURE() << t.error().message;
-        std::abort();
-    }
-    return *t;
-}
+synth::TargetFace portraitTarget() { return test::syntheticPortraitTarget(); }
 
 FapVector oneFap(int id, double value) {
     FapVector f{};
