@@ -45,13 +45,12 @@ void followLids(std::vector<Point> &out, const mpeg4::FeaturePoints &neutral, mp
 // the parabola through the corners (0) and the lid's middle (1) there.
 constexpr double kLidSideShare = 0.75;
 
-double cross(Point a, Point b, Point c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x); }
-
 // Barycentric weights of p in triangle (a, b, c); nullopt when the triangle is degenerate.
 std::optional<std::array<double, 3>> barycentric(Point p, Point a, Point b, Point c) {
-    const double area = cross(a, b, c);
+    using geometry::signedArea2;
+    const double area = signedArea2(a, b, c);
     if (std::abs(area) < 1e-9) return std::nullopt;
-    return std::array<double, 3>{cross(p, b, c) / area, cross(a, p, c) / area, cross(a, b, p) / area};
+    return std::array<double, 3>{signedArea2(p, b, c) / area, signedArea2(a, p, c) / area, signedArea2(a, b, p) / area};
 }
 
 // The similarity taking (a0, b0) to (a1, b1), applied to p (complex: a1 + (p - a0) (b1 - a1) / (b0 - a0)).
@@ -167,9 +166,8 @@ bool keepsItsTriangles(const std::vector<Point> &before, const std::vector<Point
                        const std::vector<geometry::Triangle> &triangles) {
     constexpr double kSliver = 0.05;  // twice the area over the longest edge squared
     auto area2 = [](const std::vector<Point> &p, const geometry::Triangle &t) {
-        const Point a = p[static_cast<std::size_t>(t[0])], b = p[static_cast<std::size_t>(t[1])];
-        const Point c = p[static_cast<std::size_t>(t[2])];
-        return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+        return geometry::signedArea2(p[static_cast<std::size_t>(t[0])], p[static_cast<std::size_t>(t[1])],
+                                     p[static_cast<std::size_t>(t[2])]);
     };
     for (const geometry::Triangle &t : triangles) {
         const double a0 = area2(before, t), a1 = area2(turned, t);
@@ -232,14 +230,10 @@ std::vector<Point> TargetWarp::extended(const std::vector<Point> &control, bool 
     // the mesh carries it.
     const auto &tris = base_.triangles();
     for (int pass = 0; pass < 2; ++pass) {
-        for (const geometry::Triangle &t : tris) {
-            const std::size_t i0 = static_cast<std::size_t>(t[0]), i1 = static_cast<std::size_t>(t[1]),
-                              i2 = static_cast<std::size_t>(t[2]);
-            if (std::max({i0, i1, i2}) < control.size()) continue;
-            const double before = cross(neutral_[i0], neutral_[i1], neutral_[i2]);
-            if (cross(out[i0], out[i1], out[i2]) / before >= 0.1) continue;
-            for (std::size_t v : {i0, i1, i2}) {
-                if (v >= control.size()) out[v] = carried[v];
+        for (const int k : geometry::flippedTriangles(tris, neutral_, out, 0.1)) {
+            for (const int v : tris[static_cast<std::size_t>(k)]) {
+                const auto i = static_cast<std::size_t>(v);
+                if (i >= control.size()) out[i] = carried[i];
             }
         }
     }
