@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
+#include <utility>
 
 #include <opencv2/imgproc.hpp>
 
@@ -15,6 +17,55 @@ double opening(const mpeg4::FeaturePoints &f, Point down) {
     const Point d = f.at(2, 3) - f.at(2, 2);
     return d.x * down.x + d.y * down.y;
 }
+
+// A mouth's own coordinates, so that one open mouth maps onto another of any shape: u the share of
+// the way from the left corner to the right one, v the share of the way from the upper inner lip
+// to the lower one at that u (0 on the upper lip, 1 on the lower; outside [0, 1] the lips
+// themselves). Each inner lip is the parabola through the corners and its mid-point, as the
+// cavity's outline is drawn. The four points' perspective map was used before: a smile lifts the
+// corners to the upper lip's height, the performer's quadrilateral then degenerates to a
+// triangle and the map sent the whole cavity to a smear of lip and skin (d0 x s1: the
+// portrait's smile showed no teeth, and dlib read a fifth of the opening).
+class MouthFrame {
+public:
+    MouthFrame(Point left, Point top, Point right, Point bottom) : origin_(left) {
+        const Point a = right - left;
+        width_ = norm(a);
+        across_ = width_ > 0 ? Point{a.x / width_, a.y / width_} : Point{1, 0};
+        down_ = {-across_.y, across_.x};
+        std::tie(ut_, st_) = local(top);
+        std::tie(ub_, sb_) = local(bottom);
+    }
+    // (u, v) of an image point.
+    std::pair<double, double> coordinates(Point p) const {
+        const auto [u, s] = local(p);
+        const double uc = std::clamp(u, 0.0, 1.0);
+        const double top = curve(uc, ut_, st_), h = curve(uc, ub_, sb_) - top;
+        const double v = h > 1e-3 ? (s - top) / h : (s < top ? -0.5 : 1.5);
+        return {u, std::clamp(v, -0.5, 1.5)};
+    }
+    // The image point at (u, v).
+    Point at(std::pair<double, double> uv) const {
+        const auto [u, v] = uv;
+        const double uc = std::clamp(u, 0.0, 1.0);
+        const double top = curve(uc, ut_, st_), bottom = curve(uc, ub_, sb_);
+        const double s = top + v * (bottom - top);
+        return origin_ + (u * width_) * across_ + s * down_;
+    }
+
+private:
+    std::pair<double, double> local(Point p) const {
+        const Point q = p - origin_;
+        return {width_ > 0 ? (q.x * across_.x + q.y * across_.y) / width_ : 0.5, q.x * down_.x + q.y * down_.y};
+    }
+    // The parabola through (0, 0), (um, sm) and (1, 0), at u.
+    static double curve(double u, double um, double sm) {
+        um = std::clamp(um, 0.05, 0.95);
+        return sm * u * (1 - u) / (um * (1 - um));
+    }
+    Point origin_, across_, down_;
+    double width_ = 0, ut_ = 0.5, st_ = 0, ub_ = 0.5, sb_ = 0;
+};
 
 }  // namespace
 
@@ -122,14 +173,19 @@ double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, const cv
                 lips.emplace_back(static_cast<float>(pf->at(id).x), static_cast<float>(pf->at(id).y));
             }
             const cv::Rect crop = cv::boundingRect(lips) & cv::Rect(cv::Point(0, 0), performer->size());
-            const float cx = static_cast<float>(crop.x), cy = static_cast<float>(crop.y);
-            const cv::Point2f src[4] = {{float(pl.x) - cx, float(pl.y) - cy}, {float(pt.x) - cx, float(pt.y) - cy},
-                                        {float(pr.x) - cx, float(pr.y) - cy}, {float(pb.x) - cx, float(pb.y) - cy}};
-            const Point dt = f.at(2, 2), db = f.at(2, 3);
-            const cv::Point2f dst[4] = {{float(l.x - box.x), float(l.y - box.y)}, {float(dt.x - box.x), float(dt.y - box.y)},
-                                        {float(r.x - box.x), float(r.y - box.y)}, {float(db.x - box.x), float(db.y - box.y)}};
-            const cv::Mat h = cv::getPerspectiveTransform(src, dst);
-            if (!crop.empty()) cv::warpPerspective((*performer)(crop), copied, h, box.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+            if (!crop.empty()) {
+                cv::Mat mapX(box.size(), CV_32FC1), mapY(box.size(), CV_32FC1);
+                const MouthFrame to(l, f.at(2, 2), r, f.at(2, 3)), from(pl, pt, pr, pb);
+                for (int y = 0; y < box.height; ++y) {
+                    float *mx = mapX.ptr<float>(y), *my = mapY.ptr<float>(y);
+                    for (int x = 0; x < box.width; ++x) {
+                        const Point q = from.at(to.coordinates({static_cast<double>(box.x + x), static_cast<double>(box.y + y)}));
+                        mx[x] = static_cast<float>(q.x - crop.x);
+                        my[x] = static_cast<float>(q.y - crop.y);
+                    }
+                }
+                cv::remap((*performer)(crop), copied, mapX, mapY, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+            }
             // The performer's skin by the same polygon as the target's (eye corners, mouth corners).
             std::vector<cv::Point> skin;
             for (auto id : {mpeg4::FeaturePointId{3, 7}, {3, 8}, {8, 4}, {8, 3}}) skin.emplace_back(cvRound(pf->at(id).x), cvRound(pf->at(id).y));

@@ -14,7 +14,9 @@
 // Live driving has better than a drawn interior: the performer's own open mouth in the current
 // frame (their teeth, tongue, an asymmetric or tongue-out shape). Given it, the cavity shows that
 // instead: the performer's mouth, from corner to corner and inner lip to inner lip, mapped onto
-// the target's moved mouth by the perspective transform of those four points, its colour scaled
+// the target's moved mouth in the mouth's own coordinates (the share of the way from corner to
+// corner, and from the upper inner-lip curve to the lower one there), so a smile whose corners
+// rise to the upper lip maps as well as an open jaw; its colour scaled
 // per channel by the target's skin over the performer's (so a webcam's cast and light become the
 // portrait's), inside the same feathered inner-lip outline. A performer whose mouth is barely
 // open gives no interior to copy: the drawn one is used.

@@ -7,6 +7,7 @@
 
 #include "core/ftd/face_geometry.hpp"
 #include "core/mpeg4/faps.hpp"
+#include "core/synth/curve.hpp"
 #include "core/synth/ratio_transfer.hpp"
 #include "core/synth/synthesizer.hpp"
 #include "core/synth/target.hpp"
@@ -751,4 +752,59 @@ TEST(MouthCavity, LiveDrivingShowsThePerformersOwnMouth) {
     EXPECT_LT(std::abs(d[1] - d[2]), 60) << d;  // the drawn cavity is not green
     // Closed, the performer frame changes nothing.
     EXPECT_EQ(cv::norm(*s->render(FapVector{}, &performer), *s->render(FapVector{}), cv::NORM_INF), 0.0);
+}
+
+// A smile lifts the performer's mouth corners to the height of their upper inner lip, so the
+// four points (corners, inner-lip mid-points) no longer make a quadrilateral, and the target's
+// corners above its upper lip's middle (a concave outline; d0 x s1 on the real clips). The whole
+// of the target's cavity still shows the performer's interior (green here), not a smear of the
+// lips around it (the four points' perspective map gave none of it green here).
+TEST(MouthCavity, ASmilingPerformersMouthFillsTheWholeCavity) {
+    const synth::TargetFace t = portraitTarget();
+    auto s = synth::Synthesizer::create(test::syntheticLinearModel(), t);
+    ASSERT_TRUE(s.ok());
+    FapVector open{};
+    open[*mpeg4::productFapIndex(3)] = 500;   // open_jaw
+    open[*mpeg4::productFapIndex(4)] = -300;  // the upper inner lip up
+    open[*mpeg4::productFapIndex(5)] = -500;  // the lower inner lip down
+    FapVector smile = open;
+    const mpeg4::FeaturePoints rest = t.fps;
+    // The corners up to the upper inner lip's height: the degenerate case.
+    const double lift = rest.at(8, 3).y - mpeg4::applyFaps(t.fps, t.fapus, open).at(2, 2).y;
+    ASSERT_GT(lift, 2.0);
+    smile[*mpeg4::productFapIndex(59)] = smile[*mpeg4::productFapIndex(60)] = lift / t.fapus.mns;
+    synth::PerformerFrame performer{test::syntheticPortrait(), mpeg4::applyFaps(t.fps, t.fapus, smile)};
+    // On whole pixels, as dlib's landmarks are: the three points exactly in line.
+    for (Point &q : performer.fps.points()) q = {std::round(q.x), std::round(q.y)};
+    performer.fps.at(8, 3).y = performer.fps.at(8, 4).y = performer.fps.at(2, 2).y;
+    const mpeg4::FeaturePoints &pf = performer.fps;
+    std::vector<cv::Point> inner;
+    synth::quadraticThrough(pf.at(8, 4), pf.at(2, 2), pf.at(8, 3), 16, 0, inner);
+    synth::quadraticThrough(pf.at(8, 3), pf.at(2, 3), pf.at(8, 4), 16, 0, inner);
+    cv::fillPoly(performer.image, std::vector<std::vector<cv::Point>>{inner}, cv::Scalar(0, 255, 0));
+    // Their lips' edges magenta: a map that collapses onto the corners' line samples only these.
+    cv::polylines(performer.image, std::vector<std::vector<cv::Point>>{inner}, true, cv::Scalar(255, 0, 255), 1);
+    FapVector wide = smile;  // the target's corners higher still
+    wide[*mpeg4::productFapIndex(59)] = wide[*mpeg4::productFapIndex(60)] = 1.5 * smile[*mpeg4::productFapIndex(59)];
+    const cv::Mat live = *s->render(wide, &performer);
+    const auto &c = s->lastControl();
+    const auto at = [&](mpeg4::FeaturePointId id) { return c[*mpeg4::productIndex(id)]; };
+    std::vector<cv::Point> cavity;
+    synth::quadraticThrough(at({8, 4}), at({2, 2}), at({8, 3}), 16, 0, cavity);
+    synth::quadraticThrough(at({8, 3}), at({2, 3}), at({8, 4}), 16, 0, cavity);
+    cv::Mat mask(live.size(), CV_8UC1, cv::Scalar(0));
+    cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{cavity}, cv::Scalar(255));
+    cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+    ASSERT_GT(cv::countNonZero(mask), 50);
+    ASSERT_LT(at({8, 3}).y, at({2, 2}).y - 1) << "the target's outline is not concave";
+    int green = 0, all = 0;
+    for (int y = 0; y < live.rows; ++y) {
+        for (int x = 0; x < live.cols; ++x) {
+            if (!mask.at<uchar>(y, x)) continue;
+            const cv::Vec3b v = live.at<cv::Vec3b>(y, x);
+            ++all;
+            green += v[1] > v[0] + 60 && v[1] > v[2] + 60;
+        }
+    }
+    EXPECT_GT(green, 0.9 * all) << green << " of " << all << " cavity pixels are the performer's interior";
 }
