@@ -369,6 +369,12 @@ add_test(NAME ftd_synth.drive_video_to_avi COMMAND sh -c
          "rm -f ${SYNTH_OUT}/drive.avi && ${FTD_RUN} $<TARGET_FILE:ftd-synth> --model ${FTD_TEST_MODEL} --target ${FTD_DATA_DIR}/joconde.jpg --drive ${FTD_DATA_DIR}/franck.mp4 --first-frames 48 --out ${SYNTH_OUT}/drive.avi --sheet ${SYNTH_OUT}/drive.png --compare --sheet-rows 4 && test -s ${SYNTH_OUT}/drive.avi && test -s ${SYNTH_OUT}/drive.png")
 set_tests_properties(ftd_synth.drive_video_to_avi PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
                      PASS_REGULAR_EXPRESSION "48 frames at 24.00 fps")
+# The follow report of a driven portrait: follow.json with every feature, the performer's rest
+# frame (the sheet opens with it), the plot and the sheet.
+add_test(NAME ftd_synth.follow_report COMMAND sh -c
+         "rm -rf ${SYNTH_OUT}/follow && mkdir -p ${SYNTH_OUT}/follow && ${FTD_RUN} $<TARGET_FILE:ftd-synth> --model ${FTD_TEST_MODEL} --target ${FTD_DATA_DIR}/joconde.jpg --drive ${FTD_DATA_DIR}/franck.mp4 --first-frames 40 --stride 2 --out ${SYNTH_OUT}/follow/avatar.avi --report ${SYNTH_OUT}/follow && test -s ${SYNTH_OUT}/follow/follow.png && test -s ${SYNTH_OUT}/follow/follow_sheet.png && python3 -c \"import json,sys; j=json.load(open(sys.argv[1])); f=j['features']; assert j['rest_frame']==0, j['rest_frame']; assert len(f)==12 and all(abs(v['r'])<=1 for v in f.values() if v['r'] is not None), f; assert j['pairs']>=15, j['pairs']; print('follow report ok')\" ${SYNTH_OUT}/follow/follow.json")
+set_tests_properties(ftd_synth.follow_report PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
+                     PASS_REGULAR_EXPRESSION "follow report ok")
 file(MAKE_DIRECTORY "${SYNTH_OUT}")
 
 # CTest starts the costliest ready tests first, but on a clean clone (CI) it has no timings of its

@@ -500,6 +500,7 @@ static int run(int argc, char **argv) {
         performerMeter.emplace(*landmarker, std::vector<double>{1.0, 2.0});
         avatarMeter.emplace(*landmarker, scales);
         follow.emplace(*performerMeter, *avatarMeter);
+        follow->setRest(static_cast<std::size_t>(neutralRow));
     }
     // ---- the texture report: every frame once more without the ratio (geometry-only; the
     // sheet's geometry synthesizer when --compare made one)

@@ -131,7 +131,7 @@ Result<json> FollowRecorder::write(const std::string &dir, const json &about) co
     json report = {{"about", about},
                    {"meter", "dlib HOG detection and 68-point fit afresh on every frame of both; lengths in inter-ocular "
                              "distances in the face's own frame; r = Pearson, gain = least-squares slope avatar on performer"},
-                   {"frames", n}, {"performer_faces", withP}, {"avatar_faces", withA}, {"pairs", both},
+                   {"frames", n}, {"rest_frame", rest_ ? json(*rest_) : json(nullptr)}, {"performer_faces", withP}, {"avatar_faces", withA}, {"pairs", both},
                    {"features", features},
                    {"summary", {{"min_r_moved", worst.empty() ? json(nullptr) : json(minR)}, {"worst", worst},
                                 {"min_gain_moved", worst.empty() ? json(nullptr) : json(minGain)},
@@ -171,13 +171,14 @@ Result<json> FollowRecorder::write(const std::string &dir, const json &about) co
         return makeError(ErrorCode::IoError, dir + "/follow.png: cannot write");
     }
 
-    // The most expressive frames: the performer's features furthest from its median, in units of
-    // each feature's spread, spread in time.
+    // The most expressive frames: the performer's features furthest from its rest frame (or its
+    // median), in units of each feature's spread, spread in time.
+    const bool haveRest = rest_ && *rest_ < n && p_[*rest_];
     std::vector<double> med(face::kFeatureCount, 0), sd(face::kFeatureCount, 1);
     for (std::size_t k = 0; k < face::kFeatureCount; ++k) {
         std::vector<double> v;
         for (const auto &f : p_) if (f) v.push_back((*f)[k]);
-        med[k] = median(v);
+        med[k] = haveRest ? (*p_[*rest_])[k] : median(v);
         sd[k] = std::max(1e-6, st[k].sdPerformer);
     }
     std::vector<double> score(n, -1);
@@ -191,6 +192,7 @@ Result<json> FollowRecorder::write(const std::string &dir, const json &about) co
     std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return score[a] > score[b]; });
     std::vector<std::size_t> pick;
+    if (haveRest) pick.push_back(*rest_);
     const std::size_t gap = std::max<std::size_t>(1, n / 20);
     for (std::size_t i : order) {
         if (pick.size() >= 8 || score[i] < 0) break;
@@ -206,7 +208,7 @@ Result<json> FollowRecorder::write(const std::string &dir, const json &about) co
         for (std::size_t i : pick) h = std::max({h, thumbsP_[i].rows, thumbsA_[i].rows});
         for (std::size_t i : pick) {
             cells.push_back({thumbsP_[i], thumbsA_[i]});
-            labels.push_back("#" + std::to_string(i));
+            labels.push_back((haveRest && i == *rest_ ? "rest #" : "#") + std::to_string(i));
         }
         const cv::Mat sheet = contactSheet(cells, {"performer", "avatar"}, labels, cv::Size(kThumbWidth, h));
         if (!cv::imwrite(dir + "/follow_sheet.png", sheet)) {

@@ -49,6 +49,11 @@ public:
     // `avatarWithin` as FaceMeter::measure's `within`.
     void add(const cv::Mat &performerFrame, const cv::Mat &avatarFrame, const cv::Rect &avatarWithin = {});
 
+    // The performer's rest (neutral) frame, an index into the frames added so far or later. The
+    // sheet then opens with it and picks the frames furthest from it; without it, from the
+    // performer's median, which on a clip that smiles most of the time picks its calm frames.
+    void setRest(std::size_t frame) { rest_ = frame; }
+
     std::size_t frames() const { return p_.size(); }
     std::array<face::FollowStat, face::kFeatureCount> stats() const { return face::followStats(p_, a_); }
 
@@ -63,6 +68,7 @@ private:
     FaceMeter *performer_, *avatar_;
     std::vector<std::optional<face::FeatureVector>> p_, a_;
     std::vector<cv::Mat> thumbsP_, thumbsA_;
+    std::optional<std::size_t> rest_;
 };
 
 }  // namespace ftd::tools
