@@ -144,9 +144,22 @@ double EyeLids::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame) const {
         const int thick = std::max(1, static_cast<int>(std::lround(0.018 * eyeDistance_)));
         cv::polylines(l8, std::vector<std::vector<cv::Point>>{lash}, false, cv::Scalar(255), thick, cv::LINE_AA, kShift);
         // The lid: the covered area filled from its surroundings (the brow's underside above, the
-        // corners), so the skin runs on smoothly, then the lash line over it.
+        // corners, the skin under the lower lid), so the skin runs on smoothly, then the lash line
+        // over it. The squeezed eye below the lid is filled as well, though not shown: as a
+        // source it bled the iris and the lashes up into the lid, a dark smear that read as a
+        // bruise or a squint rather than a closed eye.
+        std::vector<cv::Point> eye;
+        quadraticThrough(o, u, i, 16, kShift, eye);
+        std::vector<cv::Point> below;
+        quadraticThrough(i, lo, o, 16, kShift, below);
+        eye.insert(eye.end(), below.begin(), below.end());
+        for (auto &p : eye) p -= off;
+        cv::Mat fill = m8.clone();
+        cv::fillPoly(fill, std::vector<std::vector<cv::Point>>{eye}, cv::Scalar(255), cv::LINE_8, kShift);
+        const int grow = std::max(1, static_cast<int>(std::lround(0.02 * eyeDistance_)));
+        cv::dilate(fill, fill, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * grow + 1, 2 * grow + 1}));
         cv::Mat roi = frame(box), lid;
-        cv::inpaint(roi, m8, lid, 0.04 * eyeDistance_ + 2, cv::INPAINT_TELEA);
+        cv::inpaint(roi, fill, lid, 0.04 * eyeDistance_ + 2, cv::INPAINT_TELEA);
         cv::Mat cover, lashA;
         m8.convertTo(cover, CV_32F, 1.0 / 255);
         l8.convertTo(lashA, CV_32F, 1.0 / 255);

@@ -808,3 +808,29 @@ TEST(MouthCavity, ASmilingPerformersMouthFillsTheWholeCavity) {
     }
     EXPECT_GT(green, 0.9 * all) << green << " of " << all << " cavity pixels are the performer's interior";
 }
+
+// A shut eye is covered by skin: the lid is filled from the skin around the eye, not from the
+// iris and the lashes of the squeezed eye under it (they bled up into it as a dark smear: the
+// grey just above a lid most of the way down was 114.8 against the cheek's 150.8, now 149.7).
+TEST(EyeLids, AShutLidIsSkinNotTheIrisSmearedUp) {
+    const synth::TargetFace t = portraitTarget();
+    auto s = synth::Synthesizer::create(test::syntheticLinearModel(), t);
+    ASSERT_TRUE(s.ok());
+    FapVector shut{};
+    shut[*mpeg4::productFapIndex(19)] = 700;  // the face's left eye, most of the way closed
+    const cv::Mat f = *s->render(shut);
+    cv::Mat grey;
+    cv::cvtColor(f, grey, cv::COLOR_BGR2GRAY);
+    const auto &c = s->lastControl();
+    const Point lid = c[*mpeg4::productIndex({3, 1})], pupil = t.fps.at(3, 5);
+    const double es = t.eyeDistance;
+    // Just above the shut lid's edge, where the iris was; and the cheek under the eye.
+    const cv::Rect covered(cvRound(pupil.x - 0.06 * es), cvRound(lid.y - 0.09 * es), cvRound(0.12 * es), cvRound(0.05 * es));
+    const cv::Rect cheek(cvRound(pupil.x - 0.06 * es), cvRound(pupil.y + 0.35 * es), cvRound(0.12 * es), cvRound(0.05 * es));
+    const double lidGrey = cv::mean(grey(covered))[0], skinGrey = cv::mean(grey(cheek))[0];
+    cv::Mat rest;
+    cv::cvtColor(t.image, rest, cv::COLOR_BGR2GRAY);
+    const double irisGrey = cv::mean(rest(cv::Rect(cvRound(pupil.x) - 2, cvRound(pupil.y) - 2, 5, 5)))[0];
+    ASSERT_LT(irisGrey, 0.6 * skinGrey) << "the synthetic eye must be darker than its skin for this test";
+    EXPECT_GT(lidGrey, 0.85 * skinGrey) << "lid " << lidGrey << ", skin " << skinGrey << ", iris " << irisGrey;
+}
