@@ -33,6 +33,7 @@ add_library(ftd_core
   synth/ratio_transfer.cpp
   synth/mouth.cpp
   synth/eyelids.cpp
+  synth/composite_alpha.cpp
   synth/synthesizer.cpp
 )
 target_include_directories(ftd_core PUBLIC ${PROJECT_SOURCE_DIR})

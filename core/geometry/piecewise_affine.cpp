@@ -12,6 +12,19 @@ double signedArea2(const Point &a, const Point &b, const Point &c) {
     return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
 }
 
+std::optional<Point> carryThroughMesh(Point p, const std::vector<Point> &from, const std::vector<Point> &to,
+                                      const std::vector<Triangle> &triangles) {
+    for (const Triangle &t : triangles) {
+        const Point &a = from[static_cast<std::size_t>(t[0])], &b = from[static_cast<std::size_t>(t[1])], &c = from[static_cast<std::size_t>(t[2])];
+        const double area = signedArea2(a, b, c);
+        if (std::abs(area) < 1e-9) continue;
+        const double u = signedArea2(p, b, c) / area, v = signedArea2(a, p, c) / area, w = 1 - u - v;
+        if (u < -1e-9 || v < -1e-9 || w < -1e-9) continue;
+        return u * to[static_cast<std::size_t>(t[0])] + v * to[static_cast<std::size_t>(t[1])] + w * to[static_cast<std::size_t>(t[2])];
+    }
+    return std::nullopt;
+}
+
 Result<std::vector<Triangle>> delaunay(const std::vector<Point> &points) {
     if (points.size() < 3) {
         return makeError(ErrorCode::Degenerate, "triangulation needs at least three points");

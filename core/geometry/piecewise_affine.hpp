@@ -12,6 +12,7 @@
 // may run concurrently.
 
 #include <array>
+#include <optional>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -36,6 +37,12 @@ double signedArea2(const Point &a, const Point &b, const Point &c);
 std::vector<int> flippedTriangles(const std::vector<Triangle> &triangles,
                                   const std::vector<Point> &reference,
                                   const std::vector<Point> &moved, double minAreaFraction = 0.02);
+
+// The point `p` of the mesh at `from` carried to the same mesh at `to` (same count and order) by
+// the affine map of the first triangle that holds it; nullopt when none does (or every one that
+// would is degenerate at `from`).
+std::optional<Point> carryThroughMesh(Point p, const std::vector<Point> &from, const std::vector<Point> &to,
+                                      const std::vector<Triangle> &triangles);
 
 class PiecewiseAffineWarp {
 public:

@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 
 #include <opencv2/imgproc.hpp>
 
 #include "core/ftd/face_geometry.hpp"
 #include "core/geometry/piecewise_affine.hpp"
+#include "core/synth/composite_alpha.hpp"
 
 namespace ftd::synth {
 
@@ -28,37 +30,6 @@ Result<Method> parseMethod(const std::string &text) {
 }
 
 namespace {
-
-// The face hull (FPs, forehead, cheeks) filled, grown by one feather sigma and feathered, so the
-// composite is fully opaque on the hull and fades out beyond it. Below the mouth the hull would
-// run straight from the jaw-side cheek points to the chin and cut a V-shaped chin out of the
-// portrait when the jaw drops; it follows a rounded jaw instead (a quadratic from each jaw point
-// to the chin, halfway between the straight edge and the corner below the jaw point).
-cv::Mat compositeAlpha(const std::vector<Point> &control, cv::Size size, double sigma) {
-    const std::size_t n = mpeg4::kFpCount + texture::kForeheadCount + texture::kCheekCount;
-    std::vector<cv::Point> pts, hull;
-    for (std::size_t i = 0; i < n; ++i) pts.emplace_back(cvRound(control[i].x), cvRound(control[i].y));
-    const Point chin = control[*mpeg4::productIndex({2, 1})];
-    for (std::size_t j : {mpeg4::kFpCount + texture::kForeheadCount + 2, mpeg4::kFpCount + texture::kForeheadCount + 5}) {
-        const Point jaw = control[j];
-        const Point corner{jaw.x, chin.y};
-        const Point q = 0.5 * corner + 0.25 * (jaw + chin);
-        for (int k = 1; k < 8; ++k) {
-            const double t = k / 8.0;
-            const Point p = (1 - t) * (1 - t) * jaw + 2 * t * (1 - t) * q + t * t * chin;
-            pts.emplace_back(cvRound(p.x), cvRound(p.y));
-        }
-    }
-    cv::convexHull(pts, hull);
-    cv::Mat a(size, CV_8UC1, cv::Scalar(0));
-    cv::fillConvexPoly(a, hull, cv::Scalar(255), cv::LINE_AA);
-    if (sigma > 0) {
-        const int g = static_cast<int>(std::ceil(sigma));
-        cv::dilate(a, a, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * g + 1, 2 * g + 1)));
-        cv::GaussianBlur(a, a, cv::Size(), sigma);
-    }
-    return a;
-}
 
 // Highlights roll off instead of clipping: what the ratio adds above the knee (or above the
 // pixel's own brightest channel, if higher) is compressed smoothly into what is left below 255,
@@ -160,7 +131,19 @@ Result<Synthesizer> Synthesizer::create(std::shared_ptr<const texture::FtdModel>
         cv::remap(s.target_.image, s.btemp_, mx, my, cv::INTER_CUBIC, cv::BORDER_REPLICATE);
     }
     const double feather = o.featherSigma * s.target_.eyeDistance;  // target pixels
-    const cv::Mat alpha = compositeAlpha(shape, size, feather * o.oversample);
+    // The portrait's lower jaw line (iBUG 4-12, round the chin) in Btemp: all of it or none (a
+    // partial line would bend the hull). The points near the ears may lie outside the mesh (the
+    // far side of a three-quarter face) and are not needed.
+    std::vector<Point> jaw;
+    if (s.target_.jaw.size() == 17) {
+        for (std::size_t k = 4; k <= 12; ++k) {
+            const auto q = geometry::carryThroughMesh(s.target_.jaw[k], s.target_.control, shape, m.triangles);
+            if (!q) break;
+            jaw.push_back(*q);
+        }
+        if (jaw.size() != 9) jaw.clear();
+    }
+    const cv::Mat alpha = compositeAlpha(shape, jaw, size, feather * o.oversample);
     cv::Mat planes[4];
     cv::split(s.btemp_, planes);
     planes[3] = alpha;

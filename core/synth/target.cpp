@@ -139,6 +139,7 @@ Result<TargetFace> enrolTarget(const cv::Mat &image, face::FaceLandmarker &landm
     t->detectScale = usedScale;
     t->facesFound = static_cast<int>(faces.size());
     t->otherFaces = others;
+    t->jaw.assign(lm.begin(), lm.begin() + 17);
     return t;
 }
 

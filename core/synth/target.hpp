@@ -34,6 +34,9 @@ struct TargetFace {
     double detectScale = 0;       // the detector scale that found it (0 when FPs were given)
     int facesFound = 1;           // faces the detector found (the enrolled one among them)
     std::string otherFaces;       // when several: "N faces found: 0: WxH at (x,y); 1: ..." (else empty)
+    // dlib's jaw line (iBUG points 0-16, ear to ear through the chin), image coordinates: the
+    // composite follows the portrait's own chin with it. Empty when the FPs were given.
+    std::vector<Point> jaw;
 };
 
 struct EnrolOptions {

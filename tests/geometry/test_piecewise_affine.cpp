@@ -189,3 +189,20 @@ TEST(PiecewiseAffineWarp, MapsIntoWritesOnlyCoveredPixelsOfAView) {
     }
     EXPECT_EQ(written, 66);  // the lattice points of the right triangle with legs of 10 px
 }
+
+// A point keeps its barycentric place: the mesh doubled in size and shifted carries it to twice
+// its position plus the shift; outside every triangle there is nothing to carry.
+TEST(CarryThroughMesh, APointKeepsItsPlaceInItsTriangle) {
+    const std::vector<Point> from{{0, 0}, {10, 0}, {0, 10}, {10, 10}};
+    std::vector<Point> to;
+    for (const Point &p : from) to.push_back(2.0 * p + Point{5, -3});
+    const std::vector<Triangle> tris{{0, 1, 2}, {1, 3, 2}};
+    for (const Point p : {Point{2, 3}, Point{7, 8}, Point{10, 10}, Point{5, 5}}) {
+        const auto q = carryThroughMesh(p, from, to, tris);
+        ASSERT_TRUE(q.has_value()) << p.x << "," << p.y;
+        EXPECT_NEAR(q->x, 2 * p.x + 5, 1e-9);
+        EXPECT_NEAR(q->y, 2 * p.y - 3, 1e-9);
+    }
+    EXPECT_FALSE(carryThroughMesh({11, 5}, from, to, tris).has_value());
+    EXPECT_FALSE(carryThroughMesh({-0.5, 2}, from, to, tris).has_value());
+}

@@ -7,6 +7,7 @@
 
 #include "core/ftd/face_geometry.hpp"
 #include "core/mpeg4/faps.hpp"
+#include "core/synth/composite_alpha.hpp"
 #include "core/synth/curve.hpp"
 #include "core/synth/ratio_transfer.hpp"
 #include "core/synth/synthesizer.hpp"
@@ -833,4 +834,44 @@ TEST(EyeLids, AShutLidIsSkinNotTheIrisSmearedUp) {
     const double irisGrey = cv::mean(rest(cv::Rect(cvRound(pupil.x) - 2, cvRound(pupil.y) - 2, 5, 5)))[0];
     ASSERT_LT(irisGrey, 0.6 * skinGrey) << "the synthetic eye must be darker than its skin for this test";
     EXPECT_GT(lidGrey, 0.85 * skinGrey) << "lid " << lidGrey << ", skin " << skinGrey << ", iris " << irisGrey;
+}
+
+// With the portrait's own jaw line the composite follows it: opaque on and a little outside it
+// (the chin's cast shadow moves with the chin), clear further out (the neck keeps its pixels),
+// whatever its shape, where the rounded-jaw fallback has one shape for every face.
+TEST(CompositeAlpha, FollowsThePortraitsOwnJawLine) {
+    const synth::TargetFace t = portraitTarget();
+    const std::vector<Point> &c = t.control;
+    const std::size_t jawL = mpeg4::kFpCount + texture::kForeheadCount + 2, jawR = mpeg4::kFpCount + texture::kForeheadCount + 5;
+    const Point chin = c[*mpeg4::productIndex({2, 1})];
+    // A jaw line: half an ellipse from ear to ear, through the jaw-side cheek points' height and
+    // a little above the chin FP.
+    const double cx = 0.5 * (c[jawL].x + c[jawR].x), cy = 0.5 * (c[jawL].y + c[jawR].y);
+    const double a = 0.55 * std::abs(c[jawR].x - c[jawL].x), b = chin.y - 3 - cy;
+    ASSERT_GT(b, 10);
+    std::vector<Point> jaw;
+    for (int k = 0; k < 17; ++k) {
+        const double th = 3.14159265358979 * (k - 2) / 12.0;  // from above the ears' line round under the chin
+        jaw.push_back({cx - a * std::cos(th), cy + b * std::sin(th)});
+    }
+    const double sigma = 4;
+    const cv::Mat withJaw = synth::compositeAlpha(c, jaw, t.image.size(), sigma);
+    const cv::Mat without = synth::compositeAlpha(c, {}, t.image.size(), sigma);
+    int checked = 0;
+    for (int k = 5; k <= 11; ++k) {  // the lower jaw, chin included
+        const Point p = jaw[static_cast<std::size_t>(k)];
+        const Point out = p - Point{cx, cy};
+        const Point n = out / norm(out);
+        const auto at = [&](const cv::Mat &m, Point q) { return static_cast<int>(m.at<uchar>(cvRound(q.y), cvRound(q.x))); };
+        EXPECT_GE(at(withJaw, p - 2 * sigma * n), 240) << k;
+        EXPECT_GE(at(withJaw, p), 200) << k;
+        EXPECT_LE(at(withJaw, p + 6 * sigma * n), 5) << k;
+        ++checked;
+    }
+    EXPECT_EQ(checked, 7);
+    // This jaw is wider than the fallback's rounded one: low on its side, only the jaw line's
+    // hull reaches it.
+    const Point side = jaw[5];
+    const int w = withJaw.at<uchar>(cvRound(side.y), cvRound(side.x)), wo = without.at<uchar>(cvRound(side.y), cvRound(side.x));
+    EXPECT_GT(w, wo + 100) << "with the jaw line " << w << ", without " << wo;
 }
