@@ -20,6 +20,7 @@
 
 #include "core/ftd/model.hpp"
 #include "core/mpeg4/faps.hpp"
+#include "core/synth/mouth.hpp"
 #include "core/synth/synthesizer.hpp"
 #include "tools/common/performer_clip.hpp"
 
@@ -190,6 +191,27 @@ void bmHeadControl(benchmark::State &state, int motion) {
     }
 }
 
+// The mouth's cavity alone on the 640x480 Mona Lisa, opened by a jaw drop: drawn (a .fap file)
+// and filled from the performer's own open mouth (live), away from the whole frame's noise.
+void bmMouth(benchmark::State &state, bool live) {
+    const Fixture &f = fixture();
+    const synth::TargetFace &t = f.targets.at("640x480");
+    const synth::MouthCavity mouth = synth::MouthCavity::create(t);
+    mpeg4::FapVector open{};
+    open[*mpeg4::productFapIndex(3)] = 500;
+    open[*mpeg4::productFapIndex(5)] = -500;
+    const mpeg4::FeaturePoints moved = mpeg4::applyFaps(t.fps, t.fapus, open);
+    synth::PerformerFrame performer = f.frames.front();
+    // Their mouth opened by a fifth of their eye distance, so the live path is taken.
+    performer.fps.at(2, 3).y += 0.2 * std::hypot(performer.fps.at(3, 5).x - performer.fps.at(3, 6).x,
+                                                 performer.fps.at(3, 5).y - performer.fps.at(3, 6).y);
+    cv::Mat frame = t.image.clone();
+    for (auto _ : state) {
+        const double d = live ? mouth.draw(moved, frame, performer.image, performer.fps) : mouth.draw(moved, frame);
+        benchmark::DoNotOptimize(d);
+    }
+}
+
 // Per benchmark name, the CPU time per iteration in ms, the least over the repetitions: other
 // load on a shared machine only ever adds time, for the closing ratios.
 class RatioReporter : public benchmark::ConsoleReporter {
@@ -255,6 +277,8 @@ int main(int argc, char **argv) {
         const std::string c = std::string("BM_HeadControl/") + name;
         benchmark::RegisterBenchmark(c.c_str(), bmHeadControl, motion)->Unit(benchmark::kMicrosecond)->Repetitions(5)->MinTime(0.1);
     }
+    benchmark::RegisterBenchmark("BM_Mouth/drawn", bmMouth, false)->Unit(benchmark::kMicrosecond)->Repetitions(5)->MinTime(0.1);
+    benchmark::RegisterBenchmark("BM_Mouth/live", bmMouth, true)->Unit(benchmark::kMicrosecond)->Repetitions(5)->MinTime(0.1);
     // One core: OpenCV would otherwise spread remaps over the (shared) cores, and per-frame cost
     // on one core is what the device budget is about.
     cv::setNumThreads(1);
