@@ -401,6 +401,16 @@ static int run(int argc, char **argv) {
         if (auto it = clip->landmarks.find(clip->neutral.index); it != clip->landmarks.end()) {
             if (auto p = mpeg4::fitHeadPose3d(it->second); p) neutralPose = *p;
         }
+        std::optional<mpeg4::FeaturePoints> frontalNeutral;
+        std::optional<mpeg4::Fapus> frontalFapus;
+        if (neutralPose) {
+            if (auto fr = mpeg4::frontalFeaturePoints(clip->neutral.fps, *neutralPose, mpeg4::kMeanFace3d, &mpeg4::kTurnSlide); fr) {
+                if (auto fu = mpeg4::measureFapus(*fr); fu) {
+                    frontalNeutral = *fr;
+                    frontalFapus = *fu;
+                }
+            }
+        }
         int heldFrame = -1;
         mpeg4::FapEaser easer(0.5);
         bool easing = false;
@@ -410,9 +420,20 @@ static int run(int argc, char **argv) {
             while (next < clip->frames.size() && clip->frames[next].index < k) ++next;
             if (next < clip->frames.size() && clip->frames[next].index == k) {
                 const auto &f = clip->frames[next];
-                auto posed = mpeg4::removePose(f.fps, clip->neutral.fps);
+                // The FAPs on frontal FPs (the 3D pose and the landmarks' turn slide, as the live
+                // tracker measures them) when both this frame and the neutral have landmarks.
+                std::optional<mpeg4::FeaturePoints> frontal;
+                if (frontalNeutral) {
+                    if (auto lm = clip->landmarks.find(f.index); lm != clip->landmarks.end()) {
+                        if (auto p = mpeg4::fitHeadPose3d(lm->second); p) {
+                            if (auto fr = mpeg4::frontalFeaturePoints(f.fps, *p, mpeg4::kMeanFace3d, &mpeg4::kTurnSlide); fr) frontal = *fr;
+                        }
+                    }
+                }
+                const mpeg4::FeaturePoints &ref = frontal ? *frontalNeutral : clip->neutral.fps;
+                auto posed = mpeg4::removePose(frontal ? *frontal : f.fps, ref);
                 if (posed) {
-                    held = mpeg4::extractFaps(posed->points, clip->neutral.fps, performerFapus);
+                    held = mpeg4::extractFaps(posed->points, ref, frontal ? *frontalFapus : performerFapus);
                     heldHead = synth::HeadPose::fromHeadRollFap(posed->headRollFap);
                     const auto lm = clip->landmarks.find(f.index);
                     if (neutralPose && lm != clip->landmarks.end()) {
