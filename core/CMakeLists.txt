@@ -12,6 +12,7 @@ add_library(ftd_core
   mpeg4/fap_file.cpp
   mpeg4/fap_limits.cpp
   mpeg4/fap_ease.cpp
+  mpeg4/pose_free_faps.cpp
   face/face_landmarker.cpp
   face/face_features.cpp
   geometry/piecewise_affine.cpp

@@ -8,6 +8,7 @@ add_executable(ftd_unit_tests
   mpeg4/test_fap_file.cpp
   mpeg4/test_head_pose_3d.cpp
   mpeg4/test_fap_limits.cpp
+  mpeg4/test_pose_free_faps.cpp
   track/test_face_appearance.cpp
   geometry/test_piecewise_affine.cpp
   texture/test_learning.cpp

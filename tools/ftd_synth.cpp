@@ -25,6 +25,7 @@
 #include "core/mpeg4/faps.hpp"
 #include "core/mpeg4/head_pose.hpp"
 #include "core/mpeg4/head_pose_3d.hpp"
+#include "core/mpeg4/pose_free_faps.hpp"
 #include "core/synth/synthesizer.hpp"
 #include "drivers/files/file_io.hpp"
 #include "drivers/files/image_file.hpp"
@@ -183,6 +184,10 @@ static int run(int argc, char **argv) {
     args.option("detect-scale", "S", "run the face detector at this scale only (default: 1, then 0.5, then 2)");
     args.option("faps", "FILE", "drive with a .fap file");
     args.option("drive", "VIDEO", "drive with a performer video (FPs by dlib on every frame)");
+    args.option("pose", "3d|3d-rigid|2d",
+                "with --drive: how the performer's head pose is taken out of the FAPs: the tracker's 3D mean\n"
+                "face with the landmarks' turn slide (as the live tracker), the 3D mean face alone, or the\n"
+                "2D similarity to the neutral (roll only)", "3d");
     args.option("neutral-frame", "N", "the performer's neutral frame (default: frame 0, or a better one when 0 is not neutral)");
     args.option("first-frames", "N", "use only the first N frames of the input");
     args.option("stride", "N", "use every N-th frame of the driving video", "1");
@@ -235,6 +240,7 @@ static int run(int argc, char **argv) {
     synth::SynthOptions opts;
     synth::EnrolOptions enrol;
     int sheetRowCount = 7, firstFrames = 0, stride = 1;
+    mpeg4::PoseRemoval poseRemoval = mpeg4::PoseRemoval::MeanFace3dSlide;
     std::optional<int> neutralFrame;
     double outFps = 0;
     drivers::ImageLimits targetLimits;
@@ -300,6 +306,9 @@ static int run(int argc, char **argv) {
         stride = static_cast<int>(args.getInt("stride", 1, 1000));
         if (args.has("neutral-frame")) neutralFrame = static_cast<int>(args.getInt("neutral-frame", 0, 100'000'000));
         if (args.has("fps")) outFps = args.getDouble("fps", 0.1, 1000);
+        auto pose = mpeg4::parsePoseRemoval(args.get("pose"));
+        if (!pose) throw std::runtime_error("--pose: " + pose.error().message);
+        poseRemoval = *pose;
     } catch (const std::exception &e) {
         return fail(e.what(), kExitUsage);
     }
@@ -395,22 +404,16 @@ static int run(int argc, char **argv) {
         std::size_t next = 0;
         mpeg4::FapVector held{};
         synth::HeadPose heldHead;
-        // The head's 3D pose (the tracker's mean face) relative to the neutral frame's, from
-        // dlib's landmarks; without them (annotations) the 2D roll alone.
-        std::optional<mpeg4::HeadPose3d> neutralPose;
-        if (auto it = clip->landmarks.find(clip->neutral.index); it != clip->landmarks.end()) {
-            if (auto p = mpeg4::fitHeadPose3d(it->second); p) neutralPose = *p;
-        }
-        std::optional<mpeg4::FeaturePoints> frontalNeutral;
-        std::optional<mpeg4::Fapus> frontalFapus;
-        if (neutralPose) {
-            if (auto fr = mpeg4::frontalFeaturePoints(clip->neutral.fps, *neutralPose, mpeg4::kMeanFace3d, &mpeg4::kTurnSlide); fr) {
-                if (auto fu = mpeg4::measureFapus(*fr); fu) {
-                    frontalNeutral = *fr;
-                    frontalFapus = *fu;
-                }
-            }
-        }
+        // The FAPs with the head's pose taken out (--pose), and the head's 3D pose (the
+        // tracker's mean face) relative to the neutral frame's, from dlib's landmarks; without
+        // them (annotations) the 2D roll alone.
+        auto landmarksOf = [&](int index) -> const mpeg4::IbugLandmarks * {
+            const auto it = clip->landmarks.find(index);
+            return it == clip->landmarks.end() ? nullptr : &it->second;
+        };
+        auto measure = mpeg4::PoseFreeFapMeasure::create(clip->neutral.fps, landmarksOf(clip->neutral.index), poseRemoval);
+        if (!measure) return fail(args.get("drive") + ": the neutral frame: " + measure.error().message);
+        const auto &neutralPose = measure->neutralPose();
         int heldFrame = -1;
         mpeg4::FapEaser easer(0.5);
         bool easing = false;
@@ -420,26 +423,12 @@ static int run(int argc, char **argv) {
             while (next < clip->frames.size() && clip->frames[next].index < k) ++next;
             if (next < clip->frames.size() && clip->frames[next].index == k) {
                 const auto &f = clip->frames[next];
-                // The FAPs on frontal FPs (the 3D pose and the landmarks' turn slide, as the live
-                // tracker measures them) when both this frame and the neutral have landmarks.
-                std::optional<mpeg4::FeaturePoints> frontal;
-                if (frontalNeutral) {
-                    if (auto lm = clip->landmarks.find(f.index); lm != clip->landmarks.end()) {
-                        if (auto p = mpeg4::fitHeadPose3d(lm->second); p) {
-                            if (auto fr = mpeg4::frontalFeaturePoints(f.fps, *p, mpeg4::kMeanFace3d, &mpeg4::kTurnSlide); fr) frontal = *fr;
-                        }
-                    }
-                }
-                const mpeg4::FeaturePoints &ref = frontal ? *frontalNeutral : clip->neutral.fps;
-                auto posed = mpeg4::removePose(frontal ? *frontal : f.fps, ref);
-                if (posed) {
-                    held = mpeg4::extractFaps(posed->points, ref, frontal ? *frontalFapus : performerFapus);
-                    heldHead = synth::HeadPose::fromHeadRollFap(posed->headRollFap);
-                    const auto lm = clip->landmarks.find(f.index);
-                    if (neutralPose && lm != clip->landmarks.end()) {
-                        if (auto p = mpeg4::fitHeadPose3d(lm->second); p) {
-                            heldHead = {p->roll - neutralPose->roll, p->yaw - neutralPose->yaw, p->pitch - neutralPose->pitch};
-                        }
+                if (auto m = measure->measure(f.fps, landmarksOf(f.index)); m) {
+                    held = m->faps;
+                    heldHead = synth::HeadPose::fromHeadRollFap(m->headRollFap);
+                    if (neutralPose && m->pose) {
+                        heldHead = {m->pose->roll - neutralPose->roll, m->pose->yaw - neutralPose->yaw,
+                                    m->pose->pitch - neutralPose->pitch};
                     }
                     performer.push_back({f.image, f.fps});
                     heldFrame = static_cast<int>(performer.size()) - 1;

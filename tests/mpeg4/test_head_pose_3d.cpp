@@ -8,6 +8,7 @@
 #include <random>
 
 #include "core/mpeg4/head_pose_3d.hpp"
+#include "tests/support/posed_face.hpp"
 
 using namespace ftd;
 using namespace ftd::mpeg4;
@@ -42,38 +43,9 @@ MeanFace3d syntheticFace() {
     return f;
 }
 
-struct Rot {
-    double m[3][3];
-};
-// Rz(roll) Ry(yaw) Rx(pitch), as HeadPose3d documents.
-Rot rotation(double yaw, double pitch, double roll) {
-    const double cy = std::cos(yaw), sy = std::sin(yaw), cp = std::cos(pitch), sp = std::sin(pitch),
-                 cr = std::cos(roll), sr = std::sin(roll);
-    const double Rx[3][3] = {{1, 0, 0}, {0, cp, -sp}, {0, sp, cp}};
-    const double Ry[3][3] = {{cy, 0, sy}, {0, 1, 0}, {-sy, 0, cy}};
-    const double Rz[3][3] = {{cr, -sr, 0}, {sr, cr, 0}, {0, 0, 1}};
-    double a[3][3] = {}, r[3][3] = {};
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            for (int k = 0; k < 3; ++k) a[i][j] += Ry[i][k] * Rx[k][j];
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            for (int k = 0; k < 3; ++k) r[i][j] += Rz[i][k] * a[k][j];
-    Rot out{};
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) out.m[i][j] = r[i][j];
-    return out;
-}
-
-IbugLandmarks project(const MeanFace3d &f, const Rot &r, double scale, Point t) {
-    IbugLandmarks out{};
-    for (std::size_t i = 0; i < kIbugCount; ++i) {
-        const Point3 &p = f[i];
-        out[i] = {scale * (r.m[0][0] * p.x + r.m[0][1] * p.y + r.m[0][2] * p.z) + t.x,
-                  scale * (r.m[1][0] * p.x + r.m[1][1] * p.y + r.m[1][2] * p.z) + t.y};
-    }
-    return out;
-}
+using test::project;
+using test::Rot;
+using test::rotation;
 }  // namespace
 
 TEST(HeadPose3d, RecoversTheAnglesOfAProjection) {
