@@ -350,6 +350,10 @@ add_test(NAME ftd_synth.bad_head_bounds COMMAND sh -c
          "${FTD_RUN} $<TARGET_FILE:ftd-synth> --model m --target t --faps f --out o --head-yaw 40 2>&1; test $? -eq 2 && ${FTD_RUN} $<TARGET_FILE:ftd-synth> --model m --target t --faps f --out o --head-pitch -1 2>&1; test $? -eq 2")
 set_tests_properties(ftd_synth.bad_head_bounds PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "--head-yaw: expected a number in \\[0, 30\\], got '40'.*--head-pitch: expected a number in \\[0, 30\\], got '-1'")
+add_test(NAME ftd_synth.bad_pose COMMAND sh -c
+         "${FTD_RUN} $<TARGET_FILE:ftd-synth> --model m --target t --drive v --out o --pose 3D 2>&1; test $? -eq 2")
+set_tests_properties(ftd_synth.bad_pose PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "--pose: expected 3d, 3d-rigid or 2d, got '3D'")
 set(SYNTH_OUT "${CMAKE_CURRENT_BINARY_DIR}/synth-out")
 add_test(NAME ftd_synth.missing_target_exit_1 COMMAND sh -c
          "${FTD_RUN} $<TARGET_FILE:ftd-synth> --model ${FTD_TEST_MODEL} --target /nonexistent.png --faps ${CMAKE_CURRENT_SOURCE_DIR}/data/smile.fap --out ${SYNTH_OUT}/none 2>&1; test $? -eq 1")
