@@ -241,6 +241,7 @@ static int run(int argc, char **argv) {
     synth::EnrolOptions enrol;
     int sheetRowCount = 7, firstFrames = 0, stride = 1;
     mpeg4::PoseRemoval poseRemoval = mpeg4::PoseRemoval::MeanFace3dSlide;
+    int poseFallbacks = 0;  // --drive frames a 3D --pose measured in 2D (no landmarks, turned too far)
     std::optional<int> neutralFrame;
     double outFps = 0;
     drivers::ImageLimits targetLimits;
@@ -424,6 +425,7 @@ static int run(int argc, char **argv) {
             if (next < clip->frames.size() && clip->frames[next].index == k) {
                 const auto &f = clip->frames[next];
                 if (auto m = measure->measure(f.fps, landmarksOf(f.index)); m) {
+                    poseFallbacks += poseRemoval != mpeg4::PoseRemoval::Similarity2d && !m->frontal;
                     held = m->faps;
                     heldHead = synth::HeadPose::fromHeadRollFap(m->headRollFap);
                     if (neutralPose && m->pose) {
@@ -641,7 +643,7 @@ static int run(int argc, char **argv) {
     json followSummary = nullptr;
     if (follow) {
         json about = {{"tool", "ftd-synth"}, {"performer", args.get("drive")}, {"target", targetPath},
-                      {"model", args.get("model")}, {"method", synth::toString(opts.method)}};
+                      {"model", args.get("model")}, {"method", synth::toString(opts.method)}, {"pose", args.get("pose")}};
         auto rep = follow->write(args.get("report"), about);
         if (!rep) return fail("--report: " + rep.error().message);
         followSummary = (*rep)["summary"];
@@ -671,7 +673,8 @@ static int run(int argc, char **argv) {
                 {"btemp_scale", synth->btempScale()},
                 {"ms_per_frame", 1000 * synthSeconds / std::max<std::size_t>(1, faps.size())},
                 {"face_intensity_flicker", flicker},
-                {"head_turns_scaled", {{"frames", turnsScaled}, {"least_share", leastTurnScale}}}, {"applied_ratio", ratioStats}, {"seconds", seconds},
+                {"head_turns_scaled", {{"frames", turnsScaled}, {"least_share", leastTurnScale}}},
+                {"pose", args.has("drive") ? json(args.get("pose")) : json(nullptr)}, {"pose_2d_frames", poseFallbacks}, {"applied_ratio", ratioStats}, {"seconds", seconds},
                 {"follow", followSummary}, {"texture", textureSummary}, {"warnings", warnings}};
     for (const auto &w : warnings) std::cerr << "ftd-synth: warning: " << w << "\n";
     if (args.isSet("json")) {
@@ -685,6 +688,7 @@ static int run(int argc, char **argv) {
                     synth::toString(opts.transfer.mode), targetPath.c_str(), targetFace.eyeDistance, region.width,
                     region.height, region.x, region.y, 1000 * synthSeconds / std::max<std::size_t>(1, faps.size()),
                     flicker, turnsScaled, leastTurnScale, seconds);
+        if (args.has("drive")) std::printf("pose        %s (%d frames measured in 2D)\n", args.get("pose").c_str(), poseFallbacks);
     }
     return 0;
 }
