@@ -25,6 +25,7 @@
 #include "core/mpeg4/faps.hpp"
 #include "core/mpeg4/head_pose.hpp"
 #include "core/mpeg4/head_pose_3d.hpp"
+#include "core/mpeg4/pose_free_faps.hpp"
 #include "core/synth/synthesizer.hpp"
 #include "drivers/files/file_io.hpp"
 #include "drivers/files/image_file.hpp"
@@ -183,6 +184,10 @@ static int run(int argc, char **argv) {
     args.option("detect-scale", "S", "run the face detector at this scale only (default: 1, then 0.5, then 2)");
     args.option("faps", "FILE", "drive with a .fap file");
     args.option("drive", "VIDEO", "drive with a performer video (FPs by dlib on every frame)");
+    args.option("pose", "3d|3d-rigid|2d",
+                "with --drive: how the performer's head pose is taken out of the FAPs: the tracker's 3D mean\n"
+                "face with the landmarks' turn slide (as the live tracker), the 3D mean face alone, or the\n"
+                "2D similarity to the neutral (roll only)", "3d");
     args.option("neutral-frame", "N", "the performer's neutral frame (default: frame 0, or a better one when 0 is not neutral)");
     args.option("first-frames", "N", "use only the first N frames of the input");
     args.option("stride", "N", "use every N-th frame of the driving video", "1");
@@ -235,6 +240,8 @@ static int run(int argc, char **argv) {
     synth::SynthOptions opts;
     synth::EnrolOptions enrol;
     int sheetRowCount = 7, firstFrames = 0, stride = 1;
+    mpeg4::PoseRemoval poseRemoval = mpeg4::PoseRemoval::MeanFace3dSlide;
+    int poseFallbacks = 0;  // --drive frames a 3D --pose measured in 2D (no landmarks, turned too far)
     std::optional<int> neutralFrame;
     double outFps = 0;
     drivers::ImageLimits targetLimits;
@@ -300,6 +307,9 @@ static int run(int argc, char **argv) {
         stride = static_cast<int>(args.getInt("stride", 1, 1000));
         if (args.has("neutral-frame")) neutralFrame = static_cast<int>(args.getInt("neutral-frame", 0, 100'000'000));
         if (args.has("fps")) outFps = args.getDouble("fps", 0.1, 1000);
+        auto pose = mpeg4::parsePoseRemoval(args.get("pose"));
+        if (!pose) throw std::runtime_error("--pose: " + pose.error().message);
+        poseRemoval = *pose;
     } catch (const std::exception &e) {
         return fail(e.what(), kExitUsage);
     }
@@ -395,12 +405,16 @@ static int run(int argc, char **argv) {
         std::size_t next = 0;
         mpeg4::FapVector held{};
         synth::HeadPose heldHead;
-        // The head's 3D pose (the tracker's mean face) relative to the neutral frame's, from
-        // dlib's landmarks; without them (annotations) the 2D roll alone.
-        std::optional<mpeg4::HeadPose3d> neutralPose;
-        if (auto it = clip->landmarks.find(clip->neutral.index); it != clip->landmarks.end()) {
-            if (auto p = mpeg4::fitHeadPose3d(it->second); p) neutralPose = *p;
-        }
+        // The FAPs with the head's pose taken out (--pose), and the head's 3D pose (the
+        // tracker's mean face) relative to the neutral frame's, from dlib's landmarks; without
+        // them (annotations) the 2D roll alone.
+        auto landmarksOf = [&](int index) -> const mpeg4::IbugLandmarks * {
+            const auto it = clip->landmarks.find(index);
+            return it == clip->landmarks.end() ? nullptr : &it->second;
+        };
+        auto measure = mpeg4::PoseFreeFapMeasure::create(clip->neutral.fps, landmarksOf(clip->neutral.index), poseRemoval);
+        if (!measure) return fail(args.get("drive") + ": the neutral frame: " + measure.error().message);
+        const auto &neutralPose = measure->neutralPose();
         int heldFrame = -1;
         mpeg4::FapEaser easer(0.5);
         bool easing = false;
@@ -410,15 +424,13 @@ static int run(int argc, char **argv) {
             while (next < clip->frames.size() && clip->frames[next].index < k) ++next;
             if (next < clip->frames.size() && clip->frames[next].index == k) {
                 const auto &f = clip->frames[next];
-                auto posed = mpeg4::removePose(f.fps, clip->neutral.fps);
-                if (posed) {
-                    held = mpeg4::extractFaps(posed->points, clip->neutral.fps, performerFapus);
-                    heldHead = synth::HeadPose::fromHeadRollFap(posed->headRollFap);
-                    const auto lm = clip->landmarks.find(f.index);
-                    if (neutralPose && lm != clip->landmarks.end()) {
-                        if (auto p = mpeg4::fitHeadPose3d(lm->second); p) {
-                            heldHead = {p->roll - neutralPose->roll, p->yaw - neutralPose->yaw, p->pitch - neutralPose->pitch};
-                        }
+                if (auto m = measure->measure(f.fps, landmarksOf(f.index)); m) {
+                    poseFallbacks += poseRemoval != mpeg4::PoseRemoval::Similarity2d && !m->frontal;
+                    held = m->faps;
+                    heldHead = synth::HeadPose::fromHeadRollFap(m->headRollFap);
+                    if (neutralPose && m->pose) {
+                        heldHead = {m->pose->roll - neutralPose->roll, m->pose->yaw - neutralPose->yaw,
+                                    m->pose->pitch - neutralPose->pitch};
                     }
                     performer.push_back({f.image, f.fps});
                     heldFrame = static_cast<int>(performer.size()) - 1;
@@ -632,7 +644,7 @@ static int run(int argc, char **argv) {
     json followSummary = nullptr;
     if (follow) {
         json about = {{"tool", "ftd-synth"}, {"performer", args.get("drive")}, {"target", targetPath},
-                      {"model", args.get("model")}, {"method", synth::toString(opts.method)}};
+                      {"model", args.get("model")}, {"method", synth::toString(opts.method)}, {"pose", args.get("pose")}};
         auto rep = follow->write(args.get("report"), about);
         if (!rep) return fail("--report: " + rep.error().message);
         followSummary = (*rep)["summary"];
@@ -662,7 +674,8 @@ static int run(int argc, char **argv) {
                 {"btemp_scale", synth->btempScale()},
                 {"ms_per_frame", 1000 * synthSeconds / std::max<std::size_t>(1, faps.size())},
                 {"face_intensity_flicker", flicker},
-                {"head_turns_scaled", {{"frames", turnsScaled}, {"least_share", leastTurnScale}}}, {"applied_ratio", ratioStats}, {"seconds", seconds},
+                {"head_turns_scaled", {{"frames", turnsScaled}, {"least_share", leastTurnScale}}},
+                {"pose", args.has("drive") ? json(args.get("pose")) : json(nullptr)}, {"pose_2d_frames", poseFallbacks}, {"applied_ratio", ratioStats}, {"seconds", seconds},
                 {"follow", followSummary}, {"texture", textureSummary}, {"warnings", warnings}};
     for (const auto &w : warnings) std::cerr << "ftd-synth: warning: " << w << "\n";
     if (args.isSet("json")) {
@@ -676,6 +689,7 @@ static int run(int argc, char **argv) {
                     synth::toString(opts.transfer.mode), targetPath.c_str(), targetFace.eyeDistance, region.width,
                     region.height, region.x, region.y, 1000 * synthSeconds / std::max<std::size_t>(1, faps.size()),
                     flicker, turnsScaled, leastTurnScale, seconds);
+        if (args.has("drive")) std::printf("pose        %s (%d frames measured in 2D)\n", args.get("pose").c_str(), poseFallbacks);
     }
     return 0;
 }
