@@ -13,6 +13,7 @@ add_library(ftd_core
   mpeg4/fap_limits.cpp
   mpeg4/fap_ease.cpp
   face/face_landmarker.cpp
+  face/linear_resample.cpp
   face/face_features.cpp
   geometry/piecewise_affine.cpp
   ftd/face_geometry.cpp

@@ -20,6 +20,7 @@ add_executable(ftd_unit_tests
   synth/test_synth.cpp
   synth/test_head_turn.cpp
   face/test_face_features.cpp
+  face/test_linear_resample.cpp
 )
 target_link_libraries(ftd_unit_tests PRIVATE ftd_core ftd_drivers ftd_learning_tools ${LIBSVM_LIBRARY} ZLIB::ZLIB
                       GTest::gtest_main ftd_warnings)

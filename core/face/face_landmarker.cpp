@@ -14,6 +14,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "core/face/linear_resample.hpp"
+
 namespace ftd::face {
 
 namespace {
@@ -49,6 +51,32 @@ struct Cascade {
     std::vector<std::size_t> leafBegin;           // per tree: its first leaf's index in leaves
     LeafStore leaves;                             // leaf after leaf, dim floats each
 };
+
+// The pixels a fit reads: an 8-bit grey cv::Mat as it is, or a LinearResample of one (the scaled
+// crop's pixels computed only where the predictor reads them).
+struct MatPixels {
+    const cv::Mat &m;
+    int cols() const { return m.cols; }
+    int rows() const { return m.rows; }
+    std::uint8_t at(int x, int y) const { return m.ptr<std::uint8_t>(y)[x]; }
+};
+
+// dlib::impl::extract_feature_pixel_values with the image read through a pixel source: the
+// same transforms, the same rounding to a pixel, 0 outside the image.
+template <typename Pixels>
+void featurePixelValues(const Pixels &img, const dlib::rectangle &rect, const dlib::matrix<float, 0, 1> &current,
+                        const dlib::matrix<float, 0, 1> &reference, const std::vector<unsigned long> &anchor,
+                        const std::vector<dlib::vector<float, 2>> &deltas, std::vector<float> &values) {
+    const dlib::matrix<float, 2, 2> tform =
+        dlib::matrix_cast<float>(dlib::impl::find_tform_between_shapes(reference, current).get_m());
+    const dlib::point_transform_affine toImage = dlib::impl::unnormalizing_tform(rect);
+    const dlib::rectangle area(0, 0, img.cols() - 1, img.rows() - 1);
+    values.resize(deltas.size());
+    for (std::size_t i = 0; i < values.size(); ++i) {
+        const dlib::point p = toImage(tform * deltas[i] + dlib::impl::location(current, anchor[i]));
+        values[i] = area.contains(p) ? static_cast<float>(img.at(static_cast<int>(p.x()), static_cast<int>(p.y()))) : 0.0f;
+    }
+}
 
 // dlib's shape_predictor evaluated the same way, in another memory layout. dlib keeps each of
 // the 68-point model's 5000 trees' 16 leaves (136 floats each, 43 MB in all) in its own heap
@@ -131,11 +159,11 @@ struct Predictor {
     std::size_t parts() const { return static_cast<std::size_t>(dim / 2); }
 
     // dlib::shape_predictor::operator()(img, rect), landmarks rounded as dlib rounds them.
-    template <typename Image>
-    std::vector<dlib::point> operator()(const Image &img, const dlib::rectangle &rect) const {
+    template <typename Pixels>
+    std::vector<dlib::point> operator()(const Pixels &img, const dlib::rectangle &rect) const {
         dlib::matrix<float, 0, 1> shape = initial;
         for (const Cascade &k : cascades) {
-            dlib::impl::extract_feature_pixel_values(img, rect, shape, initial, k.anchor, k.deltas, pixels);
+            featurePixelValues(img, rect, shape, initial, k.anchor, k.deltas, pixels);
             const std::size_t trees = k.leafBegin.size();
             leafOf.resize(trees);
             const float *px = pixels.data();
@@ -180,9 +208,10 @@ struct FaceLandmarker::Impl {
     dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
     Predictor predictor;
     mpeg4::IbugLandmarks meanShape{};
-    // Per-call scratch, reused so that a frame allocates nothing (a fresh 680x680 crop per fit
-    // cost a page fault per 4 kB; FaceLandmarker is not thread-safe anyway).
-    cv::Mat detectGrey, detectScaled, fitGrey, fitBuffer;
+    // Per-call scratch, reused so that a frame allocates nothing (FaceLandmarker is not
+    // thread-safe anyway).
+    cv::Mat detectGrey, detectScaled, fitGrey;
+    LinearResample fitCrop;
 };
 
 FaceLandmarker::FaceLandmarker(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -249,19 +278,24 @@ std::vector<FaceBox> FaceLandmarker::detect(const cv::Mat &image, const DetectOp
     return out;
 }
 
-mpeg4::IbugLandmarks FaceLandmarker::fit(const cv::Mat &image, const cv::Rect2d &box) const {
-    // cv_image reads rows by the Mat's step: a crop inside a larger buffer needs no copy.
-    const cv::Mat &grey = toGrey(image, impl_->fitGrey);
-    dlib::cv_image<unsigned char> img(cvIplImage(grey));
+namespace {
+// The predictor's landmarks for `box` (image coordinates) in `img`, as dlib returns them.
+template <typename Pixels>
+mpeg4::IbugLandmarks fitOn(const Predictor &predictor, const Pixels &img, const cv::Rect2d &box) {
     const dlib::rectangle r(std::lround(box.x), std::lround(box.y),
                             std::lround(box.x + box.width) - 1,
                             std::lround(box.y + box.height) - 1);
-    const std::vector<dlib::point> parts = impl_->predictor(img, r);
+    const std::vector<dlib::point> parts = predictor(img, r);
     mpeg4::IbugLandmarks l;
     for (std::size_t i = 0; i < parts.size() && i < l.size(); ++i) {
         l[i] = {static_cast<double>(parts[i].x()), static_cast<double>(parts[i].y())};
     }
     return l;
+}
+}  // namespace
+
+mpeg4::IbugLandmarks FaceLandmarker::fit(const cv::Mat &image, const cv::Rect2d &box) const {
+    return fitOn(impl_->predictor, MatPixels{toGrey(image, impl_->fitGrey)}, box);
 }
 
 const mpeg4::IbugLandmarks &FaceLandmarker::meanShape() const { return impl_->meanShape; }
@@ -281,22 +315,16 @@ mpeg4::IbugLandmarks FaceLandmarker::fit(const cv::Mat &image, const cv::Rect2d 
                             cv::Rect(0, 0, grey.cols, grey.rows);
     if (region.width < 2 || region.height < 2) return fit(image, box);
     const double s = options.minBoxSide / box.width;
-    // Resampled into the top-left of a buffer that only grows, so that a box changing size by a
-    // pixel does not reallocate it. The size is cv::resize's own for the factor s (cvRound):
-    // given explicitly it would make resize derive another factor from it.
-    const cv::Size size(cvRound(region.width * s), cvRound(region.height * s));
-    cv::Mat &buffer = impl_->fitBuffer;
-    if (buffer.cols < size.width || buffer.rows < size.height) {
-        buffer.create(std::max(buffer.rows, size.height), std::max(buffer.cols, size.width), CV_8UC1);
-    }
-    cv::Mat crop = buffer(cv::Rect(cv::Point(0, 0), size));
-    cv::resize(grey(region), crop, cv::Size(), s, s, cv::INTER_LINEAR);
+    // The crop as cv::resize(grey(region), crop, cv::Size(), s, s, cv::INTER_LINEAR) would
+    // resample it, but only the pixels the predictor reads (linear_resample.hpp).
+    LinearResample &crop = impl_->fitCrop;
+    crop.assign(grey(region), s);
     // Pixel centres: crop pixel j samples region pixel (j + 0.5) / s - 0.5.
     const auto toCrop = [&](double v, int origin) { return (v - origin + 0.5) * s - 0.5; };
     const auto fromCrop = [&](double v, int origin) { return (v + 0.5) / s - 0.5 + origin; };
     const cv::Rect2d inCrop(toCrop(box.x, region.x), toCrop(box.y, region.y), box.width * s,
                             box.height * s);
-    mpeg4::IbugLandmarks l = fit(crop, inCrop);
+    mpeg4::IbugLandmarks l = fitOn(impl_->predictor, crop, inCrop);
     for (Point &p : l) p = {fromCrop(p.x, region.x), fromCrop(p.y, region.y)};
     return l;
 }
