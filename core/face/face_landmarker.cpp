@@ -300,10 +300,10 @@ mpeg4::IbugLandmarks FaceLandmarker::fit(const cv::Mat &image, const cv::Rect2d 
 
 const mpeg4::IbugLandmarks &FaceLandmarker::meanShape() const { return impl_->meanShape; }
 
-mpeg4::IbugLandmarks FaceLandmarker::fit(const cv::Mat &image, const cv::Rect2d &box,
-                                         const FitOptions &options) const {
-    if (!(options.minBoxSide > box.width) || !(box.width > 0.0)) return fit(image, box);
-    const cv::Mat &grey = toGrey(image, impl_->fitGrey);
+namespace {
+// The region around `box` a resampled fit reads; empty when the fit runs on the image as it is.
+cv::Rect resampledRegion(const cv::Rect2d &box, const FitOptions &options, cv::Size imageSize) {
+    if (!(options.minBoxSide > box.width) || !(box.width > 0.0)) return {};
     // The predictor reads pixels a little beyond the box (the chin sits at 1.07 box heights): on
     // franck and d18, crops with a margin of 0.3 box on each side gave exactly the landmarks of
     // the whole frame, 0.2 did not. 0.35 keeps a safety margin.
@@ -312,8 +312,22 @@ mpeg4::IbugLandmarks FaceLandmarker::fit(const cv::Mat &image, const cv::Rect2d 
                                                static_cast<int>(std::floor(box.y - m))),
                                      cv::Point(static_cast<int>(std::ceil(box.x + box.width + m)),
                                                static_cast<int>(std::ceil(box.y + box.height + m)))) &
-                            cv::Rect(0, 0, grey.cols, grey.rows);
-    if (region.width < 2 || region.height < 2) return fit(image, box);
+                            cv::Rect(cv::Point(0, 0), imageSize);
+    if (region.width < 2 || region.height < 2) return {};
+    return region;
+}
+}  // namespace
+
+cv::Rect FaceLandmarker::fitRegion(const cv::Rect2d &box, const FitOptions &options, cv::Size imageSize) {
+    const cv::Rect r = resampledRegion(box, options, imageSize);
+    return r.empty() ? cv::Rect(cv::Point(0, 0), imageSize) : r;
+}
+
+mpeg4::IbugLandmarks FaceLandmarker::fit(const cv::Mat &image, const cv::Rect2d &box,
+                                         const FitOptions &options) const {
+    const cv::Rect region = resampledRegion(box, options, image.size());
+    if (region.empty()) return fit(image, box);
+    const cv::Mat &grey = toGrey(image, impl_->fitGrey);
     const double s = options.minBoxSide / box.width;
     // The crop as cv::resize(grey(region), crop, cv::Size(), s, s, cv::INTER_LINEAR) would
     // resample it, but only the pixels the predictor reads (linear_resample.hpp).

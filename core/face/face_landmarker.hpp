@@ -62,6 +62,11 @@ public:
     mpeg4::IbugLandmarks fit(const cv::Mat &image, const cv::Rect2d &box) const;
     mpeg4::IbugLandmarks fit(const cv::Mat &image, const cv::Rect2d &box,
                              const FitOptions &options) const;
+    // The pixels fit(image, box, options) reads for an image of `imageSize`: the region around
+    // the box it resamples, or the whole image when it fits the image as it is (the predictor's
+    // feature pixels may then lie anywhere). A caller that prepares the image lazily (the
+    // tracker's grey conversion) needs only these ready.
+    static cv::Rect fitRegion(const cv::Rect2d &box, const FitOptions &options, cv::Size imageSize);
 
     // A box for fit() derived from landmarks of a previous frame, in the shape the HOG detector
     // would give for that face (used to track without detecting again).

@@ -107,9 +107,13 @@ Result<TrackResult> FaceTracker::process(const cv::Mat &frame, double timestamp)
     cv::Mat grey;
     if (type == CV_8UC1) {
         grey = frame.isContinuous() ? frame : frame.clone();
+        colour_ = nullptr;
     } else {
-        cv::cvtColor(frame, grey_, type == CV_8UC4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+        // Converted where it is read (needGrey): a tracked face needs a fifth of the frame.
+        grey_.create(frame.size(), CV_8UC1);
         grey = grey_;
+        colour_ = &frame;
+        greyValid_ = cv::Rect();
     }
 
     TrackResult out;
@@ -123,13 +127,33 @@ Result<TrackResult> FaceTracker::process(const cv::Mat &frame, double timestamp)
         held_ = false;
         lostAt_ = timestamp;
     }
+    colour_ = nullptr;
     updateVisitor(frame, out);
     lastTimestamp_ = timestamp;
     ++frame_;
     return out;
 }
 
+void FaceTracker::needGrey(const cv::Rect &area) {
+    if (!colour_) return;
+    const cv::Rect r = area & cv::Rect(0, 0, grey_.cols, grey_.rows);
+    if (r.empty() || (r & greyValid_) == r) return;
+    // The bounding rectangle of both, converted afresh: a pixel's grey does not depend on its
+    // neighbours, so converting a part gives exactly the whole frame's values there.
+    const cv::Rect u = greyValid_.empty() ? r : (r | greyValid_);
+    cv::Mat dst = grey_(u);
+    cv::cvtColor((*colour_)(u), dst, colour_->type() == CV_8UC4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+    greyValid_ = u;
+}
+
+mpeg4::IbugLandmarks FaceTracker::fitAt(const cv::Mat &grey, const cv::Rect2d &box) {
+    const face::FitOptions o{config_.tracking.fitBoxSide};
+    needGrey(face::FaceLandmarker::fitRegion(box, o, grey.size()));
+    return landmarker_.fit(grey, box, o);
+}
+
 std::vector<face::FaceBox> FaceTracker::detectFullFrame(const cv::Mat &grey) {
+    needGrey(cv::Rect(0, 0, grey.cols, grey.rows));
     const double scale = std::min(1.0, config_.search.searchWidth / grey.cols);
     return landmarker_.detect(grey, {scale, 0.0});
 }
@@ -159,7 +183,7 @@ void FaceTracker::search(const cv::Mat &grey, TrackResult &out) {
 }
 
 void FaceTracker::acquire(const cv::Mat &grey, const cv::Rect2d &box, TrackResult &out) {
-    const mpeg4::IbugLandmarks lm = landmarker_.fit(grey, box, {config_.tracking.fitBoxSide});
+    const mpeg4::IbugLandmarks lm = fitAt(grey, box);
     out.box = box;
     out.landmarks = lm;
     out.fps = mpeg4::fromIbug68(lm);
@@ -221,6 +245,7 @@ FaceTracker::Check FaceTracker::recheck(const cv::Mat &grey, const cv::Rect2d &b
                          cv::Rect(0, 0, grey.cols, grey.rows);
     if (roi.width < 8 || roi.height < 8) return check;
     const double s = tc.verifyFaceSize / side;
+    needGrey(roi);
     cv::resize(grey(roi), checkCrop_, cv::Size(), s, s, s < 1.0 ? cv::INTER_AREA : cv::INTER_LINEAR);
     const std::vector<face::FaceBox> found = landmarker_.detect(checkCrop_, {1.0, tc.verifyThreshold});
     for (const auto &f : found) {
@@ -242,7 +267,7 @@ void FaceTracker::track(const cv::Mat &grey, TrackResult &out) {
     const auto &qc = config_.quality;
     const auto &tc = config_.tracking;
     cv::Rect2d box = boxFor(lastGood_);
-    mpeg4::IbugLandmarks lm = landmarker_.fit(grey, box, {config_.tracking.fitBoxSide});
+    mpeg4::IbugLandmarks lm = fitAt(grey, box);
     FrameQuality &q = out.quality;
     measure(lm, q);
 
@@ -258,7 +283,7 @@ void FaceTracker::track(const cv::Mat &grey, TrackResult &out) {
             // A real detection: keep the tracked box where the detector puts this face.
             if (iou(check.box, box) < tc.reseedIoU) {
                 box = check.box;
-                lm = landmarker_.fit(grey, box, {config_.tracking.fitBoxSide});
+                lm = fitAt(grey, box);
                 measure(lm, q);
                 out.reseeded = true;
             }
@@ -287,7 +312,7 @@ void FaceTracker::track(const cv::Mat &grey, TrackResult &out) {
         }
         if (best) {
             box = best->rect;
-            const mpeg4::IbugLandmarks relm = landmarker_.fit(grey, box, {config_.tracking.fitBoxSide});
+            const mpeg4::IbugLandmarks relm = fitAt(grey, box);
             FrameQuality rq = q;
             measure(relm, rq);
             if (rq.shapeResidual <= qc.maxShapeResidual) {

@@ -252,6 +252,11 @@ private:
     void learnCorrection(const cv::Rect2d &detection, const mpeg4::IbugLandmarks &lm, bool first);
     cv::Rect2d boxFor(const mpeg4::IbugLandmarks &lm) const;
     std::vector<face::FaceBox> detectFullFrame(const cv::Mat &grey);
+    // Makes grey_ valid over `area` (and whatever it already was valid over). A colour frame is
+    // converted to grey only where the tracker reads it: the fit's region and the re-check's
+    // crop while tracking, the whole frame for a full-frame search.
+    void needGrey(const cv::Rect &area);
+    mpeg4::IbugLandmarks fitAt(const cv::Mat &grey, const cv::Rect2d &box);
     void startVisitor(TrackResult &out);
     void resetFilters();
     void updateVisitor(const cv::Mat &frame, TrackResult &out);
@@ -261,6 +266,8 @@ private:
     face::FaceLandmarker &landmarker_;
     TrackerConfig config_;
     cv::Mat grey_, checkCrop_;  // per-frame scratch, reused (no allocation while the size holds)
+    const cv::Mat *colour_ = nullptr;  // this frame, while grey_ is converted from it on demand
+    cv::Rect greyValid_;               // where grey_ holds this frame's grey
 
     bool held_ = false;
     mpeg4::IbugLandmarks lastGood_{};
