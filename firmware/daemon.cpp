@@ -528,6 +528,8 @@ void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
     metrics_.addTiming(Stage::Render, std::chrono::duration<double>(Clock::now() - t).count());
     metrics_.addCpu(Stage::Render, threadCpu() - cpu0);
     out.avatar = frame;  // shared, not copied: the pool does not hand it out while it is held
+    out.mayDiffer = setup_.renderer->touched();
+    out.renderer = rendererGeneration_;
     // The preview (a copy of the camera frame, drawn on) only while someone watches it.
     if (camera && config_.http.preview && http_ && previewJpeg_.watchers() > 0) {
         cv::Mat p = camera->clone();
@@ -580,6 +582,7 @@ void Daemon::processLoop() {
                 pending_.reset();
                 machine_.reset();
                 framePool_.clear();  // frames of the old renderer
+                ++rendererGeneration_;
                 log::info("reload: new tracker, model and target in use");
             }
         }
@@ -658,7 +661,12 @@ void Daemon::outputLoop() {
         const bool forVideo = video_ && video_->jpegQuality() == avatarEncoder_->quality();
         std::shared_ptr<const std::string> jpeg;
         if ((forViewers && avatarJpeg_.watchers() > 0) || forVideo) {
-            if (auto j = avatarEncoder_->encode(item->avatar); j) {
+            // Only the part the renderer writes can differ from its previous picture (the whole
+            // 640x994 avatar compared was 40% of this thread); after a reload, everything.
+            const cv::Rect area = item->renderer == jpegRenderer_ ? item->mayDiffer
+                                                                  : cv::Rect(0, 0, item->avatar.cols, item->avatar.rows);
+            jpegRenderer_ = item->renderer;
+            if (auto j = avatarEncoder_->encode(item->avatar, area); j) {
                 jpeg = std::move(*j);
                 ++metrics_.pageJpegsEncoded;
                 metrics_.jpegTiles += static_cast<std::uint64_t>(avatarEncoder_->tiles());

@@ -149,6 +149,10 @@ class Daemon {
         double time = 0.0;  // seconds since start
         std::chrono::steady_clock::time_point arrival;
         bool fromFrame = false;  // false: an idle render while the source is lost
+        // Where the avatar may differ from the previous avatar of the same renderer
+        // (Renderer::touched), and which renderer it is (counts reloads).
+        cv::Rect mayDiffer;
+        std::uint64_t renderer = 0;
     };
 
     Daemon(const Config &config, RendererFactory factory, drivers::SourceEnvironment env);
@@ -223,6 +227,10 @@ class Daemon {
     cv::Mat &freeFrame();
     std::vector<cv::Mat> framePool_;
     cv::Mat spareFrame_;
+    std::uint64_t rendererGeneration_ = 0;  // processing thread: +1 per reload
+    // Output thread: the renderer of the last avatar JPEG (its picture is the encoder's previous
+    // one; another renderer's is compared whole). None yet: the first is encoded whole anyway.
+    std::uint64_t jpegRenderer_ = ~std::uint64_t{0};
     // The head pose the avatar shows: the visitor's while driving, else easing back to the front
     // and upright (processing thread only).
     synth::HeadPose headShown_;

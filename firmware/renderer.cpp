@@ -29,6 +29,7 @@ class SynthRenderer final : public Renderer {
         return synth_.render(faps, frame, performer, head);
     }
     cv::Size size() const override { return size_; }
+    cv::Rect touched() const override { return synth_.touched(); }
 
   private:
     synth::Synthesizer synth_;

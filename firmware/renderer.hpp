@@ -33,6 +33,10 @@ class Renderer {
     virtual Result<void> render(const mpeg4::FapVector &faps, const synth::HeadPose &head, const synth::PerformerFrame *performer,
                                 cv::Mat &frame) = 0;
     virtual cv::Size size() const = 0;  // every frame's size
+    // The part of the frame the renders so far may have written: outside it every frame this
+    // renderer gave holds what its first frame held there. The avatar's JPEG compares only this
+    // part with the previous picture of the same renderer. By default the whole frame.
+    virtual cv::Rect touched() const { return cv::Rect(cv::Point(0, 0), size()); }
 };
 
 // Reads the model (avatar.model) and the target (avatar.target), enrols the target with

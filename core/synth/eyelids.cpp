@@ -104,7 +104,7 @@ double EyeLids::closure(const mpeg4::FeaturePoints &f, int eye) const {
     return std::clamp(1.0 - open / restOpening_[static_cast<std::size_t>(eye)], 0.0, 1.0);
 }
 
-double EyeLids::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame) const {
+double EyeLids::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, cv::Rect *touched) const {
     double most = 0;
     for (int k = 0; k < 2; ++k) {
         const double c = closure(f, k);
@@ -132,6 +132,7 @@ double EyeLids::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame) const {
         box = cv::Rect((box.x >> kShift) - pad, (box.y >> kShift) - pad, (box.width >> kShift) + 2 * pad + 2,
                        (box.height >> kShift) + 2 * pad + 2) & cv::Rect(cv::Point(0, 0), frame.size());
         if (box.empty()) continue;
+        if (touched) *touched = touched->empty() ? box : (*touched | box);
         const cv::Point off(box.x << kShift, box.y << kShift);
         for (auto &p : poly) p -= off;
         cv::Mat m8(box.size(), CV_8UC1, cv::Scalar(0));

@@ -27,8 +27,9 @@ public:
 
     // Draws the lids of the moved FPs (image coordinates of `frame`, the target's size) into
     // `frame`; only the eyes' bounding boxes are read or written. Returns the larger of the two
-    // eyes' closures drawn, 0 (open as at rest, or wider) to 1 (shut).
-    double draw(const mpeg4::FeaturePoints &moved, cv::Mat &frame) const;
+    // eyes' closures drawn, 0 (open as at rest, or wider) to 1 (shut). With `touched`, the boxes
+    // written are added to it (its bounding rectangle).
+    double draw(const mpeg4::FeaturePoints &moved, cv::Mat &frame, cv::Rect *touched = nullptr) const;
 
     // An eye's closure: 1 - opening / rest opening, clamped to 0..1 (0 = the face's left eye).
     double closure(const mpeg4::FeaturePoints &moved, int eye) const;

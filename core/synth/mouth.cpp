@@ -53,15 +53,17 @@ MouthCavity MouthCavity::create(const TargetFace &t) {
     return m;
 }
 
-double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame) const { return draw(f, frame, nullptr, nullptr); }
+double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, cv::Rect *touched) const {
+    return draw(f, frame, nullptr, nullptr, touched);
+}
 
 double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, const cv::Mat &performer,
-                         const mpeg4::FeaturePoints &performerFps) const {
-    return draw(f, frame, &performer, &performerFps);
+                         const mpeg4::FeaturePoints &performerFps, cv::Rect *touched) const {
+    return draw(f, frame, &performer, &performerFps, touched);
 }
 
 double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, const cv::Mat *performer,
-                         const mpeg4::FeaturePoints *pf) const {
+                         const mpeg4::FeaturePoints *pf, cv::Rect *touched) const {
     const double extra = opening(f, down_) - neutralOpening_;
     if (extra < 0.5) return 0;
     // Fades in over the first 4% of the eye distance of opening.
@@ -79,6 +81,7 @@ double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, const cv
     box = cv::Rect(box.x - pad, box.y - pad, box.width + 2 * pad, box.height + 2 * pad) &
           cv::Rect(cv::Point(0, 0), frame.size());
     if (box.empty()) return 0;
+    if (touched) *touched = touched->empty() ? box : (*touched | box);
     for (auto &p : poly) p -= cv::Point(box.x << kShift, box.y << kShift);
     cv::Mat m8(box.size(), CV_8UC1, cv::Scalar(0));
     cv::fillPoly(m8, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(255), cv::LINE_AA, kShift);

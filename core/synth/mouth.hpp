@@ -34,19 +34,20 @@ public:
 
     // Draws the cavity of the moved FPs (image coordinates of `frame`, the target's size) into
     // `frame`; only the mouth's bounding box is read or written. Returns the opening beyond the
-    // neutral, in px (0: nothing drawn).
-    double draw(const mpeg4::FeaturePoints &moved, cv::Mat &frame) const;
+    // neutral, in px (0: nothing drawn). With `touched`, the box written is added to it (its
+    // bounding rectangle).
+    double draw(const mpeg4::FeaturePoints &moved, cv::Mat &frame, cv::Rect *touched = nullptr) const;
     // The same, filled from the performer's current frame (8-bit BGR, its own FPs) when their
     // mouth is open; both are borrowed for the call.
     double draw(const mpeg4::FeaturePoints &moved, cv::Mat &frame, const cv::Mat &performer,
-                const mpeg4::FeaturePoints &performerFps) const;
+                const mpeg4::FeaturePoints &performerFps, cv::Rect *touched = nullptr) const;
 
     const cv::Vec3f &lipColour() const { return lip_; }
     const cv::Vec3f &teethColour() const { return teeth_; }
 
 private:
     double draw(const mpeg4::FeaturePoints &moved, cv::Mat &frame, const cv::Mat *performer,
-                const mpeg4::FeaturePoints *performerFps) const;
+                const mpeg4::FeaturePoints *performerFps, cv::Rect *touched) const;
     cv::Vec3f lip_, teeth_, skin_;
     double neutralOpening_ = 0;
     double eyeDistance_ = 1;

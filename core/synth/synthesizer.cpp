@@ -306,6 +306,7 @@ Result<void> Synthesizer::render(const mpeg4::FapVector &faps, cv::Mat &frame, c
                                               std::clamp(head.pitch, -maxPitch, maxPitch)});
     warp_->setDestination(control_);
     const cv::Rect &region = warp_->region();
+    touched_ = touched_.empty() ? region : (touched_ | region);
     if (options_.method == Method::Liu) {
         if (auto r = renderLiu(*current); !r) return r;
     } else {
@@ -319,9 +320,9 @@ Result<void> Synthesizer::render(const mpeg4::FapVector &faps, cv::Mat &frame, c
     if (mouth_ || lids_) {
         mpeg4::FeaturePoints moved;
         for (std::size_t i = 0; i < mpeg4::kFpCount; ++i) moved[i] = control_[i];
-        if (lids_) lids_->draw(moved, frame);
-        if (mouth_ && current && !current->image.empty()) mouth_->draw(moved, frame, current->image, current->fps);
-        else if (mouth_) mouth_->draw(moved, frame);
+        if (lids_) lids_->draw(moved, frame, &touched_);
+        if (mouth_ && current && !current->image.empty()) mouth_->draw(moved, frame, current->image, current->fps, &touched_);
+        else if (mouth_) mouth_->draw(moved, frame, &touched_);
     }
     return {};
 }

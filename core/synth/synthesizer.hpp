@@ -107,6 +107,12 @@ public:
     // The ratio applied at the last FTD or Liu frame: CV_32FC1 or C3, at ERI resolution (FTD)
     // or the target region's (Liu).
     const cv::Mat &lastRatio() const { return ratio_; }
+    // The part of the frame the renders so far may have written: the bounding rectangle of the
+    // target's region and of the boxes the lids and the mouth drew into (empty before the first
+    // render). Outside it, every frame this synthesizer rendered into still holds the target
+    // image (given empty or holding it): the avatar's JPEG compares only this part with the last
+    // picture (firmware/daemon.cpp).
+    const cv::Rect &touched() const { return touched_; }
     // The target's control points (image coordinates) at the last frame.
     const std::vector<Point> &lastControl() const { return control_; }
     const TargetWarp &warp() const { return *warp_; }
@@ -138,6 +144,7 @@ private:
     cv::Mat ratio_, ratioEri16_, ratio16_, frame4_, mapX_, mapY_, warped_;
     cv::Mat liuA_, liuA1_, liuB_, liuMasks_;
     std::vector<Point> control_;
+    cv::Rect touched_;
 };
 
 }  // namespace ftd::synth

@@ -211,6 +211,10 @@ JpegEncoder::JpegEncoder(int quality)
 JpegEncoder::~JpegEncoder() = default;
 
 Result<std::shared_ptr<const std::string>> JpegEncoder::encode(const cv::Mat &bgr) {
+    return encode(bgr, cv::Rect(0, 0, bgr.cols, bgr.rows));
+}
+
+Result<std::shared_ptr<const std::string>> JpegEncoder::encode(const cv::Mat &bgr, const cv::Rect &mayDiffer) {
     if (auto ok = checkPicture(bgr); !ok) return ok.error();
     Impl &s = *impl_;
     const int tileW = tileWidth(bgr.cols);
@@ -239,10 +243,16 @@ Result<std::shared_ptr<const std::string>> JpegEncoder::encode(const cv::Mat &bg
     // Which tiles differ from the previous picture.
     s.changed.assign(static_cast<std::size_t>(s.tilesPerRow * s.tileRows), 0);
     int r0 = s.tileRows, r1 = -1, c0 = s.tilesPerRow, c1 = -1;
-    for (int y = 0; y < bgr.rows; ++y) {
+    // Only the tiles that meet `mayDiffer` (whole tiles: a tile is encoded whole or not at all).
+    const cv::Rect area = mayDiffer & cv::Rect(0, 0, bgr.cols, bgr.rows);
+    const int yBegin = area.empty() ? 0 : area.y / kMcu * kMcu;
+    const int yEnd = area.empty() ? 0 : std::min(bgr.rows, (area.y + area.height + kMcu - 1) / kMcu * kMcu);
+    const int cBegin = area.empty() ? 0 : area.x / tileW;
+    const int cEnd = area.empty() ? 0 : (area.x + area.width + tileW - 1) / tileW;
+    for (int y = yBegin; y < yEnd; ++y) {
         const int r = y / kMcu;
         const unsigned char *a = bgr.ptr<unsigned char>(y), *b = s.previous.ptr<unsigned char>(y);
-        for (int c = 0; c < s.tilesPerRow; ++c) {
+        for (int c = cBegin; c < cEnd; ++c) {
             unsigned char &flag = s.changed[static_cast<std::size_t>(r * s.tilesPerRow + c)];
             if (flag) continue;
             const int x0 = c * tileW, x1 = std::min(bgr.cols, x0 + tileW);

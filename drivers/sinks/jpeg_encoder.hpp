@@ -36,6 +36,12 @@ class JpegEncoder {
     // size than the last starts afresh. InvalidArgument for an empty picture or another type;
     // IoError with libjpeg's message when libjpeg fails.
     Result<std::shared_ptr<const std::string>> encode(const cv::Mat &bgr);
+    // The same when the caller knows that `bgr` can differ from the previous picture only
+    // inside `mayDiffer` (e.g. the avatar's face region): only the tiles meeting it are compared
+    // (comparing the whole 640x994 avatar was 40% of the output thread). Requires that: a pixel
+    // outside it that did change keeps its old JPEG bytes. A picture of another size than the
+    // last starts afresh whatever `mayDiffer` says.
+    Result<std::shared_ptr<const std::string>> encode(const cv::Mat &bgr, const cv::Rect &mayDiffer);
 
     int quality() const noexcept { return quality_; }
     // Of the last encode(): the picture's tiles, and how many of them were encoded afresh.

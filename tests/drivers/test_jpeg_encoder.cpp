@@ -98,6 +98,51 @@ TEST(JpegEncoder, EveryChangeGivesTheWholePicturesBytes) {
     }
 }
 
+// With the area the picture may differ in (the avatar's face region), only the tiles meeting it
+// are compared: changes inside it give the whole picture's bytes, as without the area.
+TEST(JpegEncoder, AChangeInsideTheGivenAreaGivesTheWholePicturesBytes) {
+    for (const cv::Size size : {cv::Size(640, 994), cv::Size(643, 397)}) {
+        const int tw = JpegEncoder::tileWidth(size.width);
+        // Not on tile boundaries: the tiles it meets are compared whole.
+        const cv::Rect area(133, 37, 170, size.height / 3);
+        ASSERT_EQ(area & cv::Rect(cv::Point(0, 0), size), area);
+        const int meeting = ((area.x + area.width - 1) / tw - area.x / tw + 1) * ((area.y + area.height - 1) / 16 - area.y / 16 + 1);
+        JpegEncoder enc(80);
+        cv::Mat m = picture(size, 0);
+        auto first = enc.encode(m, area);  // the first picture is encoded whole
+        ASSERT_TRUE(first.ok());
+        EXPECT_EQ(**first, whole(m, 80));
+        for (const cv::Rect &change : {cv::Rect(area.x, area.y, 1, 1), cv::Rect(area.br() - cv::Point(1, 1), cv::Size(1, 1)),
+                                       cv::Rect(area.x + 20, area.y + 30, 90, 60), area, cv::Rect()}) {
+            if (!change.empty()) m(change) += cv::Scalar(9, 3, 5);
+            auto j = enc.encode(m, area);
+            ASSERT_TRUE(j.ok());
+            EXPECT_EQ(**j, whole(m, 80)) << size << " " << change;
+            EXPECT_LE(enc.tilesEncoded(), meeting) << change;
+        }
+    }
+}
+
+TEST(JpegEncoder, ComparesOnlyTheGivenArea) {
+    // The contract's other side, so that a test sees the area is used: a change outside it is
+    // not looked for (its tiles keep the bytes they had).
+    const cv::Size size(640, 480);
+    JpegEncoder enc(80);
+    cv::Mat m = picture(size, 0);
+    const std::string before = whole(m, 80);
+    ASSERT_TRUE(enc.encode(m).ok());
+    m(cv::Rect(600, 400, 8, 8)) += cv::Scalar(40, 40, 40);
+    auto j = enc.encode(m, cv::Rect(0, 0, 300, 200));
+    ASSERT_TRUE(j.ok());
+    EXPECT_EQ(**j, before);
+    EXPECT_EQ(enc.tilesEncoded(), 0);
+    // Without the area the change is found.
+    auto k = enc.encode(m);
+    ASSERT_TRUE(k.ok());
+    EXPECT_EQ(**k, whole(m, 80));
+    EXPECT_EQ(enc.tilesEncoded(), 1);
+}
+
 TEST(JpegEncoder, AnOddlyStridedRegionEncodesAsItsCopy) {
     const cv::Mat big = picture({700, 500}, 1);
     const cv::Mat view = big(cv::Rect(13, 7, 640, 480));  // not contiguous

@@ -10,6 +10,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "core/mpeg4/faps.hpp"
+#include "drivers/sinks/jpeg_encoder.hpp"
 #include "firmware/daemon.hpp"
 #include "firmware/renderer.hpp"
 #include "tests/drivers/clip_helpers.hpp"
@@ -44,12 +46,17 @@ TEST(DaemonClip, TheRenderersPicturesDoNotDependOnTheFrameDrawnInto) {
     Renderer &r = *setup->renderer;
     cv::Mat single;
     std::vector<cv::Mat> pool(3);
-    cv::Mat driven;
+    cv::Mat driven, first;
+    // The daemon's avatar JPEG compares only Renderer::touched() with the previous picture: it
+    // must give the bytes of comparing everything, and outside touched() every frame must still
+    // be the first frame's (the target's).
+    drivers::JpegEncoder all(80), part(80);
     for (int k = 0; k < 12; ++k) {
         mpeg4::FapVector f{};
         const double a = k < 9 ? k / 8.0 : 0.0;  // the last three at rest
         f[0] = 900 * a;                          // open_jaw
         f[9] = f[10] = 300 * a;                  // more of the mouth
+        f[*mpeg4::productFapIndex(19)] = f[*mpeg4::productFapIndex(20)] = 1500 * a;  // the lids close
         const double roll = k < 9 ? (k % 2 ? 0.05 : -0.05) : 0.0;  // radians
         const synth::HeadPose head{roll, 2 * roll, -roll};       // a turn and a nod as well
         ASSERT_TRUE(r.render(f, head, nullptr, single));
@@ -58,6 +65,18 @@ TEST(DaemonClip, TheRenderersPicturesDoNotDependOnTheFrameDrawnInto) {
         ASSERT_EQ(into.size(), single.size());
         EXPECT_EQ(cv::norm(into, single, cv::NORM_INF), 0.0) << "frame " << k;
         if (k == 8) driven = single.clone();
+        if (k == 0) first = single.clone();
+        const cv::Rect touched = r.touched();
+        cv::Mat outside(into.size(), CV_8UC1, cv::Scalar(255));
+        outside(touched).setTo(0);
+        cv::Mat diff;
+        cv::absdiff(into, first, diff);
+        cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+        EXPECT_EQ(cv::countNonZero(diff & outside), 0) << "frame " << k << ", touched " << touched;
+        auto ja = all.encode(into), jp = part.encode(into, touched);
+        ASSERT_TRUE(ja && jp);
+        EXPECT_EQ(**ja, **jp) << "frame " << k;
+        EXPECT_LT(touched.area(), into.size().area() / 2);  // it does leave most of the portrait out
     }
     EXPECT_GT(cv::norm(driven, single, cv::NORM_INF), 0.0) << "the FAPs changed nothing";
 }

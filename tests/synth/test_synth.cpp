@@ -552,6 +552,30 @@ TEST(Synthesizer, PixelsBeyondTheFeatherAreUntouched) {
     EXPECT_EQ(cv::countNonZero(diff & ~reach), 0);
 }
 
+// touched(): the region and the boxes the lids and the mouth drew into; outside it the frame is
+// the target image (the daemon's JPEG compares only touched() with the last picture).
+TEST(Synthesizer, WritesNothingOutsideWhatItSaysItTouched) {
+    const synth::TargetFace t = portraitTarget();
+    auto s = synth::Synthesizer::create(test::syntheticLinearModel(), t);
+    ASSERT_TRUE(s.ok());
+    EXPECT_TRUE(s->touched().empty());
+    FapVector f = expression();
+    f[*mpeg4::productFapIndex(3)] = 800;    // the jaw open: the mouth is drawn
+    f[*mpeg4::productFapIndex(5)] = -800;
+    f[*mpeg4::productFapIndex(19)] = 1500;  // the left eye shut: its lid is drawn
+    cv::Mat frame;
+    for (const FapVector &v : {f, FapVector{}, expression()}) {
+        ASSERT_TRUE(s->render(v, frame).ok());
+        const cv::Rect touched = s->touched();
+        EXPECT_EQ(touched & t.region, t.region);
+        cv::Mat diff;
+        cv::absdiff(frame, t.image, diff);
+        cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+        diff(touched).setTo(0);
+        EXPECT_EQ(cv::countNonZero(diff), 0) << touched;
+    }
+}
+
 TEST(Synthesizer, AnOpenedMouthGetsTeethAndADarkCavityAndAClosedOneNone) {
     const synth::TargetFace t = portraitTarget();
     synth::SynthOptions with, without;
