@@ -169,6 +169,27 @@ void bmSynthHead(benchmark::State &state, int motion) {
     state.SetLabel("640x480, ftd, oversample 2");
 }
 
+// The avatar at rest with nobody there: the same (zero) FAPs and head every frame, so the last
+// warped face is reused (only the composite is redone), against a face that changes per frame.
+void bmSynthRest(benchmark::State &state) {
+    const Fixture &f = fixture();
+    auto s = synth::Synthesizer::create(f.model, f.targets.at("640x480"));
+    if (!s) {
+        state.SkipWithError(s.error().message.c_str());
+        return;
+    }
+    cv::Mat frame;
+    for (auto _ : state) {
+        auto r = s->render(mpeg4::FapVector{}, frame, nullptr, synth::HeadPose{});
+        if (!r) {
+            state.SkipWithError(r.error().message.c_str());
+            return;
+        }
+        benchmark::DoNotOptimize(frame.data);
+    }
+    state.SetLabel("640x480, ftd, oversample 2, zero FAPs every frame");
+}
+
 // The control points alone (FAPs applied, the turn, and for yaw/pitch the fold check): what the
 // 3D turn adds to the roll's in-plane one, away from the remap's noise.
 void bmHeadControl(benchmark::State &state, int motion) {
@@ -255,6 +276,7 @@ int main(int argc, char **argv) {
         const std::string c = std::string("BM_HeadControl/") + name;
         benchmark::RegisterBenchmark(c.c_str(), bmHeadControl, motion)->Unit(benchmark::kMicrosecond)->Repetitions(5)->MinTime(0.1);
     }
+    benchmark::RegisterBenchmark("BM_SynthRest", bmSynthRest)->Unit(benchmark::kMillisecond)->Repetitions(5)->MinTime(0.2);
     // One core: OpenCV would otherwise spread remaps over the (shared) cores, and per-frame cost
     // on one core is what the device budget is about.
     cv::setNumThreads(1);

@@ -302,18 +302,27 @@ Result<void> Synthesizer::render(const mpeg4::FapVector &faps, cv::Mat &frame, c
     constexpr double kRad = 3.14159265358979323846 / 180;
     const double maxRoll = options_.maxRollDegrees * kRad, maxYaw = options_.maxYawDegrees * kRad;
     const double maxPitch = options_.maxPitchDegrees * kRad;
-    control_ = warp_->movedControl(faps, HeadPose{std::clamp(head.roll, -maxRoll, maxRoll), std::clamp(head.yaw, -maxYaw, maxYaw),
-                                              std::clamp(head.pitch, -maxPitch, maxPitch)});
-    warp_->setDestination(control_);
+    const HeadPose shown{std::clamp(head.roll, -maxRoll, maxRoll), std::clamp(head.yaw, -maxYaw, maxYaw),
+                         std::clamp(head.pitch, -maxPitch, maxPitch)};
+    // The warped face depends on the FAPs and the head alone (FTD, Geometry): the same as at the
+    // last render (the avatar at rest with nobody there, once the easing has reached exactly 0)
+    // is that picture again, so only the composite and the lids and mouth are redone.
+    const bool again = options_.method != Method::Liu && last_ && last_->faps == faps && last_->head.roll == shown.roll &&
+                       last_->head.yaw == shown.yaw && last_->head.pitch == shown.pitch;
+    if (!again) {
+        control_ = warp_->movedControl(faps, shown);
+        warp_->setDestination(control_);
+    }
     const cv::Rect &region = warp_->region();
     touched_ = touched_.empty() ? region : (touched_ | region);
     if (options_.method == Method::Liu) {
         if (auto r = renderLiu(*current); !r) return r;
-    } else {
+    } else if (!again) {
         if (options_.method == Method::Ftd) renderFtd(faps);
         warp_->maps(source_, mapX_, mapY_);
         cv::remap(options_.method == Method::Ftd ? frame4_ : btemp4_, warped_, mapX_, mapY_, cv::INTER_LINEAR,
                   cv::BORDER_CONSTANT, cv::Scalar::all(0));
+        last_ = Last{faps, shown};
     }
     cv::Mat out = frame(region);
     compositeRegion(warped_, target_.image(region), out);

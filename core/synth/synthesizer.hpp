@@ -145,6 +145,12 @@ private:
     cv::Mat liuA_, liuA1_, liuB_, liuMasks_;
     std::vector<Point> control_;
     cv::Rect touched_;
+    // The FAPs and (clamped) head of the last warped face, which warped_ holds (FTD, Geometry).
+    struct Last {
+        mpeg4::FapVector faps;
+        HeadPose head;
+    };
+    std::optional<Last> last_;
 };
 
 }  // namespace ftd::synth
