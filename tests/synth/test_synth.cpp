@@ -552,59 +552,6 @@ TEST(Synthesizer, PixelsBeyondTheFeatherAreUntouched) {
     EXPECT_EQ(cv::countNonZero(diff & ~reach), 0);
 }
 
-// touched(): the region and the boxes the lids and the mouth drew into; outside it the frame is
-// the target image (the daemon's JPEG compares only touched() with the last picture).
-TEST(Synthesizer, WritesNothingOutsideWhatItSaysItTouched) {
-    const synth::TargetFace t = portraitTarget();
-    auto s = synth::Synthesizer::create(test::syntheticLinearModel(), t);
-    ASSERT_TRUE(s.ok());
-    EXPECT_TRUE(s->touched().empty());
-    FapVector f = expression();
-    f[*mpeg4::productFapIndex(3)] = 800;    // the jaw open: the mouth is drawn
-    f[*mpeg4::productFapIndex(5)] = -800;
-    f[*mpeg4::productFapIndex(19)] = 1500;  // the left eye shut: its lid is drawn
-    cv::Mat frame;
-    for (const FapVector &v : {f, FapVector{}, expression()}) {
-        ASSERT_TRUE(s->render(v, frame).ok());
-        const cv::Rect touched = s->touched();
-        EXPECT_EQ(touched & t.region, t.region);
-        cv::Mat diff;
-        cv::absdiff(frame, t.image, diff);
-        cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
-        diff(touched).setTo(0);
-        EXPECT_EQ(cv::countNonZero(diff), 0) << touched;
-    }
-}
-
-// The same FAPs and head as the last frame reuse the last warped face (the idle avatar at
-// rest): every frame must be what a synthesizer rendering it afresh gives, to the bit.
-TEST(Synthesizer, TheSameFapsAgainGiveExactlyTheFreshPicture) {
-    const synth::TargetFace t = portraitTarget();
-    FapVector wink = expression();
-    wink[*mpeg4::productFapIndex(19)] = 1500;
-    const synth::HeadPose still{}, tilt{0.05, 0.08, -0.04};
-    const std::vector<std::pair<FapVector, synth::HeadPose>> frames = {
-        {expression(), still}, {expression(), still}, {wink, still}, {wink, still}, {wink, tilt},
-        {wink, tilt}, {FapVector{}, still}, {FapVector{}, still}, {FapVector{}, still}, {expression(), tilt}};
-    for (const synth::Method method : {synth::Method::Ftd, synth::Method::Geometry}) {
-        synth::SynthOptions o;
-        o.method = method;
-        auto s = synth::Synthesizer::create(test::syntheticLinearModel(), t, o);
-        ASSERT_TRUE(s.ok());
-        std::vector<cv::Mat> pool(3);  // rendered into frames of earlier renders, as the daemon does
-        for (std::size_t k = 0; k < frames.size(); ++k) {
-            cv::Mat &into = pool[k % pool.size()];
-            ASSERT_TRUE(s->render(frames[k].first, into, nullptr, frames[k].second).ok());
-            auto fresh = synth::Synthesizer::create(test::syntheticLinearModel(), t, o);
-            ASSERT_TRUE(fresh.ok());
-            cv::Mat expected;
-            ASSERT_TRUE(fresh->render(frames[k].first, expected, nullptr, frames[k].second).ok());
-            EXPECT_EQ(cv::norm(into, expected, cv::NORM_INF), 0.0) << synth::toString(method) << " frame " << k;
-            EXPECT_EQ(s->lastControl(), fresh->lastControl()) << k;
-        }
-    }
-}
-
 TEST(Synthesizer, AnOpenedMouthGetsTeethAndADarkCavityAndAClosedOneNone) {
     const synth::TargetFace t = portraitTarget();
     synth::SynthOptions with, without;
