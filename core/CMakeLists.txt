@@ -14,6 +14,7 @@ add_library(ftd_core
   mpeg4/fap_ease.cpp
   mpeg4/pose_free_faps.cpp
   face/face_landmarker.cpp
+  face/linear_resample.cpp
   face/face_features.cpp
   geometry/piecewise_affine.cpp
   ftd/face_geometry.cpp
