@@ -5,11 +5,16 @@
 
 #include <random>
 
+#include <opencv2/imgproc.hpp>
+
 #include "core/ftd/eri.hpp"
 #include "core/ftd/face_geometry.hpp"
 #include "core/ftd/pca.hpp"
 #include "core/ftd/regressor.hpp"
+#include "core/ftd/trainer.hpp"
 #include "core/mpeg4/fap_table.hpp"
+#include "core/mpeg4/fapu.hpp"
+#include "core/mpeg4/faps.hpp"
 #include "tests/support/synthetic_face.hpp"
 
 using namespace ftd;
@@ -210,4 +215,73 @@ TEST(FaceGeometry, MaskLeavesOutEyesAndMouthAndFeathers) {
     EXPECT_EQ(lo, 0.0);
     EXPECT_LE(hi, 1.0);
     EXPECT_GT(cv::countNonZero((m > 0.05) & (m < 0.95)), 100);  // a feathered edge exists
+}
+
+// Two performers in one model (ftd-train --clip A --clip B): B is A's face shifted by (30, 12)
+// px and at half its brightness (a darker camera), making the same expression. Each clip's
+// frames and neutral land in the first clip's neutral geometry, and each ratio is taken against
+// its own clip's neutral: B's expression ratio is A's (a darkened forehead, 0.7), not B's
+// frame over A's neutral (about 0.35: the camera, not the expression).
+TEST(Trainer, EachClipIsRelativeToItsOwnNeutralInOneGeometry) {
+    cv::Mat base(400, 400, CV_8UC3);
+    cv::RNG rng(7);
+    rng.fill(base, cv::RNG::UNIFORM, cv::Scalar::all(80), cv::Scalar::all(220));
+    cv::GaussianBlur(base, base, cv::Size(), 2.0);
+    const mpeg4::FeaturePoints neutralFps = test::syntheticNeutralFace();
+    const auto fapus = *mpeg4::measureFapus(neutralFps);
+    mpeg4::FapVector faps{};
+    faps[9] = 150;  // FAP 31, raise_l_i_eyebrow
+    cv::Mat frown = base.clone();
+    cv::Mat roi = frown(cv::Rect(120, 100, 160, 70));
+    roi.convertTo(roi, -1, 0.7);
+    // Even grey levels, so that B's half brightness is exact.
+    for (cv::Mat *m : {&base, &frown}) *m &= cv::Scalar::all(0xFE);
+    const int dx = 30, dy = 12;
+    auto performerB = [&](const cv::Mat &a) {
+        cv::Mat b(a.rows + dy, a.cols + dx, CV_8UC3, cv::Scalar::all(0));
+        cv::Mat half;
+        a.convertTo(half, -1, 0.5);
+        half.copyTo(b(cv::Rect(dx, dy, a.cols, a.rows)));
+        return b;
+    };
+    auto shifted = [&](mpeg4::FeaturePoints f) {
+        for (Point &p : f.points()) p = {p.x + dx, p.y + dy};
+        return f;
+    };
+    const mpeg4::FeaturePoints frownFps = mpeg4::applyFaps(neutralFps, fapus, faps);
+    const TrainingFrame neutralA{base, neutralFps, 0}, frownA{frown, frownFps, 1};
+    const TrainingFrame neutralB{performerB(base), shifted(neutralFps), 0},
+        frownB{performerB(frown), shifted(frownFps), 1};
+    TrainerOptions o;
+    o.layout.size = cv::Size(100, 120);
+    o.featherSigma = 1.0;
+    auto set = alignFrames(neutralA, {neutralA, frownA}, o);
+    ASSERT_TRUE(set.ok()) << set.error().message;
+    ASSERT_TRUE(appendFrames(*set, neutralB, {neutralB, frownB}).ok());
+    ASSERT_EQ(set->crops.size(), 4u);
+    EXPECT_EQ(set->clipOf, (std::vector<int>{0, 0, 1, 1}));
+    ASSERT_EQ(set->neutralCrops.size(), 2u);
+    // One geometry: B's neutral lands where A's does, at half the grey level.
+    const cv::Mat &mask = set->geometry.mask;
+    cv::Mat a, b;
+    set->neutralCrops[0].convertTo(a, CV_32F, 0.5);
+    set->neutralCrops[1].convertTo(b, CV_32F);
+    const cv::Mat inside = mask > 0.5;
+    EXPECT_LT(cv::norm(a, b, cv::NORM_INF, inside), 1.01);
+    // The same FAPs: each clip in its own FAPUs.
+    EXPECT_NEAR((set->faps.row(3) - set->faps.row(1)).cwiseAbs().maxCoeff(), 0.0, 1e-6);
+    EXPECT_NEAR(set->faps(1, 9), 150, 1e-6);
+    // The same expression ratio (up to the ERI's epsilon on B's darker grey levels).
+    FtdModel m = set->geometry;
+    m.finalise();
+    const EriLayout &layout = m.eriLayout();
+    const Eigen::MatrixXf x = eriMatrix(*set, layout, {});
+    EXPECT_LT((x.row(3) - x.row(1)).cwiseAbs().maxCoeff(), 0.04f);
+    EXPECT_LT(x.row(1).minCoeff(), 0.75f);  // the frown is in it
+    EXPECT_LT((x.row(2).array() - 1).abs().maxCoeff(), 1e-6f);  // B's neutral over itself
+    // Against the first clip's neutral B's frame would be half as bright everywhere.
+    std::vector<float> wrong(static_cast<std::size_t>(layout.dims()));
+    layout.ratio(set->crops[3], set->neutralCrops[0], wrong.data());
+    EXPECT_GT((Eigen::Map<const Eigen::VectorXf>(wrong.data(), layout.dims()) - x.row(3).transpose())
+                  .cwiseAbs().maxCoeff(), 0.2f);
 }
