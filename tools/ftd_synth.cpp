@@ -209,6 +209,8 @@ static int run(int argc, char **argv) {
     args.option("eye-margin", "F", "ratio-free margin around the eyes, in eye distances", "0.1");
     args.option("mouth-margin", "F", "ratio-free margin around the mouth interior, in eye distances", "0.06");
     args.option("skin", "LO,HI", "the ratio fades out where the performer's neutral is darker than these fractions of its median (hair, brows); 0 disables", "0.55,0.75");
+    args.option("hair-margin", "F", "above the brows, the ratio also fades out within F eye distances of the\n"
+                "performer's hair (a fringe's moving edge); 0 disables", "0");
     args.option("edge-margin", "F", "the ratio fades in from the face outline over this many eye distances", "0.2");
     args.flag("no-mouth", "do not draw the cavity of an opened mouth");
     args.flag("no-lids", "do not draw the lid over a closing eye");
@@ -276,6 +278,7 @@ static int run(int argc, char **argv) {
         opts.transfer.eyeMargin = args.getDouble("eye-margin", 0, 0.9);
         opts.transfer.mouthMargin = args.getDouble("mouth-margin", 0, 0.9);
         opts.transfer.edgeMargin = args.getDouble("edge-margin", 0, 0.9);
+        opts.transfer.hairMargin = args.getDouble("hair-margin", 0, 0.9);
         const std::string skin = args.get("skin");
         if (skin == "0") {
             opts.transfer.skinLow = opts.transfer.skinHigh = 0;

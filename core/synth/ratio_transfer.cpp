@@ -35,6 +35,7 @@ TransferOptions TransferOptions::raw(const texture::FtdModel &model) {
     o.maxRatio = model.eri.maxRatio;
     o.eyeMargin = o.mouthMargin = o.holeFeather = o.edgeMargin = 0;
     o.skinLow = o.skinHigh = 0;
+    o.hairMargin = 0;
     o.restIsOne = false;
     o.broadSigma = 0;
     o.textureGain = 1;
@@ -119,7 +120,7 @@ Result<void> check(const TransferOptions &o) {
     if (!(o.broadSigma >= 0 && o.broadSigma <= 2)) return makeError(ErrorCode::InvalidArgument, "broad shading sigma out of range (0..2 eye distances)");
     if (!(o.eyeMargin >= 0 && o.eyeMargin < 1 && o.mouthMargin >= 0 && o.mouthMargin < 1 &&
           o.holeFeather >= 0 && o.holeFeather < 1 && o.edgeMargin >= 0 && o.edgeMargin < 1 &&
-          o.skinLow >= 0 && o.skinHigh >= o.skinLow && o.skinHigh < 1)) {
+          o.skinLow >= 0 && o.skinHigh >= o.skinLow && o.skinHigh < 1 && o.hairMargin >= 0 && o.hairMargin < 1)) {
         return makeError(ErrorCode::InvalidArgument, "transfer mask margins out of range (0..1 eye distances)");
     }
     if (!(o.textureGain >= 0 && o.textureGain <= 4 && o.gateLow >= 0 && o.gateHigh >= 0 && o.gateHigh <= 10)) {
@@ -191,6 +192,25 @@ cv::Mat transferMask(const texture::FtdModel &model, const TransferOptions &o) {
             for (int i = 0; i < static_cast<int>(f.total()); ++i) {
                 const float t = std::clamp((f.ptr<float>()[i] / median - lo) / span, 0.0f, 1.0f);
                 w.ptr<float>()[i] = t * t * (3 - 2 * t);
+            }
+            const int grow = static_cast<int>(std::lround(o.hairMargin * es));
+            if (grow > 0) {
+                // The grown hair (the weight's erosion) over the brows, eased in over 0.1 eye
+                // distances up from the brows' top: the brows themselves are not hair.
+                cv::Mat grown;
+                cv::erode(w, grown, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * grow + 1, 2 * grow + 1)));
+                double browTop = 1e9;
+                for (auto id : {Id{4, 1}, Id{4, 2}, Id{4, 3}, Id{4, 4}, Id{4, 5}, Id{4, 6}}) {
+                    browTop = std::min(browTop, c[*mpeg4::productIndex(id)].y);
+                }
+                const double ease = 0.1 * es;
+                for (int y = 0; y < w.rows; ++y) {
+                    const float t = static_cast<float>(std::clamp((browTop - y) / ease, 0.0, 1.0));
+                    const float band = t * t * (3 - 2 * t);
+                    float *wy = w.ptr<float>(y);
+                    const float *gy = grown.ptr<float>(y);
+                    for (int x = 0; x < w.cols; ++x) wy[x] += band * (gy[x] - wy[x]);
+                }
             }
             const double sigma = 0.02 * es;
             if (sigma > 0.3) cv::GaussianBlur(w, w, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);

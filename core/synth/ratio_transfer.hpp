@@ -81,6 +81,12 @@ struct TransferOptions {
     // forehead, brows, nostrils), the ratio is hair moving, not skin shading: it fades out
     // between these fractions of the median luminance (0 disables).
     double skinLow = 0.55, skinHigh = 0.75;
+    // Above the brows the performer's hair also moves over skin that is bare at the neutral: a
+    // fringe's edge shifts with the head and the brows, and its ratio is a streak along that edge
+    // (franck's fringe printed diagonal streaks on Einstein's forehead). There the hair found by
+    // the skin weight is grown by this many eye distances (0 disables); below the brows it is not,
+    // so the glabella and the nostrils keep their folds.
+    double hairMargin = 0.0;
     // Step 5: the ratio is relative to the model's own prediction at zero FAPs (exactly 1 at
     // the visitor's neutral). Off for Raw, the model's ratio as learnt.
     bool restIsOne = true;

@@ -431,6 +431,46 @@ TEST(RatioTransfer, BroadShadingIsTakenOutFoldsStay) {
     EXPECT_GT(cutLine, 0.8f * keepLine) << "the line stays";
 }
 
+// A fringe: a dark diagonal strand over the performer's forehead, and a dark spot (a nostril, a
+// mole) on the cheek. The skin weight drops on both; with a hair margin the ratio also fades
+// out next to the strand (where the fringe's edge moves), and only above the brows.
+TEST(RatioTransfer, HairMarginGrowsTheHairAboveTheBrowsOnly) {
+    auto m = std::make_shared<texture::FtdModel>(*test::syntheticLinearModel());
+    const std::vector<Point> &c = m->neutralControl;
+    const double es = texture::controlEyeDistance(c);
+    double browTop = 1e9;
+    for (int i = 1; i <= 6; ++i) browTop = std::min(browTop, c[*mpeg4::productIndex({4, i})].y);
+    const Point nose = c[*mpeg4::productIndex({9, 15})];
+    cv::Mat crop(m->neutralCrop.size(), CV_8UC3, cv::Scalar(120, 150, 170));
+    // The strand: 4 px wide, from 0.45 es above the brows at the face's centre down to the right.
+    const cv::Point s0(cvRound(nose.x - 0.3 * es), cvRound(browTop - 0.45 * es));
+    const cv::Point s1(cvRound(nose.x + 0.3 * es), cvRound(browTop - 0.15 * es));
+    cv::line(crop, s0, s1, cv::Scalar(30, 30, 30), 4);
+    const cv::Point spot(cvRound(nose.x + 0.45 * es), cvRound(nose.y));
+    cv::circle(crop, spot, 3, cv::Scalar(30, 30, 30), cv::FILLED);
+    m->neutralCrop = crop;
+    synth::TransferOptions o;
+    const cv::Mat plain = synth::transferMask(*m, o);
+    o.hairMargin = 0.1;
+    const cv::Mat grown = synth::transferMask(*m, o);
+    const cv::Point mid((s0.x + s1.x) / 2, (s0.y + s1.y) / 2);
+    // 0.09 eye distances below the strand (0.08 across it: it runs at about 27 degrees).
+    const cv::Point beside(mid.x, cvRound(mid.y + 0.09 * es));
+    const cv::Point belowSpot(spot.x, cvRound(spot.y + 0.1 * es));
+    const cv::Point farAbove(cvRound(nose.x - 0.3 * es), cvRound(browTop - 0.15 * es));
+    EXPECT_LT(plain.at<float>(mid), 0.2f) << "the skin weight finds the strand";
+    EXPECT_LT(grown.at<float>(mid), 0.2f);
+    EXPECT_GT(plain.at<float>(beside), 0.8f) << "but not the skin beside it";
+    EXPECT_LT(grown.at<float>(beside), 0.1f) << "the margin does";
+    EXPECT_LT(plain.at<float>(spot), 0.2f);
+    EXPECT_FLOAT_EQ(grown.at<float>(belowSpot), plain.at<float>(belowSpot)) << "below the brows nothing grows";
+    EXPECT_GT(plain.at<float>(belowSpot), 0.8f);
+    EXPECT_NEAR(grown.at<float>(farAbove), plain.at<float>(farAbove), 0.02f) << "far from hair, skin stays";
+    EXPECT_GT(plain.at<float>(farAbove), 0.8f);
+    o.hairMargin = 1.0;
+    EXPECT_FALSE(synth::RatioTransfer::create(*m, o).ok());
+}
+
 TEST(RatioTransfer, TheLimitsHold) {
     const auto model = test::syntheticLinearModel();
     synth::TransferOptions o;
