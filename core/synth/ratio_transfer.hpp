@@ -13,7 +13,8 @@
 //   4. faded to 1 by the transfer mask: the model's face mask with wider, feathered holes at the
 //      eyes and the mouth interior, a fade in from the face outline (hair and background move in
 //      and out there), and a skin weight that drops where the performer's neutral is much darker
-//      than its face (hair over the forehead, brows, nostrils);
+//      than its face (hair over the forehead, brows, nostrils), that hair grown above the brows
+//      (a fringe's edge moves);
 //   5. divided by the same ratio predicted for the visitor's neutral (zero FAPs), so that a calm
 //      face gets the portrait's own texture: what the model predicts at rest is its bias (the
 //      mean of its training expressions, the performer's fringe moving), not an expression;
@@ -85,8 +86,11 @@ struct TransferOptions {
     // fringe's edge shifts with the head and the brows, and its ratio is a streak along that edge
     // (franck's fringe printed diagonal streaks on Einstein's forehead). There the hair found by
     // the skin weight is grown by this many eye distances (0 disables); below the brows it is not,
-    // so the glabella and the nostrils keep their folds.
-    double hairMargin = 0.0;
+    // so the glabella and the nostrils keep their folds. Measured with the texture report and
+    // the frames (demo model, 6 pairs, gain 2): 0.2 takes the streaks off the foreheads of s42
+    // and Einstein (s12); 0.1 leaves half of them. The forehead's texture falls from 1.3-2.9 to
+    // 0.6-1.6 grey levels (what went was the streaks), the face's from 3.30 to 3.02 on average.
+    double hairMargin = 0.2;
     // Step 5: the ratio is relative to the model's own prediction at zero FAPs (exactly 1 at
     // the visitor's neutral). Off for Raw, the model's ratio as learnt.
     bool restIsOne = true;
@@ -98,8 +102,12 @@ struct TransferOptions {
     // gain and gate the face's texture was 2.94 / 2.43 grey levels on the most expressive fifth
     // of the frames and 1.25 / 1.81 on the calmest (it hardly grew with the expression); with
     // 1.3 and 0.02..0.10, 3.84 / 3.11 and 0.00 / 0.35. Calm frames of those clips have an
-    // energy of 0.02-0.03, clear expressions 0.1-0.5.
-    double textureGain = 1.3;
+    // energy of 0.02-0.03, clear expressions 0.1-0.5. The gain was 1.3 while a higher one crumpled
+    // foreheads along the model performer's fringe; with the hair margin (above) 2 passes: the
+    // face's texture on the most expressive fifth is 2.6-3.7 grey levels on six pairs (mean 3.02;
+    // 1.9-2.7, mean 2.21 at 1.3 without the margin). 2.4 reaches a mean of 3.57 but brightens a
+    // strongly lit painted cheek (s4) into a pale patch.
+    double textureGain = 2.0;
     double gateLow = 0.02, gateHigh = 0.10;
 
     // The model's ratio untouched (the same face it was learnt on): no smoothing, no gain

@@ -450,6 +450,7 @@ TEST(RatioTransfer, HairMarginGrowsTheHairAboveTheBrowsOnly) {
     cv::circle(crop, spot, 3, cv::Scalar(30, 30, 30), cv::FILLED);
     m->neutralCrop = crop;
     synth::TransferOptions o;
+    o.hairMargin = 0;
     const cv::Mat plain = synth::transferMask(*m, o);
     o.hairMargin = 0.1;
     const cv::Mat grown = synth::transferMask(*m, o);
