@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The FTD model the demo and the soak run on: learned by ftd-train from franck.mp4 (the first 600
-# frames) into .cache/models/franck-demo.ftd, and reused while it is newer than the ftd-train
+# The FTD model the demo and the soak run on: learned by ftd-train from franck.mp4 (600 key-frames
+# spread over the clip) into .cache/models/franck-demo.ftd, and reused while it is newer than the ftd-train
 # that would make it. Prints the model's path on stdout (ftd-train's progress goes to stderr).
+# franck alone: a model from franck + cap12 + cap13 (all a fresh machine has) learnt worse and
+# transferred blotchier texture (README, "The fringe: a hair margin, and a gain of 2").
 # Usage: scripts/demo-model.sh BUILD_DIR     (e.g. build/dev; needs BUILD_DIR/tools/ftd-train)
 set -euo pipefail
 # -h/--help prints the comment above and nothing else (no build, no install).
@@ -16,7 +18,7 @@ mkdir -p "$root/.cache/models"
 if [ -f "$model" ] && [ "$model" -nt "$train" ]; then
     echo "== ftd-train: reusing $model" >&2
 else
-    echo "== ftd-train: learning the FTD model from franck.mp4 (first 600 frames)" >&2
+    echo "== ftd-train: learning the FTD model from franck.mp4 (600 key-frames over the clip)" >&2
     tmp="$root/.cache/models/.franck-demo.$$.ftd"
     # Written aside and renamed, so a run that is reading the cached model never sees half a file.
     "$train" --clip "$data/franck.mp4" --out "$tmp" --max-frames 600 >&2
