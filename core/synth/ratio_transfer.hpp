@@ -85,8 +85,8 @@ struct TransferOptions {
     // Above the brows the performer's hair also moves over skin that is bare at the neutral: a
     // fringe's edge shifts with the head and the brows, and its ratio is a streak along that edge
     // (franck's fringe printed diagonal streaks on Einstein's forehead). There the hair found by
-    // the skin weight is grown by this many eye distances (0 disables); below the brows it is not,
-    // so the glabella and the nostrils keep their folds. Measured with the texture report and
+    // the skin weight is grown by this many eye distances (0 disables, and so does skinHigh 0);
+    // below the brows it is not, so the glabella and the nostrils keep their folds. Measured with the texture report and
     // the frames (demo model, 6 pairs, gain 2): 0.2 takes the streaks off the foreheads of s42
     // and Einstein (s12); 0.1 leaves half of them. The forehead's texture falls from 1.3-2.9 to
     // 0.6-1.6 grey levels (what went was the streaks), the face's from 3.30 to 3.02 on average.
@@ -105,7 +105,7 @@ struct TransferOptions {
     // energy of 0.02-0.03, clear expressions 0.1-0.5. The gain was 1.3 while a higher one crumpled
     // foreheads along the model performer's fringe; with the hair margin (above) 2 passes: the
     // face's texture on the most expressive fifth is 2.6-3.7 grey levels on six pairs (mean 3.02;
-    // 1.9-2.7, mean 2.21 at 1.3 without the margin). 2.4 reaches a mean of 3.57 but brightens a
+    // 1.9-2.7, mean 2.21 at 1.3 without the margin). 2.4 reaches a mean of 3.58 but brightens a
     // strongly lit painted cheek (s4) into a pale patch.
     double textureGain = 2.0;
     double gateLow = 0.02, gateHigh = 0.10;
