@@ -42,3 +42,10 @@ target_include_directories(ftd_bench_synth PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(ftd_bench_synth PRIVATE
   FTD_TEST_MODEL="${CMAKE_BINARY_DIR}/test-models/franck.ftd" FTD_DATA_DIR="${FTD_DATA_DIR}"
   FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}")
+
+# The shape predictor's fit alone, with warm and with evicted caches.
+add_executable(ftd_bench_face bench_face.cpp)
+target_link_libraries(ftd_bench_face PRIVATE ftd_core opencv_videoio benchmark::benchmark_main ftd_warnings)
+target_include_directories(ftd_bench_face PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(ftd_bench_face PRIVATE
+  FTD_DATA_DIR="${FTD_DATA_DIR}" FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}")

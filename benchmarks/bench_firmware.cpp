@@ -2,7 +2,9 @@
 // Lisa -> JPEG for a viewer of /stream.mjpg, and the video sink) on a 640x480 replay of cap13
 // (upscaled), live at 30 fps (realtime=1): per-frame cost of each stage (wall and thread CPU
 // time), CPU per thread, latency from the frame's capture stamp to the end of the output stage
-// (mean, p50, p99, max), frames dropped, the share of one core the process used, the peak RSS,
+// (mean, p50, p99, max), frames dropped, the share of one core the daemon used (the process but
+// the benchmark's own viewer clients and probes, which stand for browsers and an operator
+// elsewhere; the whole process's is printed too), the peak RSS,
 // and the time a /healthz request takes read to the end of its connection while the pipeline
 // runs. CPU times are the kernel's per-thread accounting (getrusage, CLOCK_THREAD_CPUTIME_ID,
 // /proc/self/task): unlike wall-clock stage times they do not grow when the machine is busy.
@@ -10,10 +12,12 @@
 // drop nearly every frame and the tracker mostly searches.)
 // A program printing figures (each a whole-run measurement), like ftd_bench_track.
 // Usage: ftd_bench_firmware --model M.ftd [--target IMAGE] [--frames N] [--viewers N]
-//        [--video SPEC|none]
+//        [--camera yuyv|mjpeg] [--video SPEC|none]
 #include <dirent.h>
+#include <pthread.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -77,13 +81,27 @@ void sampleThreads(std::map<int, ThreadCpu> &seen) {
     closedir(dir);
 }
 
-// A viewer of /stream.mjpg: reads the stream as fast as it comes, counting the JPEG parts.
+double threadCpuSeconds() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// A viewer of /stream.mjpg: reads the stream as fast as it comes, counting the JPEG parts. It
+// stands for a browser on another machine, so its own CPU (the reads) is kept apart from the
+// daemon's: `cpu` holds it once the thread has ended.
 struct Viewer {
     std::atomic<bool> stop{false};
     std::atomic<long> parts{0};
+    std::atomic<double> cpu{0.0};
     std::thread thread;
     void start(int port) {
         thread = std::thread([this, port] {
+            pthread_setname_np(pthread_self(), "bench-viewer");
+            struct Clock {
+                std::atomic<double> &out;
+                ~Clock() { out = threadCpuSeconds(); }
+            } clock{cpu};
             const int fd = ftd::testing::connectLocal(port);
             if (fd < 0) return;
             const std::string req = "GET /stream.mjpg HTTP/1.1\r\nHost: x\r\n\r\n";
@@ -112,6 +130,7 @@ struct Run {
     double p50 = 0, p90 = 0, p99 = 0;
     std::uint64_t captured = 0, processed = 0, dropped = 0, output_ = 0, sent = 0, encoded = 0, videoDropped = 0;
     std::uint64_t tiles = 0, tilesEncoded = 0;
+    double benchCpu = 0;  // the benchmark's own client threads: viewers, probes, sampling
     std::map<std::string, double> threads;  // CPU seconds by thread name
     std::vector<double> healthz;  // seconds per /healthz request, read to EOF
 };
@@ -130,6 +149,7 @@ Result<Run> runOnce(const Config &c, int viewers) {
         watching.back()->start((*d)->httpPort());
     }
     Run r;
+    const double main0 = threadCpuSeconds();
     while (!(*d)->finished()) {
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
         sampleThreads(during);
@@ -143,7 +163,10 @@ Result<Run> runOnce(const Config &c, int viewers) {
     }
     sampleThreads(during);
     r.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (auto &v : watching) v->join();
     r.cpu = cpuSeconds() - cpu0;
+    r.benchCpu = threadCpuSeconds() - main0;
+    for (const auto &v : watching) r.benchCpu += v->cpu;
     for (const auto &[tid, t] : during) {
         const auto b = before.find(tid);
         r.threads[t.name] += t.seconds - (b == before.end() ? 0.0 : b->second.seconds);
@@ -165,7 +188,6 @@ Result<Run> runOnce(const Config &c, int viewers) {
     r.captured = m.framesCaptured;
     r.processed = m.framesProcessed;
     r.dropped = m.framesQueueDropped + m.framesSourceDropped;
-    for (auto &v : watching) v->join();
     if (auto s = (*d)->stop(); !s) return s.error();
     return r;
 }
@@ -181,6 +203,11 @@ int main(int argc, char **argv) {
     args.option("target", "IMAGE", "the portrait", FTD_DATA_DIR "/joconde.jpg");
     args.option("frames", "N", "frames of cap13 to replay", "300");
     args.option("viewers", "N", "clients reading /stream.mjpg", "1");
+    args.option("camera", "yuyv|mjpeg",
+                "what the replayed camera hands over: uncompressed frames (a UVC camera's YUYV, "
+                "which drivers/v4l2 prefers at 640x480 30 fps: converting it costs ~0.2 ms) or "
+                "MJPEG (decoded on the capture thread, ~1.3 ms a frame here)",
+                "yuyv");
     args.option("video", "SPEC|none", "output.video (the video sink)",
                 "video:/tmp/ftd_bench_firmware_avatar.avi");
     int code = 0;
@@ -191,11 +218,23 @@ int main(int argc, char **argv) {
     }
     const long frames = args.getInt("frames", 30, 765);
     const int viewers = static_cast<int>(args.getInt("viewers", 0, 8));
-    const std::string clip = "/tmp/ftd_bench_firmware_640x480.avi";
+    const std::string camera = args.get("camera");
+    if (camera != "yuyv" && camera != "mjpeg") {
+        std::cerr << "ftd_bench_firmware: --camera must be yuyv or mjpeg, not '" << camera << "'\n";
+        return 2;
+    }
+    const std::string clip = "/tmp/ftd_bench_firmware_640x480_" + camera + ".avi";
     {
         cv::VideoCapture in(FTD_DATA_DIR "/cap13_edit2.mp4");
-        cv::VideoWriter out(clip, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30.0,
-                            cv::Size(640, 480));
+        // I420: raw YUV 4:2:0 frames, which FFmpeg only copies and converts, as the V4L2 driver
+        // converts a camera's YUYV (drivers/camera/convert.cpp).
+        const int fourcc = camera == "mjpeg" ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G')
+                                             : cv::VideoWriter::fourcc('I', '4', '2', '0');
+        cv::VideoWriter out(clip, cv::CAP_FFMPEG, fourcc, 30.0, cv::Size(640, 480));
+        if (!out.isOpened()) {
+            std::cerr << "ftd_bench_firmware: cannot write " << clip << "\n";
+            return 1;
+        }
         cv::Mat f, big;
         for (long k = 0; k < frames && in.read(f); ++k) {
             cv::resize(f, big, cv::Size(640, 480), 0, 0, cv::INTER_LINEAR);
@@ -209,9 +248,9 @@ int main(int argc, char **argv) {
     c.http.port = 0;  // JPEG encoding for the page is part of the output stage
     if (args.get("video") != "none") c.output.video = args.get("video");
     c.output.videoFps = 30.0;
-    std::printf("clip: cap13, %ld frames upscaled to 640x480, 30 fps; avatar: %s (max width %d); "
-                "%d viewer(s) of /stream.mjpg; video sink: %s\n",
-                frames, c.avatar.target.c_str(), c.avatar.maxWidth, viewers,
+    std::printf("clip: cap13, %ld frames upscaled to 640x480, 30 fps, replayed as a %s camera; "
+                "avatar: %s (max width %d); %d viewer(s) of /stream.mjpg; video sink: %s\n",
+                frames, camera == "mjpeg" ? "MJPEG" : "YUYV (uncompressed)", c.avatar.target.c_str(), c.avatar.maxWidth, viewers,
                 c.output.video.empty() ? "off" : c.output.video.c_str());
 
     c.source.uri = "replay:" + clip + "?realtime=1";
@@ -250,9 +289,16 @@ int main(int argc, char **argv) {
     std::printf("  latency (capture stamp -> output done): mean %.1f ms, p50 %.1f ms, p90 %.1f ms, p99 %.1f ms, "
                 "max %.1f ms\n",
                 mean(live->e2e) * 1e3, live->p50 * 1e3, live->p90 * 1e3, live->p99 * 1e3, live->e2e.max * 1e3);
+    // The daemon's CPU: the whole process but the benchmark's own client threads (the viewers,
+    // which stand for browsers elsewhere, and the main thread's probes and /proc sampling).
+    const double daemonCpu = live->cpu - live->benchCpu;
+    const double perFrame = 1e3 / static_cast<double>(std::max<std::uint64_t>(1, live->processed));
     std::printf("  CPU: %.2f s over %.2f s = %.0f%% of one core (%.2f ms per processed frame)\n",
-                live->cpu, live->wall, 100.0 * live->cpu / live->wall,
-                1e3 * live->cpu / static_cast<double>(std::max<std::uint64_t>(1, live->processed)));
+                daemonCpu, live->wall, 100.0 * daemonCpu / live->wall, daemonCpu * perFrame);
+    std::printf("  (the whole process: %.2f s = %.0f%% of one core, %.2f ms per frame, of which the "
+                "benchmark's viewer client(s), probes and sampling %.2f s = %.1f%%)\n",
+                live->cpu, 100.0 * live->cpu / live->wall, live->cpu * perFrame, live->benchCpu,
+                100.0 * live->benchCpu / live->wall);
     if (!live->healthz.empty()) {
         std::vector<double> h = live->healthz;
         std::sort(h.begin(), h.end());

@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <netinet/in.h>
 #include <poll.h>
+#include <pthread.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -172,7 +173,11 @@ Result<std::unique_ptr<HttpServer>> HttpServer::start(const HttpSettings &settin
     s->listenFd_ = *fd;
     s->port_ = listenerPort(s->listenFd_);
     if (::pipe2(s->wakeFd_, O_CLOEXEC | O_NONBLOCK) != 0) return makeError(ErrorCode::IoError, "http: pipe", errno);
-    s->acceptThread_ = std::thread([p = s.get()] { p->acceptLoop(); });
+    s->acceptThread_ = std::thread([p = s.get()] {
+        // Named so that top, perf and ftd_bench_firmware tell the page's cost from the pipeline's.
+        pthread_setname_np(pthread_self(), "ftd-http");
+        p->acceptLoop();
+    });
     return s;
 }
 
@@ -356,6 +361,7 @@ void HttpServer::admit(int fd) {
     c.fd = fd;
     c.reserved = reserved;
     c.thread = std::thread([this, &c] {
+        pthread_setname_np(pthread_self(), "ftd-http");
         serve(c);
         // The slot is free before the client can see the end: one that reads to EOF and at
         // once asks again (a health check after a stream) must find it free.
