@@ -13,6 +13,8 @@ add_library(ftd_firmware STATIC
   status_page.cpp
   fap_outputs.cpp
   daemon.cpp
+  daemon_setup.cpp
+  daemon_threads.cpp
   video_recorder.cpp
 )
 target_include_directories(ftd_firmware PUBLIC ${PROJECT_SOURCE_DIR})
