@@ -104,6 +104,14 @@ MouthCavity MouthCavity::create(const TargetFace &t) {
     return m;
 }
 
+namespace {
+// How much darker the copied interior is on its outline than well inside. Measured on d18 x Mona
+// Lisa, d14 x s1 and d0 x s42 (the follow report, dlib's inner lips): mouth_open gain 0.23 /
+// 0.44 / 0.68 with none, 0.35 / 0.69 / 0.66 at 0.5, 0.41 / 0.71 / 0.66 at 0.6, 0.46 / 0.71 / 0.66
+// at 0.7; at 0.7 the outline looked drawn on the s1 photo.
+constexpr float kRimShadow = 0.6f;
+}  // namespace
+
 double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, cv::Rect *touched) const {
     return draw(f, frame, nullptr, nullptr, touched);
 }
@@ -217,9 +225,13 @@ double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, const cv
             const double u = width2 > 0 ? std::clamp((q.x * across.x + q.y * across.y) / width2, 0.0, 1.0) : 0.5;
             const float lit = static_cast<float>(0.85 - 0.55 * std::pow(2 * u - 1, 2));
             const float shade = 0.55f - 0.35f * d[x];
+            // The copied interior in the lips' shadow near its outline (`d` is about 0.5 on the
+            // outline, 1 well inside): copied at the portrait's smaller size and colour-matched
+            // by the skin, the performer's own dark rim was lost, and the cavity read as more lip.
+            const float rim = 1.0f - kRimShadow * (1.0f - std::clamp((d[x] - 0.5f) / 0.4f, 0.0f, 1.0f));
             for (int c = 0; c < 3; ++c) {
                 const float cavity = shade * lip_[c];
-                const float inside = cp ? gain[c] * cp[3 * x + c] : cavity + tt[x] * (lit * teeth_[c] - cavity);
+                const float inside = cp ? rim * gain[c] * cp[3 * x + c] : cavity + tt[x] * (lit * teeth_[c] - cavity);
                 const float v = o[3 * x + c] + a * (inside - o[3 * x + c]);
                 o[3 * x + c] = cv::saturate_cast<uchar>(v);
             }
