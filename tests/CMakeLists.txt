@@ -383,6 +383,14 @@ add_test(NAME ftd_synth.follow_report COMMAND sh -c
          "rm -rf ${SYNTH_OUT}/follow && mkdir -p ${SYNTH_OUT}/follow && ${FTD_RUN} $<TARGET_FILE:ftd-synth> --model ${FTD_TEST_MODEL} --target ${FTD_DATA_DIR}/joconde.jpg --drive ${FTD_DATA_DIR}/franck.mp4 --first-frames 40 --stride 2 --out ${SYNTH_OUT}/follow/avatar.avi --report ${SYNTH_OUT}/follow && test -s ${SYNTH_OUT}/follow/follow.png && test -s ${SYNTH_OUT}/follow/follow_sheet.png && python3 -c \"import json,sys; j=json.load(open(sys.argv[1])); f=j['features']; assert j['rest_frame']==0, j['rest_frame']; assert len(f)==12 and all(abs(v['r'])<=1 for v in f.values() if v['r'] is not None), f; assert j['pairs']>=15, j['pairs']; print('follow report ok')\" ${SYNTH_OUT}/follow/follow.json")
 set_tests_properties(ftd_synth.follow_report PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
                      PASS_REGULAR_EXPRESSION "follow report ok")
+# A wink narrows that eye on the avatar, not both (issue 12): d3's performer narrows one eye,
+# then the other, in her first 60 frames; the Mona Lisa follows (tests/cli/wink_follows.py).
+if(EXISTS "${FTD_SHARED_DATA_DIR}/clips/d3_woman_frown_wink_surprise.mp4")
+  add_test(NAME ftd_synth.wink_follows_one_eye COMMAND sh -c
+           "rm -rf ${SYNTH_OUT}/wink && mkdir -p ${SYNTH_OUT}/wink && ${FTD_RUN} $<TARGET_FILE:ftd-synth> --model ${FTD_TEST_MODEL} --target ${FTD_DATA_DIR}/joconde.jpg --drive ${FTD_SHARED_DATA_DIR}/clips/d3_woman_frown_wink_surprise.mp4 --first-frames 60 --out ${SYNTH_OUT}/wink/avatar.avi --report ${SYNTH_OUT}/wink && python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/wink_follows.py ${SYNTH_OUT}/wink/follow.json")
+  set_tests_properties(ftd_synth.wink_follows_one_eye PROPERTIES LABELS "data" FIXTURES_REQUIRED franck_model
+                       PASS_REGULAR_EXPRESSION "wink follows")
+endif()
 file(MAKE_DIRECTORY "${SYNTH_OUT}")
 
 # CTest starts the costliest ready tests first, but on a clean clone (CI) it has no timings of its
