@@ -37,6 +37,10 @@ struct TargetFace {
     // dlib's jaw line (iBUG points 0-16, ear to ear through the chin), image coordinates: the
     // composite follows the portrait's own chin with it. Empty when the FPs were given.
     std::vector<Point> jaw;
+    // dlib's lid points, image coordinates: the face's left eye's upper lid (iBUG 43, 44) and
+    // lower lid (46, 47), then the right eye's (37, 38; 40, 41). The warp moves the lids there
+    // (target_warp.hpp). Empty when the FPs were given.
+    std::vector<Point> lids;
 };
 
 struct EnrolOptions {

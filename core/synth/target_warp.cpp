@@ -41,9 +41,12 @@ void followLids(std::vector<Point> &out, const mpeg4::FeaturePoints &neutral, mp
     }
 }
 
-// The lids' own share of movement at a quarter of the way between the corners: the height of
-// the parabola through the corners (0) and the lid's middle (1) there.
-constexpr double kLidSideShare = 0.75;
+// The lid points move with all of their lid FP's movement: the FP is their mean (fromIbug68:
+// 3.1 is the mean of iBUG 43 and 44), so a lid FAP's displacement is theirs.
+constexpr double kLidSideShare = 1.0;
+// A lid point whose smallest barycentric weight in the triangle it lies in is under this would
+// make a sliver: it is put on the nearest edge instead, and that edge is split.
+constexpr double kSliverWeight = 0.05;
 
 // Barycentric weights of p in triangle (a, b, c); nullopt when the triangle is degenerate.
 std::optional<std::array<double, 3>> barycentric(Point p, Point a, Point b, Point c) {
@@ -89,31 +92,25 @@ TargetWarp::TargetWarp(const TargetFace &target, std::vector<geometry::Triangle>
         mpeg4::FeaturePointId upper, lower, pupil, outer, inner;
     };
     const Eye eyes[] = {{{3, 1}, {3, 3}, {3, 5}, {3, 7}, {3, 11}}, {{3, 2}, {3, 4}, {3, 6}, {3, 8}, {3, 12}}};
-    for (const Eye &e : eyes) {
+    const Point origin{double(region_.x), double(region_.y)};
+    const bool ownLids = target.lids.size() == 8;
+    for (std::size_t ei = 0; ei < 2; ++ei) {
+        const Eye &e = eyes[ei];
         const std::size_t up = *mpeg4::productIndex(e.upper), lo = *mpeg4::productIndex(e.lower);
         const std::size_t pu = *mpeg4::productIndex(e.pupil);
         const std::size_t a = *mpeg4::productIndex(e.outer), b = *mpeg4::productIndex(e.inner);
-        for (const std::size_t lid : {up, lo}) {
+        for (std::size_t li = 0; li < 2; ++li) {
+            const std::size_t lid = li == 0 ? up : lo;
             const Point A = neutral_[a], B = neutral_[b], mid = 0.5 * (A + B), h = neutral_[lid] - mid;
-            for (const double t : {0.25, 0.75}) {
-                const double bulge = 1.0 - (2 * t - 1) * (2 * t - 1);
-                const Point p = A + t * (B - A) + bulge * h;
-                for (std::size_t k = 0; k < refined.size(); ++k) {
-                    const geometry::Triangle tri = refined[k];
-                    auto w = barycentric(p, neutral_[static_cast<std::size_t>(tri[0])],
-                                         neutral_[static_cast<std::size_t>(tri[1])],
-                                         neutral_[static_cast<std::size_t>(tri[2])]);
-                    // Well inside, so that no split is a sliver that any movement folds.
-                    if (!w || std::min({(*w)[0], (*w)[1], (*w)[2]}) < 0.05) continue;
-                    const int v = static_cast<int>(neutral_.size());
-                    lids_.push_back({tri, *w, lid, a, b, {up, lo, pu}});
-                    neutral_.push_back(p);
-                    movingPoint_.push_back(true);
-                    refined[k] = {tri[0], tri[1], v};
-                    refined.push_back({tri[1], tri[2], v});
-                    refined.push_back({tri[2], tri[0], v});
-                    break;
-                }
+            for (std::size_t side = 0; side < 2; ++side) {
+                // The portrait's own lid points, or a third of the way in from each corner at the
+                // lid FP's height over the corners' line (their mean is then the FP, as it is of
+                // dlib's two).
+                const Point p = ownLids ? target.lids[4 * ei + 2 * li + side] - origin
+                                        : A + (side == 0 ? 1.0 / 3 : 2.0 / 3) * (B - A) + h;
+                LidPoint l;
+                l.lid = lid, l.cornerA = a, l.cornerB = b, l.eye = {up, lo, pu};
+                placeLidPoint(p, l, refined);
             }
         }
     }
@@ -129,6 +126,73 @@ TargetWarp::TargetWarp(const TargetFace &target, std::vector<geometry::Triangle>
         }
     }
     frame_ = geometry::PiecewiseAffineWarp(neutral_, movingTris_, region_.size());
+}
+
+void TargetWarp::placeLidPoint(Point p, LidPoint l, std::vector<geometry::Triangle> &refined) {
+    auto at = [&](int v) { return neutral_[static_cast<std::size_t>(v)]; };
+    // The triangle the point lies deepest in (its least barycentric weight the largest).
+    std::size_t k = refined.size();
+    std::array<double, 3> w{};
+    double wl = -kSliverWeight;
+    for (std::size_t m = 0; m < refined.size(); ++m) {
+        const geometry::Triangle &t = refined[m];
+        const auto b = barycentric(p, at(t[0]), at(t[1]), at(t[2]));
+        if (!b) continue;
+        const double least = std::min({(*b)[0], (*b)[1], (*b)[2]});
+        if (least >= wl) k = m, w = *b, wl = least;
+    }
+    if (k == refined.size()) return;  // outside the mesh
+    {
+        const geometry::Triangle tri = refined[k];
+        const auto least = static_cast<std::size_t>(std::min_element(w.begin(), w.end()) - w.begin());
+        const int v = static_cast<int>(neutral_.size());
+        if (wl >= kSliverWeight) {
+            // Well inside: the triangle is split at the point.
+            l.triangle = tri;
+            l.bary = w;
+            lids_.push_back(l);
+            neutral_.push_back(p);
+            movingPoint_.push_back(true);
+            refined[k] = {tri[0], tri[1], v};
+            refined.push_back({tri[1], tri[2], v});
+            refined.push_back({tri[2], tri[0], v});
+            return;
+        }
+        // Near the edge opposite the least weight (a lower lid's triangles hug the lid): the point
+        // goes onto that edge, well inside it, and both triangles that share the edge are split.
+        const int i = tri[(least + 1) % 3], j = tri[(least + 2) % 3];
+        const Point e = at(j) - at(i);
+        const double len2 = e.x * e.x + e.y * e.y;
+        if (!(len2 > 0)) return;
+        const double s = ((p.x - at(i).x) * e.x + (p.y - at(i).y) * e.y) / len2;
+        if (s < kSliverWeight || s > 1 - kSliverWeight) return;  // near a vertex: not placed
+        const Point q = at(i) + s * e;
+        std::vector<std::size_t> sharing;
+        for (std::size_t m = 0; m < refined.size(); ++m) {
+            int hits = 0;
+            for (int c : refined[m]) hits += (c == i || c == j);
+            if (hits == 2) sharing.push_back(m);
+        }
+        // Each half of a split triangle has s or 1 - s of its area, as a triangle's split above
+        // has its weights.
+        l.triangle = {i, j, tri[least]};
+        l.bary = {1 - s, s, 0};
+        lids_.push_back(l);
+        neutral_.push_back(q);
+        movingPoint_.push_back(true);
+        for (std::size_t m : sharing) {
+            const geometry::Triangle t = refined[m];
+            // Replace the vertex j by v in one half and i by v in the other, keeping the orientation.
+            geometry::Triangle first = t, second = t;
+            for (int c = 0; c < 3; ++c) {
+                if (t[static_cast<std::size_t>(c)] == j) first[static_cast<std::size_t>(c)] = v;
+                if (t[static_cast<std::size_t>(c)] == i) second[static_cast<std::size_t>(c)] = v;
+            }
+            refined[m] = first;
+            refined.push_back(second);
+        }
+        return;
+    }
 }
 
 std::vector<Point> TargetWarp::movedControl(const mpeg4::FapVector &faps) const {
@@ -241,7 +305,8 @@ std::vector<Point> TargetWarp::extended(const std::vector<Point> &control, bool 
 }
 
 void TargetWarp::setDestination(const std::vector<Point> &control) {
-    const std::vector<Point> dst = extended(shifted(control, region_.tl()), true);
+    dst_ = extended(shifted(control, region_.tl()), true);
+    const std::vector<Point> &dst = dst_;
     moved_ = fullWarp_ = false;
     for (std::size_t i = 0; i < dst.size(); ++i) {
         if (dst[i] == neutral_[i]) continue;

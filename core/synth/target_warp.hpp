@@ -15,16 +15,20 @@
 // The lids: the model's mesh has one point per lid (the FP at its middle) between the eye's
 // corners, so a lid FAP moved a lid as a tent, its middle alone, and the lid's sides, where dlib
 // and a viewer read the eye's opening, about half as far (their barycentric weights on the lid
-// FP were 0.43-0.53 on a portrait). Each lid therefore gets two more points inside the warp, a
-// quarter and three quarters of the way between the corners on the parabola through the corners
-// and the lid's FP; they move with 0.75 of their lid FP's own movement (the parabola's height
-// there) and otherwise as the mesh would carry them. They are placed by splitting the triangle
-// they lie in at their own barycentric position, in the target and in every source alike, so the
-// warp at rest is exactly the unsplit mesh's. A point that would fall in a sliver (a barycentric
-// weight under 0.05) is not placed: on the portraits tried that is every lower lid's, whose
-// triangles hug the lid. A placed point whose triangles would fold stays where the mesh carries
-// it. Upper lids raised by 0.29 IRISD (FAPs 19, 20 = -300), as dlib read them afresh: 2.0 of
-// 4.8 px before and 2.2 after on s1, 1.3 and 1.9 of 4.2 px on s42.
+// FP were 0.43-0.53 on a portrait). Each lid therefore gets two more points inside the warp:
+// the portrait's own lid landmarks (iBUG 43 and 44 for FP 3.1, and so on: TargetFace::lids), or,
+// for a target given by its FPs, a third of the way in from each corner at the lid FP's height
+// over the corners' line. The FP is the mean of those two (fromIbug68), so they move with all
+// of its movement, and otherwise as the mesh would carry them; the whole lid contour then moves
+// with its FAP, corners fixed. They are placed by splitting the triangle they lie in at their
+// own barycentric position, in the target and in every source alike, so the warp at rest is
+// exactly the unsplit mesh's; a point within a barycentric weight of 0.05 of an edge (a lower
+// lid's triangles hug the lid) goes onto that edge instead, splitting the two triangles that
+// share it. A point near a vertex is not placed. A placed point whose triangles would fold
+// stays where the mesh carries it. Until 2026-12-15 only the upper lids had such points, a
+// quarter in from each corner with 0.75 of the FP's movement: an upper lid raised by 0.39 IRISD
+// (FAP 19 = -400) moved the lid's edge at dlib's points by 0.70-0.87 of the command (s42, s1,
+// the Mona Lisa, measured on the pixels), and a lower lid moved as a tent.
 //
 // Thread-safety: not thread-safe (setDestination() changes the per-frame warp); use one per thread.
 
@@ -86,6 +90,10 @@ public:
     // The mesh the warp uses: the model's triangles with the lid points' splits; indices past
     // kControlCount are the lid points.
     const std::vector<geometry::Triangle> &triangles() const { return base_.triangles(); }
+    // The mesh's points at rest, region coordinates: the control points, then the lid points.
+    const std::vector<Point> &restPoints() const { return neutral_; }
+    // The same points where the last setDestination() put them (region coordinates).
+    const std::vector<Point> &destinationPoints() const { return dst_; }
     // The triangles with a vertex some FAP moves (indices into triangles()).
     const std::vector<int> &movingTriangles() const { return moving_; }
 
@@ -102,6 +110,9 @@ private:
     // `lidMotion`, by their lid's own movement). `control` may be in any frame (image or region
     // coordinates): the lid's own movement is measured against its eye corners there.
     std::vector<Point> extended(const std::vector<Point> &control, bool lidMotion) const;
+    // Adds a lid point at p (region coordinates) to the mesh `refined`: splits the triangle it
+    // lies in, or, near an edge, that edge; not placed where either would make a sliver.
+    void placeLidPoint(Point p, LidPoint l, std::vector<geometry::Triangle> &refined);
 
     cv::Rect region_;
     cv::Rect inner_;                      // region less the border, region coordinates
@@ -114,6 +125,7 @@ private:
     std::vector<geometry::Triangle> movingTris_;
     // The per-frame warp over the moving triangles, rebuilt when they move.
     geometry::PiecewiseAffineWarp frame_;
+    std::vector<Point> dst_;              // the last destination, extended
     bool moved_ = false;
     // When a point no FAP moves has moved too (the head turned), the whole warp per frame.
     std::vector<bool> movingPoint_;

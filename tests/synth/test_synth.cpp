@@ -137,62 +137,6 @@ TEST(TargetWarp, ThePupilStaysBetweenTheLids) {
     EXPECT_DOUBLE_EQ(m[c].y, t.control[c].y);
 }
 
-// A lid FAP lifts the lid's sides with its middle: the points a quarter of the way in from
-// each corner, on the parabola through the corners and the lid's FP, move by 0.75 of the FP's
-// own movement (the model's mesh alone carried them by its barycentric weights, about half).
-// At rest the split mesh is exactly the model's.
-TEST(TargetWarp, ALidFapLiftsTheLidsSidesWithItsMiddle) {
-    const synth::TargetFace t = portraitTarget();
-    const auto model = test::syntheticLinearModel();
-    synth::TargetWarp warp(t, model->triangles, 10);
-    ASSERT_GT(warp.triangles().size(), model->triangles.size());  // some lid points were placed
-    std::vector<Point> region;  // the target in region coordinates: an identity source
-    for (const Point &p : t.control) region.push_back({p.x - t.region.x, p.y - t.region.y});
-    const geometry::PiecewiseAffineWarp plain(region, model->triangles, t.region.size());
-
-    warp.setDestination(t.control);
-    cv::Mat mx, my, px, py;
-    warp.maps(t.control, mx, my);
-    plain.maps(t.control, px, py);
-    double worst = 0;
-    for (int y = 0; y < mx.rows; ++y) {
-        for (int x = 0; x < mx.cols; ++x) {
-            if (!plain.coverage().at<uchar>(y, x)) continue;
-            worst = std::max({worst, double(std::abs(mx.at<float>(y, x) - px.at<float>(y, x))),
-                              double(std::abs(my.at<float>(y, x) - py.at<float>(y, x)))});
-        }
-    }
-    EXPECT_LT(worst, 1e-3);
-
-    mpeg4::FapVector wide{};
-    wide[*mpeg4::productFapIndex(19)] = -600;  // the face's left upper lid up by 0.59 IRISD
-    const std::vector<Point> moved = warp.movedControl(wide);
-    warp.setDestination(moved);
-    warp.maps(t.control, mx, my);
-    std::vector<Point> dst;
-    for (const Point &p : moved) dst.push_back({p.x - t.region.x, p.y - t.region.y});
-    const geometry::PiecewiseAffineWarp plainMoved(dst, model->triangles, t.region.size());
-    plainMoved.maps(t.control, px, py);
-    const std::size_t u = *mpeg4::productIndex({3, 1});
-    const Point a = t.control[*mpeg4::productIndex({3, 7})], b = t.control[*mpeg4::productIndex({3, 11})];
-    const Point lift = moved[u] - t.control[u];
-    ASSERT_LT(lift.y, -5.0);
-    int checked = 0;
-    for (const double s : {0.25, 0.75}) {
-        const Point side = a + s * (b - a) + 0.75 * (t.control[u] - 0.5 * (a + b));  // on the parabola
-        const Point to = side + 0.75 * lift - Point{double(t.region.x), double(t.region.y)};
-        const int x = static_cast<int>(std::lround(to.x)), y = static_cast<int>(std::lround(to.y));
-        // The pixel the lid's side moved to shows the lid's side (within the pixel rounding).
-        const Point seen{mx.at<float>(y, x), my.at<float>(y, x)};
-        const Point seenPlain{px.at<float>(y, x), py.at<float>(y, x)};
-        ++checked;
-        EXPECT_LT(distance(seen, side), 0.75) << s << ", lift " << lift.y;
-        // The unsplit mesh shows what lay below the lid's side there (a fifth of the lift off).
-        EXPECT_GT(distance(seenPlain, side), 0.2 * std::abs(lift.y)) << s << ", lift " << lift.y;
-    }
-    EXPECT_EQ(checked, 2);
-}
-
 TEST(TargetWarp, FixedAndMovingPartsGiveTheFullWarpsMaps) {
     const synth::TargetFace t = portraitTarget();
     const auto model = test::syntheticLinearModel();

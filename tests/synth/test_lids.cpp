@@ -1,0 +1,191 @@
+// The lids in the target's warp (target_warp.hpp): a lid FAP moves its whole lid contour, and
+// nothing else bends (label "unit": no data).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/ftd/face_geometry.hpp"
+#include "core/mpeg4/faps.hpp"
+#include "core/synth/target.hpp"
+#include "core/synth/target_warp.hpp"
+#include "tests/support/synthetic_portrait.hpp"
+
+using namespace ftd;
+
+namespace {
+
+struct Lid {
+    int fap;
+    mpeg4::FeaturePointId fp, outer, inner;
+    std::size_t firstLandmark;  // its two points in TargetFace::lids
+};
+// FAPs 19-22: the upper and lower lids of the face's left eye, then of its right eye.
+const Lid kLids[4] = {
+    {19, {3, 1}, {3, 7}, {3, 11}, 0},
+    {21, {3, 3}, {3, 7}, {3, 11}, 2},
+    {20, {3, 2}, {3, 8}, {3, 12}, 4},
+    {22, {3, 4}, {3, 8}, {3, 12}, 6},
+};
+
+// The source point a map shows at a destination point (region coordinates), bilinear.
+Point shownAt(const cv::Mat &mx, const cv::Mat &my, Point p) {
+    const int x = static_cast<int>(std::floor(p.x)), y = static_cast<int>(std::floor(p.y));
+    const double fx = p.x - x, fy = p.y - y;
+    auto at = [&](const cv::Mat &m) {
+        return (1 - fy) * ((1 - fx) * m.at<float>(y, x) + fx * m.at<float>(y, x + 1)) +
+               fy * ((1 - fx) * m.at<float>(y + 1, x) + fx * m.at<float>(y + 1, x + 1));
+    };
+    return {at(mx), at(my)};
+}
+
+// Dlib-like lid landmarks for the synthetic face: a little off the thirds and off the FP's
+// height (their mean is not the FP, as dlib's on a real lid is not exactly a parabola's).
+std::vector<Point> landmarkLids(const synth::TargetFace &t) {
+    std::vector<Point> out;
+    for (const Lid &l : kLids) {
+        const Point a = t.fps.at(l.outer), b = t.fps.at(l.inner), h = t.fps.at(l.fp) - 0.5 * (a + b);
+        out.push_back(a + 0.31 * (b - a) + 1.1 * h);
+        out.push_back(a + 0.64 * (b - a) + 0.9 * h);
+    }
+    return out;
+}
+
+// The lid's contour at rest: outer corner, its two lid points, inner corner (image coordinates).
+std::vector<Point> contour(const synth::TargetFace &t, const Lid &l) {
+    const Point a = t.fps.at(l.outer), b = t.fps.at(l.inner), h = t.fps.at(l.fp) - 0.5 * (a + b);
+    if (t.lids.size() == 8) return {a, t.lids[l.firstLandmark], t.lids[l.firstLandmark + 1], b};
+    return {a, a + (1.0 / 3) * (b - a) + h, a + (2.0 / 3) * (b - a) + h, b};
+}
+
+}  // namespace
+
+// Each lid FAP, up and down, on a target given by its FPs and on one with its own lid landmarks:
+// the lid's two points move with exactly the FP's displacement and no other point of the mesh
+// moves (but the pupil of a closing eye); the lid's contour, corner - point - FP - point -
+// corner, is made of the mesh's edges, so the warp moves it piecewise linearly, all of it with
+// the FAP and the corners not at all; and every pixel outside the moved points' triangles keeps
+// its place (the other lids, the other eye, the brows, the mouth). At rest the split mesh is
+// exactly the model's.
+TEST(LidWarp, ALidFapMovesItsWholeContourAndNothingElse) {
+    const auto model = test::syntheticLinearModel();
+    for (const bool own : {false, true}) {
+        synth::TargetFace t = test::syntheticPortraitTarget();
+        if (own) t.lids = landmarkLids(t);
+        synth::TargetWarp warp(t, model->triangles, 10);
+        const std::string kind = own ? "own lids" : "from FPs";
+        // 8 lid points, each split adding two triangles.
+        EXPECT_EQ(warp.triangles().size(), model->triangles.size() + 16) << kind;
+        const Point origin{double(t.region.x), double(t.region.y)};
+        const std::vector<Point> rest = warp.restPoints();
+        ASSERT_EQ(rest.size(), texture::kControlCount + 8) << kind;
+
+        // At rest, exactly the unsplit mesh.
+        std::vector<Point> region;
+        for (const Point &p : t.control) region.push_back(p - origin);
+        const geometry::PiecewiseAffineWarp plain(region, model->triangles, t.region.size());
+        warp.setDestination(t.control);
+        cv::Mat mx, my, px, py;
+        warp.maps(t.control, mx, my);
+        plain.maps(t.control, px, py);
+        double worst = 0;
+        for (int y = 0; y < mx.rows; ++y) {
+            for (int x = 0; x < mx.cols; ++x) {
+                if (!plain.coverage().at<uchar>(y, x)) continue;
+                worst = std::max({worst, double(std::abs(mx.at<float>(y, x) - px.at<float>(y, x))),
+                                  double(std::abs(my.at<float>(y, x) - py.at<float>(y, x)))});
+            }
+        }
+        EXPECT_LT(worst, 1e-3) << kind;
+
+        auto hasEdge = [&](std::size_t a, std::size_t b) {
+            for (const geometry::Triangle &tri : warp.triangles()) {
+                int hits = 0;
+                for (const int v : tri) hits += (static_cast<std::size_t>(v) == a || static_cast<std::size_t>(v) == b);
+                if (hits == 2) return true;
+            }
+            return false;
+        };
+        for (const Lid &l : kLids) {
+            const std::size_t fp = *mpeg4::productIndex(l.fp), outer = *mpeg4::productIndex(l.outer),
+                              inner = *mpeg4::productIndex(l.inner);
+            const std::size_t pupil = *mpeg4::productIndex(l.fp.index % 2 ? mpeg4::FeaturePointId{3, 5} : mpeg4::FeaturePointId{3, 6});
+            // Its two points: the mesh points nearest to its landmarks (a lower lid's are on an
+            // edge of the mesh, within a pixel or two of them).
+            const std::vector<Point> c = contour(t, l);
+            std::size_t side[2] = {0, 0};
+            for (int s = 0; s < 2; ++s) {
+                double best = 1e9;
+                for (std::size_t i = texture::kControlCount; i < rest.size(); ++i) {
+                    const double dd = distance(rest[i] + origin, c[1 + static_cast<std::size_t>(s)]);
+                    if (dd < best) best = dd, side[s] = i;
+                }
+                EXPECT_LT(best, 0.06 * t.eyeDistance) << kind << ", FAP " << l.fap;
+            }
+            ASSERT_NE(side[0], side[1]);
+            // The contour is made of mesh edges.
+            EXPECT_TRUE(hasEdge(outer, side[0]) && hasEdge(side[0], fp) && hasEdge(fp, side[1]) && hasEdge(side[1], inner))
+                << kind << ", FAP " << l.fap;
+
+            // Opening (the upper lid up, the lower one down) and closing by 0.3 IRISD.
+            for (const double v : {-300.0, 300.0}) {
+                mpeg4::FapVector f{};
+                f[*mpeg4::productFapIndex(l.fap)] = v;
+                const std::vector<Point> moved = warp.movedControl(f);
+                const Point d = moved[fp] - t.control[fp];
+                ASSERT_NEAR(std::abs(d.y), 300 * t.fapus.irisd, 1e-9);
+                warp.setDestination(moved);
+                const std::string what = kind + ", FAP " + std::to_string(l.fap) + " = " + std::to_string(int(v));
+                const std::vector<Point> &dst = warp.destinationPoints();
+                ASSERT_EQ(dst.size(), rest.size());
+                for (std::size_t i = 0; i < rest.size(); ++i) {
+                    const Point m = dst[i] - rest[i];
+                    if (i == fp || i == side[0] || i == side[1]) {
+                        EXPECT_LT(distance(m, d), 1e-9) << what << ", point " << i;
+                    } else if (i == pupil && v > 0) {
+                        EXPECT_GT(m.y * d.y, 0) << what;  // a closing eye's pupil moves with its lid
+                    } else {
+                        EXPECT_LT(norm(m), 1e-9) << what << ", point " << i;
+                    }
+                }
+                // Nothing else bends: the pixels outside the triangles of the moved points.
+                warp.maps(t.control, mx, my);
+                cv::Mat touched(mx.size(), CV_8UC1, cv::Scalar(0));
+                for (const geometry::Triangle &tri : warp.triangles()) {
+                    bool moves = false;
+                    for (const int v2 : tri) moves = moves || norm(dst[static_cast<std::size_t>(v2)] - rest[static_cast<std::size_t>(v2)]) > 0;
+                    if (!moves) continue;
+                    std::vector<cv::Point> poly;
+                    for (const int v2 : tri) {
+                        const Point &q = rest[static_cast<std::size_t>(v2)];
+                        poly.emplace_back(static_cast<int>(std::lround(q.x)), static_cast<int>(std::lround(q.y)));
+                    }
+                    cv::fillConvexPoly(touched, poly, cv::Scalar(255));
+                }
+                cv::dilate(touched, touched, cv::Mat::ones(5, 5, CV_8UC1));
+                int far = 0;
+                double bent = 0;
+                for (int y = 0; y < mx.rows; ++y) {
+                    for (int x = 0; x < mx.cols; ++x) {
+                        if (!plain.coverage().at<uchar>(y, x) || touched.at<uchar>(y, x)) continue;
+                        const Point q = Point{double(x), double(y)} + origin;
+                        ++far;
+                        bent = std::max(bent, distance({mx.at<float>(y, x), my.at<float>(y, x)}, q));
+                    }
+                }
+                EXPECT_GT(far, mx.rows * mx.cols / 2) << what;
+                EXPECT_LT(bent, 1e-3) << what;
+                // The pixels along the contour show it moved by its share of d (bilinear sampling
+                // of the maps across the contour's edges costs a little accuracy).
+                const Point pts[5] = {c[0], c[1], t.fps.at(l.fp), c[2], c[3]};
+                for (int s = 0; s < 4; ++s) {
+                    for (int k = 0; k <= 4; ++k) {
+                        const double u = k / 4.0;
+                        const Point at = pts[s] + u * (pts[s + 1] - pts[s]);
+                        const double share = s == 0 ? u : s == 3 ? 1 - u : 1.0;
+                        EXPECT_LT(distance(shownAt(mx, my, at + share * d - origin), at), 0.4) << what << ", segment " << s << " at " << u;
+                    }
+                }
+            }
+        }
+    }
+}
