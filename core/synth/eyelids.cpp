@@ -58,6 +58,8 @@ Point browMiddle(const mpeg4::FeaturePoints &f, const EyeIds &e) { return f.at(e
 
 EyeLids EyeLids::create(const TargetFace &t) {
     EyeLids l;
+    l.rest_ = t.image;
+    l.restFps_ = t.fps;
     const Point eyeLine = t.fps.at(3, 7) - t.fps.at(3, 8);
     const double len = norm(eyeLine);
     l.down_ = {-eyeLine.y / len, eyeLine.x / len};
@@ -104,9 +106,66 @@ double EyeLids::closure(const mpeg4::FeaturePoints &f, int eye) const {
     return std::clamp(1.0 - open / restOpening_[static_cast<std::size_t>(eye)], 0.0, 1.0);
 }
 
+void EyeLids::drawEyeball(int k, const mpeg4::FeaturePoints &f, cv::Mat &frame, cv::Rect *touched) const {
+    const EyeIds &e = kEyes[k];
+    const Point o0 = restFps_.at(e.outer), i0 = restFps_.at(e.inner);
+    const Point o = f.at(e.outer), i = f.at(e.inner), u = f.at(e.upper), lo = f.at(e.lower);
+    // The similarity the corners moved by, as a complex factor r: S(p) = o + r (p - o0).
+    const Point d0 = i0 - o0, d1 = i - o;
+    const double n0 = d0.x * d0.x + d0.y * d0.y;
+    if (!(n0 > 0)) return;
+    const double rx = (d1.x * d0.x + d1.y * d0.y) / n0, ry = (d1.y * d0.x - d1.x * d0.y) / n0;
+    auto carried = [&](Point p) {
+        const Point q = p - o0;
+        return Point{o.x + rx * q.x - ry * q.y, o.y + ry * q.x + rx * q.y};
+    };
+    const double drop = project(u - carried(restFps_.at(e.upper)), down_);
+    if (!(drop > 0.25)) return;  // not closing
+    // The opening between the moved lids, the upper one lowered by the lash line's width.
+    const double lash = std::max(1.0, 0.018 * eyeDistance_);
+    const Point top = project(lo - u, down_) > lash ? u + lash * down_ : lo;
+    std::vector<cv::Point> poly;
+    quadraticThrough(o, top, i, 16, kShift, poly);
+    std::vector<cv::Point> below;
+    quadraticThrough(i, lo, o, 16, kShift, below);
+    poly.insert(poly.end(), below.begin(), below.end());
+    cv::Rect box = cv::boundingRect(poly);
+    box = cv::Rect((box.x >> kShift) - 2, (box.y >> kShift) - 2, (box.width >> kShift) + 5, (box.height >> kShift) + 5) &
+          cv::Rect(cv::Point(0, 0), frame.size());
+    if (box.empty()) return;
+    const cv::Point off(box.x << kShift, box.y << kShift);
+    for (auto &p : poly) p -= off;
+    cv::Mat m8(box.size(), CV_8UC1, cv::Scalar(0));
+    cv::fillPoly(m8, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(255), cv::LINE_AA, kShift);
+    if (cv::countNonZero(m8) == 0) return;
+    if (touched) *touched = touched->empty() ? box : (*touched | box);
+    // The inverse similarity, from the box's pixels to the portrait's: p0 = o0 + (q - o) / r.
+    const double rn = rx * rx + ry * ry;
+    if (!(rn > 0)) return;
+    const double ax = rx / rn, ay = -ry / rn;  // 1 / r
+    const double tx = box.x - o.x, ty = box.y - o.y;
+    const cv::Matx23d inv(ax, -ay, o0.x + ax * tx - ay * ty, ay, ax, o0.y + ay * tx + ax * ty);
+    cv::Mat eye;
+    cv::warpAffine(rest_, eye, inv, box.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+    cv::Mat roi = frame(box);
+    for (int y = 0; y < box.height; ++y) {
+        const uchar *m = m8.ptr<uchar>(y), *src = eye.ptr<uchar>(y);
+        uchar *px = roi.ptr<uchar>(y);
+        for (int x = 0; x < box.width; ++x) {
+            if (!m[x]) continue;
+            const int a = m[x];
+            for (int ch = 0; ch < 3; ++ch) {
+                const int v = px[3 * x + ch];
+                px[3 * x + ch] = static_cast<uchar>((v * (255 - a) + src[3 * x + ch] * a + 127) / 255);
+            }
+        }
+    }
+}
+
 double EyeLids::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, cv::Rect *touched) const {
     double most = 0;
     for (int k = 0; k < 2; ++k) {
+        drawEyeball(k, f, frame, touched);
         const double c = closure(f, k);
         if (c <= kStart) continue;
         const double t = std::min(1.0, (c - kStart) / (kFull - kStart));

@@ -10,6 +10,14 @@
 // along the lid's edge; it fades in with the closure (nothing is drawn until a fifth of the opening is gone)
 // and is feathered into the warped face. Each eye on its own, so a wink closes one eye.
 //
+// The eyeball does not move as a lid closes over it: the warp squeezes the iris and the white
+// into the shrinking opening (an oval iris that dlib reads as an open eye under a heavy lid), so
+// while an upper lid is lower than at rest, the opening between the moved lids shows the
+// portrait's own eye at rest instead (carried by the eye corners' similarity, so a turned or
+// tilted head carries it too), inset from the moved upper lid by a lash line's width so the lid
+// edge the warp moved stays. A lid opening wider keeps the warp's stretch (there is no eyeball
+// above the rest lid to show).
+//
 // Thread-safety: immutable after create(); draw() touches only its output.
 
 #include <array>
@@ -38,6 +46,12 @@ public:
     const cv::Vec3f &lashColour(int eye) const { return lash_[static_cast<std::size_t>(eye)]; }
 
 private:
+    // The eye at rest shown through the opening between the moved lids (see above); nothing
+    // when the upper lid is not lower than at rest. Adds the box written to `touched`.
+    void drawEyeball(int eye, const mpeg4::FeaturePoints &moved, cv::Mat &frame, cv::Rect *touched) const;
+
+    cv::Mat rest_;               // the portrait (shares the target's pixels)
+    mpeg4::FeaturePoints restFps_;
     std::array<cv::Vec3f, 2> lid_, lash_;
     std::array<double, 2> restOpening_{};
     double eyeDistance_ = 1;

@@ -6,6 +6,7 @@
 
 #include "core/ftd/face_geometry.hpp"
 #include "core/mpeg4/faps.hpp"
+#include "core/synth/eyelids.hpp"
 #include "core/synth/target.hpp"
 #include "core/synth/target_warp.hpp"
 #include "tests/support/synthetic_portrait.hpp"
@@ -188,4 +189,49 @@ TEST(LidWarp, ALidFapMovesItsWholeContourAndNothingElse) {
             }
         }
     }
+}
+
+// A closing upper lid slides over an eyeball that stays: between the moved lids the eye at rest
+// is shown (not the warp's squeezed one), the lid band the lid came down over keeps what the
+// warp put there, and the other eye is not touched; at rest nothing is drawn.
+TEST(EyeLids, AClosingLidShowsTheRestingEyeBelowIt) {
+    const synth::TargetFace t = test::syntheticPortraitTarget();
+    const synth::EyeLids lids = synth::EyeLids::create(t);
+    cv::Mat frame(t.image.size(), CV_8UC3, cv::Scalar(0, 0, 0));  // the "warp's" picture: black
+    lids.draw(t.fps, frame);
+    EXPECT_EQ(cv::countNonZero(frame.reshape(1)), 0);  // at rest: nothing
+
+    mpeg4::FapVector f{};
+    f[*mpeg4::productFapIndex(19)] = 150;  // the face's left upper lid down by 0.15 IRISD (no lid drawn yet)
+    const mpeg4::FeaturePoints moved = mpeg4::applyFaps(t.fps, t.fapus, f);
+    cv::Rect touched;
+    lids.draw(moved, frame, &touched);
+    const Point o = t.fps.at(3, 7), i = t.fps.at(3, 11), u0 = t.fps.at(3, 1), u = moved.at(3, 1), lo = t.fps.at(3, 3);
+    ASSERT_GT(u.y - u0.y, 1.0);
+    const double lash = std::max(1.0, 0.018 * t.eyeDistance);
+    auto curve = [&](double x, double mid) {  // the parabola through the corners (same height) and mid
+        const double s = (x - o.x) / (i.x - o.x);
+        return o.y + 4 * s * (1 - s) * (mid - o.y);
+    };
+    int shown = 0, kept = 0;
+    for (int x = static_cast<int>(std::min(o.x, i.x)) + 6; x <= static_cast<int>(std::max(o.x, i.x)) - 6; ++x) {
+        for (int y = static_cast<int>(u0.y) - 2; y <= static_cast<int>(lo.y) + 2; ++y) {
+            const cv::Vec3b got = frame.at<cv::Vec3b>(y, x), was = t.image.at<cv::Vec3b>(y, x);
+            if (y >= curve(x, u.y + lash) + 1 && y <= curve(x, lo.y) - 1) {
+                ++shown;
+                for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(got[ch], was[ch], 1) << x << "," << y;
+            } else if (y >= curve(x, u0.y) + 0.5 && y <= curve(x, u.y + lash) - 2) {
+                ++kept;
+                EXPECT_EQ(got, cv::Vec3b(0, 0, 0)) << x << "," << y;
+            }
+        }
+    }
+    EXPECT_GT(shown, 100);
+    EXPECT_GT(kept, 5);
+    // The other eye: untouched.
+    const Point ro = t.fps.at(3, 8), ri = t.fps.at(3, 12);
+    const cv::Rect other(cv::Point(static_cast<int>(std::min(ro.x, ri.x)) - 5, static_cast<int>(ro.y) - 15),
+                         cv::Point(static_cast<int>(std::max(ro.x, ri.x)) + 5, static_cast<int>(ro.y) + 15));
+    EXPECT_EQ(cv::countNonZero(frame(other).reshape(1)), 0);
+    EXPECT_TRUE((touched & other).empty());
 }
