@@ -120,7 +120,7 @@ void EyeLids::drawEyeball(int k, const mpeg4::FeaturePoints &f, cv::Mat &frame, 
         return Point{o.x + rx * q.x - ry * q.y, o.y + ry * q.x + rx * q.y};
     };
     const double drop = project(u - carried(restFps_.at(e.upper)), down_);
-    if (!(drop > 0.25)) return;  // not closing
+    if (!(std::abs(drop) > 0.25)) return;  // the upper lid where it was
     // The opening between the moved lids, the upper one lowered by the lash line's width.
     const double lash = std::max(1.0, 0.018 * eyeDistance_);
     const Point top = project(lo - u, down_) > lash ? u + lash * down_ : lo;
@@ -145,8 +145,54 @@ void EyeLids::drawEyeball(int k, const mpeg4::FeaturePoints &f, cv::Mat &frame, 
     const double ax = rx / rn, ay = -ry / rn;  // 1 / r
     const double tx = box.x - o.x, ty = box.y - o.y;
     const cv::Matx23d inv(ax, -ay, o0.x + ax * tx - ay * ty, ay, ax, o0.y + ay * tx + ax * ty);
-    cv::Mat eye;
-    cv::warpAffine(rest_, eye, inv, box.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+    // Each pixel's place on the eye at rest, held between the rest lids (below the lash shadow
+    // under the upper one): where a lid opened wider than at rest, the white and the iris go on
+    // from the clean part of the eye at rest, column by column, instead of the lid's shadow
+    // showing again at its old place.
+    const Point u0 = restFps_.at(e.upper), l0 = restFps_.at(e.lower);
+    const Point cu = 2.0 * u0 - 0.5 * (o0 + i0), cl = 2.0 * l0 - 0.5 * (o0 + i0);
+    auto heightOn = [&](Point c, double t) {  // the rest lid through c at the chord fraction t, below o0
+        const Point b = (1 - t) * (1 - t) * o0 + 2 * t * (1 - t) * c + t * t * i0;
+        return project(b - o0, down_);
+    };
+    cv::Mat eye(box.size(), CV_8UC3);
+    for (int y = 0; y < box.height; ++y) {
+        const uchar *m = m8.ptr<uchar>(y);
+        cv::Vec3b *out = eye.ptr<cv::Vec3b>(y);
+        for (int x = 0; x < box.width; ++x) {
+            if (!m[x]) continue;
+            Point p{inv(0, 0) * x + inv(0, 1) * y + inv(0, 2), inv(1, 0) * x + inv(1, 1) * y + inv(1, 2)};
+            const double t = std::clamp(((p.x - o0.x) * d0.x + (p.y - o0.y) * d0.y) / n0, 0.0, 1.0);
+            const double hi = heightOn(cu, t) + 1.5 * lash, lo2 = heightOn(cl, t);
+            const double h = project(p - o0, down_);
+            // Bilinear, the border replicated.
+            auto sample = [&](Point q, cv::Vec3f &v) {
+                const double fx = std::clamp(q.x, 0.0, rest_.cols - 1.0), fy = std::clamp(q.y, 0.0, rest_.rows - 1.0);
+                const int x0 = std::max(0, std::min(static_cast<int>(fx), rest_.cols - 2));
+                const int y0 = std::max(0, std::min(static_cast<int>(fy), rest_.rows - 2));
+                const int x1 = std::min(x0 + 1, rest_.cols - 1), y1 = std::min(y0 + 1, rest_.rows - 1);
+                const double wx = fx - x0, wy = fy - y0;
+                const cv::Vec3b &a00 = rest_.at<cv::Vec3b>(y0, x0), &a01 = rest_.at<cv::Vec3b>(y0, x1);
+                const cv::Vec3b &a10 = rest_.at<cv::Vec3b>(y1, x0), &a11 = rest_.at<cv::Vec3b>(y1, x1);
+                for (int ch = 0; ch < 3; ++ch) {
+                    v[ch] = static_cast<float>((1 - wy) * ((1 - wx) * a00[ch] + wx * a01[ch]) + wy * ((1 - wx) * a10[ch] + wx * a11[ch]));
+                }
+            };
+            cv::Vec3f v;
+            if (!(hi < lo2) || (h >= hi && h <= lo2)) {
+                sample(p, v);
+            } else {
+                // Beyond the eye at rest: the median (by brightness) of five samples down the
+                // column's clean part, so a catchlight or a lash is not drawn out into a streak.
+                const double from = h < hi ? hi : lo2, step = (h < hi ? 1 : -1) * 0.1 * (lo2 - hi);
+                std::array<cv::Vec3f, 5> col;
+                for (std::size_t j = 0; j < col.size(); ++j) sample(p + (from - h + step * static_cast<double>(j)) * down_, col[j]);
+                std::sort(col.begin(), col.end(), [](const cv::Vec3f &a1, const cv::Vec3f &b1) { return a1[0] + a1[1] + a1[2] < b1[0] + b1[1] + b1[2]; });
+                v = col[2];
+            }
+            for (int ch = 0; ch < 3; ++ch) out[x][ch] = cv::saturate_cast<uchar>(v[ch]);
+        }
+    }
     cv::Mat roi = frame(box);
     for (int y = 0; y < box.height; ++y) {
         const uchar *m = m8.ptr<uchar>(y), *src = eye.ptr<uchar>(y);

@@ -10,13 +10,15 @@
 // along the lid's edge; it fades in with the closure (nothing is drawn until a fifth of the opening is gone)
 // and is feathered into the warped face. Each eye on its own, so a wink closes one eye.
 //
-// The eyeball does not move as a lid closes over it: the warp squeezes the iris and the white
-// into the shrinking opening (an oval iris that dlib reads as an open eye under a heavy lid), so
-// while an upper lid is lower than at rest, the opening between the moved lids shows the
-// portrait's own eye at rest instead (carried by the eye corners' similarity, so a turned or
+// The eyeball does not move as a lid moves over it: the warp squeezes the iris and the white
+// into a closing opening (an oval iris that dlib reads as an open eye under a heavy lid) and
+// stretches them, lid shadow and all, into a widening one (an eye stretched, not a wider eye).
+// So while an upper lid is away from its rest place, the opening between the moved lids shows
+// the portrait's own eye at rest instead (carried by the eye corners' similarity, so a turned or
 // tilted head carries it too), inset from the moved upper lid by a lash line's width so the lid
-// edge the warp moved stays. A lid opening wider keeps the warp's stretch (there is no eyeball
-// above the rest lid to show).
+// edge the warp moved stays. Where a raised lid uncovers what the portrait never showed, each
+// column goes on with the median of five samples of its clean part at rest (below the rest
+// lid's lash shadow), so the white and the iris continue upwards.
 //
 // Thread-safety: immutable after create(); draw() touches only its output.
 
@@ -47,7 +49,7 @@ public:
 
 private:
     // The eye at rest shown through the opening between the moved lids (see above); nothing
-    // when the upper lid is not lower than at rest. Adds the box written to `touched`.
+    // while the upper lid is where it was at rest. Adds the box written to `touched`.
     void drawEyeball(int eye, const mpeg4::FeaturePoints &moved, cv::Mat &frame, cv::Rect *touched) const;
 
     cv::Mat rest_;               // the portrait (shares the target's pixels)

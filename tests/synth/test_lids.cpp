@@ -235,3 +235,55 @@ TEST(EyeLids, AClosingLidShowsTheRestingEyeBelowIt) {
     EXPECT_EQ(cv::countNonZero(frame(other).reshape(1)), 0);
     EXPECT_TRUE((touched & other).empty());
 }
+
+// An upper lid raised above its rest place: the band it uncovers shows the eye's own colours
+// (from the clean part of the eye at rest below it, column by column: below the lash shadow of
+// the rest lid), not the lid's edge and lashes drawn again at their old place; the rest of the
+// opening is the eye at rest; the other eye is not touched.
+TEST(EyeLids, ARaisedLidUncoversTheEyesOwnColours) {
+    const synth::TargetFace t = test::syntheticPortraitTarget();
+    const synth::EyeLids lids = synth::EyeLids::create(t);
+    cv::Mat frame(t.image.size(), CV_8UC3, cv::Scalar(0, 0, 0));
+    mpeg4::FapVector f{};
+    f[*mpeg4::productFapIndex(19)] = -300;  // the face's left upper lid up by 0.29 IRISD
+    const mpeg4::FeaturePoints moved = mpeg4::applyFaps(t.fps, t.fapus, f);
+    cv::Rect touched;
+    lids.draw(moved, frame, &touched);
+    const Point o = t.fps.at(3, 7), i = t.fps.at(3, 11), u0 = t.fps.at(3, 1), u = moved.at(3, 1), lo = t.fps.at(3, 3);
+    ASSERT_LT(u.y - u0.y, -2.0);
+    const double lash = std::max(1.0, 0.018 * t.eyeDistance);
+    auto curve = [&](double x, double mid) {
+        const double s = (x - o.x) / (i.x - o.x);
+        return o.y + 4 * s * (1 - s) * (mid - o.y);
+    };
+    auto bright = [](const cv::Vec3b &v) { return v[0] + v[1] + v[2]; };
+    int uncovered = 0, shown = 0;
+    for (int x = static_cast<int>(std::min(o.x, i.x)) + 8; x <= static_cast<int>(std::max(o.x, i.x)) - 8; ++x) {
+        // The column's clean part at rest, and its darkest and brightest there.
+        const double cleanTop = curve(x, u0.y) + 1.5 * lash, cleanBottom = curve(x, lo.y);
+        int darkest = 3 * 255, brightest = 0;
+        for (int y = static_cast<int>(std::floor(cleanTop)); y <= static_cast<int>(std::ceil(cleanBottom)); ++y) {
+            darkest = std::min(darkest, bright(t.image.at<cv::Vec3b>(y, x)));
+            brightest = std::max(brightest, bright(t.image.at<cv::Vec3b>(y, x)));
+        }
+        for (int y = static_cast<int>(u.y) - 2; y <= static_cast<int>(lo.y) + 2; ++y) {
+            const cv::Vec3b got = frame.at<cv::Vec3b>(y, x);
+            if (y >= curve(x, u.y + lash) + 1 && y <= cleanTop - 1) {
+                ++uncovered;  // uncovered: within the colours of the column's clean part
+                EXPECT_GE(bright(got), darkest - 6) << x << "," << y;
+                EXPECT_LE(bright(got), brightest + 6) << x << "," << y;
+            } else if (y >= cleanTop + 1 && y <= cleanBottom - 1) {
+                ++shown;  // the eye at rest
+                const cv::Vec3b was = t.image.at<cv::Vec3b>(y, x);
+                for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(got[ch], was[ch], 1) << x << "," << y;
+            }
+        }
+    }
+    EXPECT_GT(uncovered, 20);
+    EXPECT_GT(shown, 50);
+    const Point ro = t.fps.at(3, 8), ri = t.fps.at(3, 12);
+    const cv::Rect other(cv::Point(static_cast<int>(std::min(ro.x, ri.x)) - 5, static_cast<int>(ro.y) - 15),
+                         cv::Point(static_cast<int>(std::max(ro.x, ri.x)) + 5, static_cast<int>(ro.y) + 15));
+    EXPECT_EQ(cv::countNonZero(frame(other).reshape(1)), 0);
+    EXPECT_TRUE((touched & other).empty());
+}

@@ -630,8 +630,8 @@ TEST(Synthesizer, RejectsBadOptionsAndFaps) {
     EXPECT_EQ(*synth::parseRatioMode("color"), synth::RatioMode::Colour);
 }
 
-// The lid drawn over a closing eye (eyelids.hpp): nothing at rest or opened wide, and a wink
-// changes the winking eye's box only.
+// The lid drawn over a closing eye (eyelids.hpp): nothing at rest, the eyes' boxes only when they
+// open wide (the eye at rest under the raised lids), and a wink changes the winking eye's box only.
 TEST(EyeLids, AWinkCoversOnlyThatEyeAndRestDrawsNothing) {
     const synth::TargetFace t = portraitTarget();
     synth::SynthOptions with, without;
@@ -642,7 +642,8 @@ TEST(EyeLids, AWinkCoversOnlyThatEyeAndRestDrawsNothing) {
     FapVector wide{};
     wide[*mpeg4::productFapIndex(19)] = wide[*mpeg4::productFapIndex(20)] = -300;
     EXPECT_EQ(cv::norm(*a->render(FapVector{}), *b->render(FapVector{}), cv::NORM_INF), 0.0);
-    EXPECT_EQ(cv::norm(*a->render(wide), *b->render(wide), cv::NORM_INF), 0.0);
+    cv::Mat wd;
+    cv::absdiff(*a->render(wide), *b->render(wide), wd);
     FapVector wink{};  // the face's left eye (image right) shut
     wink[*mpeg4::productFapIndex(19)] = 900;
     wink[*mpeg4::productFapIndex(21)] = 124;
@@ -658,6 +659,9 @@ TEST(EyeLids, AWinkCoversOnlyThatEyeAndRestDrawsNothing) {
     EXPECT_EQ(cv::countNonZero(diff(rightBox)), 0);
     cv::Mat outside = cv::Mat::ones(diff.size(), CV_8U);
     outside(leftBox).setTo(0);
+    cv::cvtColor(wd, wd, cv::COLOR_BGR2GRAY);
+    wd(rightBox).setTo(0);
+    EXPECT_EQ(cv::countNonZero(wd & outside), 0);
     EXPECT_EQ(cv::countNonZero(diff & outside), 0);
     // The closure itself: 0 at rest, near 1 shut, each eye on its own.
     const synth::EyeLids lids = synth::EyeLids::create(t);
