@@ -9,7 +9,6 @@
 #include "core/mpeg4/faps.hpp"
 #include "core/synth/composite_alpha.hpp"
 #include "core/synth/curve.hpp"
-#include "core/synth/ratio_transfer.hpp"
 #include "core/synth/synthesizer.hpp"
 #include "core/synth/target.hpp"
 #include "core/synth/target_warp.hpp"
