@@ -23,6 +23,7 @@ add_library(ftd_core
   ftd/binary_io.cpp
   ftd/regressor.cpp
   ftd/model.cpp
+  ftd/regions.cpp
   ftd/trainer.cpp
   track/one_euro.cpp
   track/face_shape.cpp

@@ -13,6 +13,7 @@ add_executable(ftd_unit_tests
   geometry/test_piecewise_affine.cpp
   texture/test_learning.cpp
   texture/test_model_file.cpp
+  texture/test_local_model.cpp
   tools/test_annotations.cpp
   tools/test_texture_report.cpp
   track/test_one_euro.cpp
@@ -74,6 +75,13 @@ add_test(NAME model.train_franck
          COMMAND ftd-train --clip ${FTD_DATA_DIR}/franck.mp4 --out ${FTD_TEST_MODEL}
                  --max-frames 300 --search-seconds 5)
 set_tests_properties(model.train_franck PROPERTIES FIXTURES_SETUP franck_model LABELS "data;programs")
+# The localised model of the same frames (--regions local): for bench_synth's BM_SynthRegions
+# and the tests that read a version-2 file made by the real ftd-train.
+set(FTD_TEST_LOCAL_MODEL "${CMAKE_BINARY_DIR}/test-models/franck-local.ftd")
+add_test(NAME model.train_franck_local
+         COMMAND ftd-train --clip ${FTD_DATA_DIR}/franck.mp4 --out ${FTD_TEST_LOCAL_MODEL}
+                 --max-frames 300 --search-seconds 5 --regions local)
+set_tests_properties(model.train_franck_local PROPERTIES FIXTURES_SETUP franck_local_model LABELS "data;programs")
 file(MAKE_DIRECTORY "${CMAKE_BINARY_DIR}/test-models")
 
 # Tests that need the trained franck model (the fixture above) and the real clips.

@@ -38,6 +38,9 @@ public:
     cv::Size cropSize() const { return cropSize_; }
     const EriOptions &options() const { return options_; }
     const cv::Mat &mask() const { return mask_; }    // at ERI resolution, CV_32FC1
+    // The pixels (offsets into the ERI image) of the vector's entries: entry i * channels() + c
+    // is channel c of pixel pixels()[i].
+    const std::vector<int> &pixels() const { return pixels_; }
 
     // The ratio of two crops (CV_8UC3, crop size) into out[dims()].
     void ratio(const cv::Mat &frameCrop, const cv::Mat &neutralCrop, float *out) const;

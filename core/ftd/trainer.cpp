@@ -1,5 +1,6 @@
 #include "core/ftd/trainer.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -83,38 +84,130 @@ Eigen::MatrixXf eriMatrix(const AlignedSet &set, const EriLayout &layout, const 
     return x;
 }
 
+namespace {
+
+// The paper's steps 4-5 on one set of ERI vectors (rows of x): the eigenERI space and the SVR
+// bank from the FAPs (rows of f) to its coefficients.
+Result<void> fitSpace(const Eigen::MatrixXf &x, const Eigen::MatrixXd &f, const PcaOptions &po,
+                      const RegressorOptions &ro, Pca &pca, FapRegressor &bank, RegressorSearch *search) {
+    auto p = fitPca(x, po);
+    if (!p) return p.error();
+    pca = std::move(*p);
+    // Targets: each training ERI's coefficients.
+    const Eigen::MatrixXf xc = x.rowwise() - pca.mean.transpose();
+    const Eigen::MatrixXd y = (xc * pca.basis).cast<double>();
+    auto reg = FapRegressor::train(f, y, ro, search);
+    if (!reg) return reg.error();
+    bank = std::move(*reg);
+    return {};
+}
+
+std::vector<int> allRows(const AlignedSet &set, const std::vector<int> &rows) {
+    if (!rows.empty()) return rows;
+    std::vector<int> out;
+    for (int i = 0; i < static_cast<int>(set.crops.size()); ++i) out.push_back(i);
+    return out;
+}
+
+Result<void> enoughRows(const std::vector<int> &rows) {
+    if (rows.size() >= 10) return {};
+    return makeError(ErrorCode::InvalidArgument,
+                     "training needs at least 10 frames with a face, got " + std::to_string(rows.size()));
+}
+
+}  // namespace
+
 Result<FtdModel> trainModel(const AlignedSet &set, const std::vector<int> &rowsIn,
                             const TrainerOptions &o, TrainReport *report) {
+    if (o.regions == RegionLayout::Local) {
+        FtdModel g = set.geometry;
+        g.eri = o.eri;
+        g.finalise();
+        const double es = controlEyeDistance(g.neutralControl);
+        const auto masks = regionMasks(g.neutralControl, g.layout.size, g.eriLayout().size(), o.regionFeather * es);
+        std::vector<RegionModel> regions;
+        for (std::size_t i = 0; i < masks.size(); ++i) {
+            RegionModel r;
+            r.name = localRegions()[i].name;
+            r.faps = localRegions()[i].faps;
+            r.weight = masks[i];
+            regions.push_back(std::move(r));
+        }
+        return trainRegions(set, rowsIn, o, std::move(regions), report);
+    }
     const auto start = std::chrono::steady_clock::now();
-    std::vector<int> rows = rowsIn;
-    if (rows.empty()) {
-        for (int i = 0; i < static_cast<int>(set.crops.size()); ++i) rows.push_back(i);
-    }
-    if (rows.size() < 10) {
-        return makeError(ErrorCode::InvalidArgument,
-                         "training needs at least 10 frames with a face, got " + std::to_string(rows.size()));
-    }
+    const std::vector<int> rows = allRows(set, rowsIn);
+    if (auto ok = enoughRows(rows); !ok) return ok.error();
     FtdModel m = set.geometry;
     m.eri = o.eri;
     m.finalise();
     const Eigen::MatrixXf x = eriMatrix(set, m.eriLayout(), rows);
-    auto pca = fitPca(x, o.pca);
-    if (!pca) return pca.error();
-    m.pca = std::move(*pca);
-    // Targets: each training ERI's coefficients.
-    const Eigen::MatrixXf xc = x.rowwise() - m.pca.mean.transpose();
-    const Eigen::MatrixXd y = (xc * m.pca.basis).cast<double>();
     Eigen::MatrixXd f(static_cast<Eigen::Index>(rows.size()), set.faps.cols());
     for (std::size_t i = 0; i < rows.size(); ++i) f.row(static_cast<Eigen::Index>(i)) = set.faps.row(rows[i]);
     RegressorSearch search;
-    auto reg = FapRegressor::train(f, y, o.regressor, &search);
-    if (!reg) return reg.error();
-    m.regressor = std::move(*reg);
+    if (auto r = fitSpace(x, f, o.pca, o.regressor, m.pca, m.regressor, &search); !r) return r.error();
     if (report) {
         report->frames = static_cast<int>(rows.size());
         report->components = m.pca.components();
         report->variance = m.pca.keptShare();
         report->search = search;
+        report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+    return m;
+}
+
+Result<FtdModel> trainRegions(const AlignedSet &set, const std::vector<int> &rowsIn, const TrainerOptions &o,
+                              std::vector<RegionModel> regions, TrainReport *report) {
+    const auto start = std::chrono::steady_clock::now();
+    const std::vector<int> rows = allRows(set, rowsIn);
+    if (auto ok = enoughRows(rows); !ok) return ok.error();
+    if (regions.empty()) return makeError(ErrorCode::InvalidArgument, "a localised model needs at least one region");
+    FtdModel m = set.geometry;
+    m.eri = o.eri;
+    m.finalise();
+    for (const RegionModel &r : regions) {
+        if (r.weight.size() != m.eriLayout().size() || r.weight.type() != CV_32FC1 || r.faps.empty()) {
+            return makeError(ErrorCode::InvalidArgument, "region " + r.name + ": needs FAPs and a CV_32FC1 weight at ERI resolution");
+        }
+    }
+    m.regions = std::move(regions);
+    m.finalise();  // the regions' entries (their eigenERIs come next)
+    const Eigen::MatrixXf x = eriMatrix(set, m.eriLayout(), rows);
+    PcaOptions po = o.pca;
+    if (o.regionMaxComponents > 0) po.maxComponents = po.maxComponents > 0 ? std::min(po.maxComponents, o.regionMaxComponents) : o.regionMaxComponents;
+    RegressorOptions ro = o.regressor;
+    ro.searchSeconds /= static_cast<double>(m.regions.size());
+    std::vector<RegressorSearch> searches;
+    for (RegionModel &r : m.regions) {
+        // This region's share of each ERI and this region's FAPs only.
+        Eigen::MatrixXf xr(x.rows(), static_cast<Eigen::Index>(r.entries.size()));
+        for (std::size_t j = 0; j < r.entries.size(); ++j) {
+            xr.col(static_cast<Eigen::Index>(j)) = r.entryWeight[j] * x.col(r.entries[j]);
+        }
+        Eigen::MatrixXd f(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(r.faps.size()));
+        for (std::size_t i = 0; i < rows.size(); ++i) {
+            for (std::size_t j = 0; j < r.faps.size(); ++j) {
+                f(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = set.faps(rows[i], r.faps[j]);
+            }
+        }
+        RegressorSearch search;
+        if (auto ok = fitSpace(xr, f, po, ro, r.pca, r.regressor, &search); !ok) {
+            return makeError(ok.error().code, "region " + r.name + ": " + ok.error().message);
+        }
+        searches.push_back(search);
+    }
+    m.finalise();
+    if (report) {
+        report->frames = static_cast<int>(rows.size());
+        report->components = m.pca.components();
+        report->variance = m.pca.keptShare();
+        report->search = searches.front();
+        report->search.cvMse = report->search.cvScc = 0;
+        for (const RegressorSearch &s : searches) {
+            report->search.cvMse += s.cvMse / static_cast<double>(searches.size());
+            report->search.cvScc += s.cvScc / static_cast<double>(searches.size());
+        }
+        report->regionSearch = searches;
         report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
     return m;

@@ -14,6 +14,7 @@
 
 #include "core/common/result.hpp"
 #include "core/ftd/model.hpp"
+#include "core/ftd/regions.hpp"
 #include "core/mpeg4/faps.hpp"
 #include "core/mpeg4/feature_points.hpp"
 
@@ -31,6 +32,13 @@ struct TrainerOptions {
     double featherSigma = 3.0;  // px at crop resolution
     PcaOptions pca;
     RegressorOptions regressor;
+    // Global: one eigenERI space and SVR bank (the paper). Local: one per region of
+    // localRegions(), each with `pca` but at most regionMaxComponents eigenERIs (0: pca's own
+    // limit), the grid search's time split between them; the masks feathered by regionFeather
+    // eye distances.
+    RegionLayout regions = RegionLayout::Global;
+    int regionMaxComponents = 40;
+    double regionFeather = 0.1;
 };
 
 // The performer's frames in the model geometry.
@@ -61,14 +69,21 @@ struct TrainReport {
     int frames = 0;
     int components = 0;
     double variance = 0;          // share kept
-    RegressorSearch search;
+    RegressorSearch search;       // localised: the first region's, with the CV scores averaged
+    std::vector<RegressorSearch> regionSearch;  // localised: per region
     double seconds = 0;
 };
 
-// Learns PCA and the SVR bank on the listed rows (all when empty). The model is complete
-// (finalised) and carries metadataJson as given.
+// Learns PCA and the SVR bank on the listed rows (all when empty), or one of each per region
+// (options.regions). The model is complete (finalised) and carries metadataJson as given.
 Result<FtdModel> trainModel(const AlignedSet &set, const std::vector<int> &rows,
                             const TrainerOptions &options, TrainReport *report = nullptr);
+
+// The same with explicit regions (a weight at ERI resolution and the FAP positions each): what
+// trainModel() does for RegionLayout::Local with localRegions() and regionMasks(). The weights
+// must sum to 1 on the ERI support.
+Result<FtdModel> trainRegions(const AlignedSet &set, const std::vector<int> &rows, const TrainerOptions &options,
+                              std::vector<RegionModel> regions, TrainReport *report = nullptr);
 
 // Self-reenactment in the neutral geometry: the neutral crop times a ratio image, in [0,255].
 cv::Mat applyRatio(const cv::Mat &neutralCrop, const cv::Mat &ratio);
