@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -73,6 +74,58 @@ struct Quality {
                 {"cheek_nasolabial", {{"psnr", psnrCheek * k}, {"ssim", ssimCheek * k}}}};
     }
 };
+
+// A ratio's deviation from 1 (an ERI vector's worth, 0 off the ERI support) as a grey image at
+// ERI resolution: mid-grey is 1, +-0.25 spans black to white.
+cv::Mat showDeviation(const texture::EriLayout &l, const Eigen::VectorXf &dev) {
+    const Eigen::VectorXf zero = Eigen::VectorXf::Zero(l.dims());
+    cv::Mat img = l.toImage(dev.data()) - l.toImage(zero.data()), out;
+    if (img.channels() == 3) cv::cvtColor(img, img, cv::COLOR_BGR2GRAY);
+    img.convertTo(out, CV_8U, 255 * 2.0, 128);
+    return out;
+}
+
+// regions.png of a localised evaluation: the region masks over the neutral, then per frame the
+// frame, each region's predicted share of the ratio's deviation from 1, their blend (the
+// model's ratio) and the true ratio.
+cv::Mat regionSheet(const texture::FtdModel &shape, const std::vector<cv::Mat> &frames,
+                    const std::vector<const texture::FtdModel *> &models, const std::vector<std::vector<float>> &coefficients,
+                    const std::vector<Eigen::VectorXf> &truth, const std::vector<std::string> &labels) {
+    const texture::EriLayout &l = shape.eriLayout();
+    std::vector<std::string> titles{"frame"};
+    std::vector<cv::Mat> maskRow{shape.neutralCrop};
+    cv::Mat sum = cv::Mat::zeros(l.size(), CV_32FC1);
+    for (const texture::RegionModel &r : shape.regions) {
+        titles.push_back(r.name);
+        maskRow.push_back(r.weight);
+        sum += r.weight;
+    }
+    titles.push_back("blend (model)");
+    titles.push_back("true ratio");
+    cv::Mat support = l.mask() > 0.02f, sumShown;
+    sum.convertTo(sumShown, CV_8U, 255);
+    sumShown.setTo(0, ~support);  // the sum over the ERI support (white: 1)
+    maskRow.push_back(sumShown);
+    std::vector<std::vector<cv::Mat>> rows{maskRow};
+    std::vector<std::string> rowLabels{"masks (sum)"};
+    for (std::size_t f = 0; f < frames.size(); ++f) {
+        const texture::FtdModel &m = *models[f];
+        std::vector<cv::Mat> row{frames[f]};
+        Eigen::VectorXf blend = Eigen::VectorXf::Zero(l.dims());
+        for (const texture::RegionModel &r : m.regions) {
+            Eigen::VectorXf y(r.pca.mean.size()), dev = Eigen::VectorXf::Zero(l.dims());
+            r.pca.reconstruct(coefficients[f].data() + r.offset, y.data());
+            for (std::size_t i = 0; i < r.entries.size(); ++i) dev[r.entries[i]] = y[static_cast<Eigen::Index>(i)] - r.entryWeight[i];
+            blend += dev;
+            row.push_back(showDeviation(l, dev));
+        }
+        row.push_back(showDeviation(l, blend));
+        row.push_back(showDeviation(l, truth[f].array() - 1.0f));
+        rows.push_back(std::move(row));
+        rowLabels.push_back(labels[f]);
+    }
+    return tools::contactSheet(rows, titles, rowLabels, shape.layout.size);
+}
 
 int fail(const std::string &msg, int code = 1) {
     std::cerr << "ftd-eval: " << msg << "\n";
@@ -194,11 +247,19 @@ static int run(int argc, char **argv) {
     cheek.convertTo(cheekF, CV_32F, 1 / 255.0);
 
     const auto splits = makeSplits(protocol, n, neutralRow);
+    // Localised (--regions local): the reenactment is the localised model's, trained per fold by
+    // trainModel() as ftd-train would; the per-component scores stay those of the global
+    // eigenERIs, for the default regressor only.
+    const bool localised = opts.regions == texture::RegionLayout::Local;
+    const std::vector<RegressorKind> kinds = localised ? std::vector<RegressorKind>{opts.regressor.kind} : kVariants;
+    int localComponents = 0;
+    std::vector<texture::FtdModel> localModels;  // per fold
+    std::map<int, std::pair<std::size_t, std::vector<float>>> localPrediction;  // row: fold, coefficients
     std::map<RegressorKind, std::vector<std::vector<double>>> mse, scc;  // per fold, per component
     Quality qGeo, qFtd, qOracle;
     std::vector<int> testRows;
     std::map<int, cv::Mat> ftdImage, oracleImage;
-    cli::Progress bar("folds x variants", static_cast<long>(splits.size() * kVariants.size()));
+    cli::Progress bar("folds x variants", static_cast<long>(splits.size() * kinds.size()));
     long step = 0;
     for (const Split &s : splits) {
         const Eigen::MatrixXf xt = texture::eriMatrix(*set, layout, s.train);
@@ -217,12 +278,20 @@ static int run(int argc, char **argv) {
         Eigen::VectorXd sd(kk);
         for (int j = 0; j < kk; ++j) sd[j] = std::sqrt(std::max(1e-20, pca->eigenvalues[j]));
         const int kc = std::min(kk, compareK);
-        for (RegressorKind kind : kVariants) {
+        std::optional<texture::FtdModel> local;
+        if (localised) {
+            auto m = texture::trainModel(*set, s.train, opts);
+            if (!m) return fail(m.error().message);
+            local = std::move(*m);
+            localComponents = std::max(localComponents, local->pca.components());
+            localModels.push_back(*local);
+        }
+        for (RegressorKind kind : kinds) {
             texture::RegressorOptions ro = opts.regressor;
             ro.kind = kind;
             // Only the default variant needs every component (for the images); the others are
             // scored on the leading ones, which is where the variants differ and the time goes.
-            const int kt = kind == opts.regressor.kind ? kk : kc;
+            const int kt = kind == opts.regressor.kind && !localised ? kk : kc;
             auto reg = texture::FapRegressor::train(ft, yt.leftCols(kt), ro);
             if (!reg) return fail(std::string(texture::toString(kind)) + ": " + reg.error().message);
             const Eigen::MatrixXd pred = reg->predict(fs);
@@ -236,13 +305,26 @@ static int run(int argc, char **argv) {
                     const int row = s.test[i];
                     const cv::Mat &truth = set->crops[static_cast<std::size_t>(row)];
                     const cv::Mat &f0 = set->neutralCrops[static_cast<std::size_t>(set->clipOf[static_cast<std::size_t>(row)])];
-                    std::vector<float> c(static_cast<std::size_t>(kk));
-                    for (int j = 0; j < kk; ++j) c[static_cast<std::size_t>(j)] = static_cast<float>(pred(static_cast<Eigen::Index>(i), j));
-                    pca->reconstruct(c.data(), v.data());
-                    const cv::Mat ftd = texture::applyRatio(f0, layout.toCropImage(v.data(), maskF));
-                    for (int j = 0; j < kk; ++j) c[static_cast<std::size_t>(j)] = static_cast<float>(ys(static_cast<Eigen::Index>(i), j));
-                    pca->reconstruct(c.data(), v.data());
-                    const cv::Mat oracle = texture::applyRatio(f0, layout.toCropImage(v.data(), maskF));
+                    cv::Mat ftd, oracle;
+                    if (local) {
+                        std::vector<float> c(static_cast<std::size_t>(local->pca.components()));
+                        mpeg4::FapVector f{};
+                        for (std::size_t j = 0; j < f.size(); ++j) f[j] = set->faps(row, static_cast<Eigen::Index>(j));
+                        local->predictCoefficients(f, c.data());
+                        localPrediction[row] = {localModels.size() - 1, c};
+                        ftd = texture::applyRatio(f0, local->ratioFromCoefficients(c.data()));
+                        const Eigen::VectorXf x = xs.row(static_cast<Eigen::Index>(i)).transpose();
+                        local->projectCoefficients(x.data(), c.data());
+                        oracle = texture::applyRatio(f0, local->ratioFromCoefficients(c.data()));
+                    } else {
+                        std::vector<float> c(static_cast<std::size_t>(kk));
+                        for (int j = 0; j < kk; ++j) c[static_cast<std::size_t>(j)] = static_cast<float>(pred(static_cast<Eigen::Index>(i), j));
+                        pca->reconstruct(c.data(), v.data());
+                        ftd = texture::applyRatio(f0, layout.toCropImage(v.data(), maskF));
+                        for (int j = 0; j < kk; ++j) c[static_cast<std::size_t>(j)] = static_cast<float>(ys(static_cast<Eigen::Index>(i), j));
+                        pca->reconstruct(c.data(), v.data());
+                        oracle = texture::applyRatio(f0, layout.toCropImage(v.data(), maskF));
+                    }
                     qGeo.add(truth, f0, maskF, browF, cheekF);
                     qFtd.add(truth, ftd, maskF, browF, cheekF);
                     qOracle.add(truth, oracle, maskF, browF, cheekF);
@@ -262,7 +344,7 @@ static int run(int argc, char **argv) {
     const auto colours = tools::palette();
     std::size_t ci = 0;
     std::printf("%-11s %8s %8s %10s\n", "variant", "MSE", "SCC", "SCC 1-5");
-    for (RegressorKind kind : kVariants) {
+    for (RegressorKind kind : kinds) {
         const int kc = std::min(k, compareK);
         std::vector<double> m(static_cast<std::size_t>(kc), 0), c(static_cast<std::size_t>(kc), 0);
         for (std::size_t f = 0; f < mse[kind].size(); ++f) {
@@ -319,6 +401,20 @@ static int run(int argc, char **argv) {
     }
     cv::imwrite(dir + "/contact.png", tools::contactSheet(sheet, {"real", "geometry-only", "FTD", "oracle"}, labels,
                                                           cv::Size(opts.layout.size.width, opts.layout.size.height)));
+    if (localised && !localModels.empty()) {
+        std::vector<cv::Mat> frames;
+        std::vector<const texture::FtdModel *> models;
+        std::vector<std::vector<float>> coefficients;
+        std::vector<Eigen::VectorXf> truth;
+        for (int row : chosen) {
+            const auto &[fold, c] = localPrediction.at(row);
+            frames.push_back(set->crops[static_cast<std::size_t>(row)]);
+            models.push_back(&localModels[fold]);
+            coefficients.push_back(c);
+            truth.push_back(texture::eriMatrix(*set, layout, {row}).row(0).transpose());
+        }
+        cv::imwrite(dir + "/regions.png", regionSheet(localModels.front(), frames, models, coefficients, truth, labels));
+    }
 
     json report;
     report["clip"] = clip->path;
@@ -336,7 +432,10 @@ static int run(int argc, char **argv) {
     report["eri_scale"] = opts.eri.scale;
     report["variants"] = variants;
     for (const auto &[name, v] : variants.items()) report[name] = v;  // top-level too, by name
+    report["regions"] = texture::toString(opts.regions);
+    if (localised) report["local_components"] = localComponents;  // the most of any fold
     report["reenactment"] = {{"regressor", texture::toString(opts.regressor.kind)},
+                             {"regions", texture::toString(opts.regions)},
                              {"test_frames", qFtd.n},
                              {"geometry_only", qGeo.toJson()},
                              {"ftd", qFtd.toJson()},
@@ -348,6 +447,7 @@ static int run(int argc, char **argv) {
     const auto &re = report["reenactment"];
     std::printf("\n%d frames, %d components (%.1f%% variance), %s hold-out, %d test frames\n", n, k,
                 100 * pcaAll->keptShare(), protocol.c_str(), qFtd.n);
+    if (localised) std::printf("localised model: %d eigenERIs over its regions (the most of any fold)\n", localComponents);
     std::printf("face PSNR  geometry %.2f  FTD %.2f  oracle %.2f dB\n", re["geometry_only"]["psnr"].get<double>(),
                 re["ftd"]["psnr"].get<double>(), re["oracle"]["psnr"].get<double>());
     std::printf("face SSIM  geometry %.4f FTD %.4f oracle %.4f\n", re["geometry_only"]["ssim"].get<double>(),

@@ -117,7 +117,23 @@ static int run(int argc, char **argv) {
     meta["crop"] = {trainOpts.layout.size.width, trainOpts.layout.size.height};
     meta["ratio"] = trainOpts.eri.colour ? "colour" : "luma";
     meta["eri_scale"] = trainOpts.eri.scale;
-    meta["support_vectors"] = model->regressor.supportVectors();
+    int supportVectors = model->regressor.supportVectors();
+    meta["regions"] = texture::toString(trainOpts.regions);
+    if (model->localised()) {
+        supportVectors = 0;
+        meta["region_models"] = json::array();
+        for (std::size_t i = 0; i < model->regions.size(); ++i) {
+            const texture::RegionModel &r = model->regions[i];
+            const texture::RegressorSearch &s = report.regionSearch[i];
+            std::vector<int> faps;
+            for (int f : r.faps) faps.push_back(mpeg4::kProductFaps[static_cast<std::size_t>(f)]);
+            meta["region_models"].push_back({{"name", r.name}, {"faps", faps}, {"components", r.pca.components()},
+                                             {"variance", r.pca.keptShare()}, {"support_vectors", r.regressor.supportVectors()},
+                                             {"cv", {{"mse", s.cvMse}, {"scc", s.cvScc}, {"c", s.c}, {"gamma", s.gamma}}}});
+            supportVectors += r.regressor.supportVectors();
+        }
+    }
+    meta["support_vectors"] = supportVectors;
     model->metadataJson = meta.dump();
     const std::string bytes = texture::serialiseModel(*model);
     if (auto w = drivers::writeFileAtomic(out, bytes); !w) {
@@ -136,12 +152,19 @@ static int run(int argc, char **argv) {
     if (args.isSet("json")) {
         std::cout << meta.dump(2) << "\n";
     } else {
+        if (model->localised()) {
+            for (const auto &r : meta["region_models"]) {
+                std::printf("region      %-8s %3d eigenERIs (%.1f%% of its variance), %zu FAPs, CV SCC %.3f\n",
+                            r["name"].get<std::string>().c_str(), r["components"].get<int>(),
+                            100 * r["variance"].get<double>(), r["faps"].size(), r["cv"]["scc"].get<double>());
+            }
+        }
         std::printf("model       %s (%.1f MB)\nframes      %d from %zu clip(s)\ncomponents  %d "
                     "(%.1f%% of the ratio-image variance)\nvariance    %s\nregressor   %s, %d support vectors, "
                     "CV (blocks) MSE %.3f SCC %.3f on the first %d components\ntime        %.1f s\n",
                     out.c_str(), bytes.size() / 1e6, report.frames, clips.size(), report.components,
                     100 * report.variance, curve.c_str(), texture::toString(trainOpts.regressor.kind),
-                    model->regressor.supportVectors(), report.search.cvMse, report.search.cvScc,
+                    supportVectors, report.search.cvMse, report.search.cvScc,
                     std::min(3, report.components), seconds);
     }
     return 0;

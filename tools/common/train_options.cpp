@@ -22,6 +22,9 @@ void declareLearningOptions(cli::Parser &a) {
     a.option("crop", "WxH", "the model crop", "200x240");
     a.option("ratio", "colour|luma", "a ratio per colour channel, or of luminance", "colour");
     a.option("eri-scale", "S", "ratio-image resolution as a share of the crop", "0.5");
+    a.option("regions", "global|local", "one eigenERI space and SVR bank for the face, or one per region\n"
+             "(forehead, eyes, cheeks, mouth), each driven by its own FAPs", "global");
+    a.option("region-components", "K", "with --regions local: at most K eigenERIs per region", "40");
 }
 
 ClipOptions clipOptions(const cli::Parser &a) {
@@ -67,6 +70,10 @@ texture::TrainerOptions trainerOptions(const cli::Parser &a) {
     o.eri.colour = ratio != "luma";
     o.eri.scale = a.getDouble("eri-scale", 0.1, 1.0);
     o.featherSigma = 3.0 * w / 200.0;
+    auto regions = texture::parseRegionLayout(a.get("regions"));
+    if (!regions) throw std::runtime_error("--regions: " + regions.error().message);
+    o.regions = *regions;
+    o.regionMaxComponents = static_cast<int>(a.getInt("region-components", 1, 10000));
     return o;
 }
 
