@@ -41,4 +41,5 @@ target_link_libraries(ftd_bench_synth PRIVATE ftd_core ftd_learning_tools benchm
 target_include_directories(ftd_bench_synth PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(ftd_bench_synth PRIVATE
   FTD_TEST_MODEL="${CMAKE_BINARY_DIR}/test-models/franck.ftd" FTD_DATA_DIR="${FTD_DATA_DIR}"
+  FTD_TEST_LOCAL_MODEL="${CMAKE_BINARY_DIR}/test-models/franck-local.ftd"
   FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}")

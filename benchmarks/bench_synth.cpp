@@ -4,6 +4,8 @@
 //
 // Real data: the model trained by the CTest fixture model.train_franck (or FTD_BENCH_MODEL), the
 // Mona Lisa as the target, and franck's first frames (dlib landmarks) as the performer.
+// BM_SynthRegions compares it with the localised model of the fixture model.train_franck_local
+// (or FTD_BENCH_LOCAL_MODEL), trained on the same frames with --regions local.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -21,6 +23,7 @@
 #include "core/ftd/model.hpp"
 #include "core/mpeg4/faps.hpp"
 #include "core/synth/mouth.hpp"
+#include "core/synth/ratio_transfer.hpp"
 #include "core/synth/synthesizer.hpp"
 #include "tools/common/performer_clip.hpp"
 
@@ -30,6 +33,7 @@ namespace {
 
 struct Fixture {
     std::shared_ptr<const texture::FtdModel> model;
+    std::shared_ptr<const texture::FtdModel> localModel;  // null when its file is missing
     std::map<std::string, synth::TargetFace> targets;  // "crop", "640x480"
     synth::PerformerFrame neutral;
     std::vector<synth::PerformerFrame> frames;
@@ -55,6 +59,12 @@ const Fixture &fixture() {
         auto m = texture::readModel(in, modelPath);
         if (!m) die(m.error().message);
         x.model = std::make_shared<texture::FtdModel>(std::move(*m));
+        const std::string localPath = env("FTD_BENCH_LOCAL_MODEL", FTD_TEST_LOCAL_MODEL);
+        if (std::ifstream li(localPath, std::ios::binary); li) {
+            auto lm = texture::readModel(li, localPath);
+            if (!lm) die(lm.error().message);
+            x.localModel = std::make_shared<texture::FtdModel>(std::move(*lm));
+        }
 
         auto lm = tools::openLandmarker(FTD_DLIB_LANDMARKS);
         if (!lm) die(lm.error().message);
@@ -170,6 +180,44 @@ void bmSynthHead(benchmark::State &state, int motion) {
     state.SetLabel("640x480, ftd, oversample 2");
 }
 
+// FTD per frame (640x480, the default oversampling, the head still) with the global model and the
+// localised one; and the part of it that differs, the SVR banks and the conditioned ratio image.
+void bmSynthRegions(benchmark::State &state, bool local, bool ratioOnly) {
+    const Fixture &f = fixture();
+    const auto &model = local ? f.localModel : f.model;
+    if (!model) {
+        state.SkipWithError("no localised model (run `ctest --preset dev -R model.train_franck_local`, or set FTD_BENCH_LOCAL_MODEL)");
+        return;
+    }
+    synth::SynthOptions o;
+    auto s = synth::Synthesizer::create(model, f.targets.at("640x480"), o);
+    auto t = synth::RatioTransfer::create(*model, o.transfer);
+    if (!s || !t) {
+        state.SkipWithError(s ? t.error().message.c_str() : s.error().message.c_str());
+        return;
+    }
+    cv::Mat frame, ratio;
+    std::vector<float> c(static_cast<std::size_t>(model->pca.components()));
+    std::size_t i = 0;
+    for (auto _ : state) {
+        const std::size_t k = i++ % f.faps.size();
+        if (ratioOnly) {
+            model->predictCoefficients(f.faps[k], c.data());
+            t->ratio(c.data(), ratio, 2.0f);
+            benchmark::DoNotOptimize(ratio.data);
+            continue;
+        }
+        auto r = s->render(f.faps[k], frame, &f.frames[k]);
+        if (!r) {
+            state.SkipWithError(r.error().message.c_str());
+            return;
+        }
+        benchmark::DoNotOptimize(frame.data);
+    }
+    state.counters["eigenERIs"] = model->pca.components();
+    state.SetLabel(std::string(local ? "localised" : "global") + ", " + std::to_string(model->pca.components()) + " eigenERIs");
+}
+
 // The avatar at rest with nobody there: the same (zero) FAPs and head every frame, so the last
 // warped face is reused (only the composite is redone), against a face that changes per frame.
 void bmSynthRest(benchmark::State &state) {
@@ -259,6 +307,11 @@ public:
                 }
             }
         }
+        for (const char *part : {"frame", "ratio"}) {
+            const double g = exact(std::string("BM_SynthRegions/") + part + "/global"), l = exact(std::string("BM_SynthRegions/") + part + "/local");
+            if (g > 0 && l > 0) std::printf("\nregions, %s: global %.3f ms, local %.3f ms (local/global %.2fx)", part, g, l, l / g);
+        }
+        std::printf("\n");
         const double still = get("head:still"), roll = get("head:roll"), turned = get("head:turned");
         if (still > 0 && roll > 0 && turned > 0) {
             std::printf("\nhead motion, 640x480 ftd: still %.3f ms, roll %.3f ms (%.2fx), roll+yaw+pitch %.3f ms (%.2fx)\n",
@@ -271,6 +324,12 @@ private:
         for (const auto &[name, ms] : ms_) {
             if (name.rfind("BM_SynthHead/" + key.substr(key.find(':') + 1) + "/", 0) == 0 && key.rfind("head:", 0) == 0) return ms;
             if (name.rfind("BM_Synth/" + key + "/", 0) == 0) return ms;
+        }
+        return 0;
+    }
+    double exact(const std::string &prefix) const {  // "BM_SynthRegions/frame/local"
+        for (const auto &[name, ms] : ms_) {
+            if (name.rfind(prefix + "/", 0) == 0 || name == prefix) return ms;
         }
         return 0;
     }
@@ -300,6 +359,13 @@ int main(int argc, char **argv) {
     }
     benchmark::RegisterBenchmark("BM_Mouth/drawn", bmMouth, false)->Unit(benchmark::kMicrosecond)->Repetitions(5)->MinTime(0.1);
     benchmark::RegisterBenchmark("BM_Mouth/live", bmMouth, true)->Unit(benchmark::kMicrosecond)->Repetitions(5)->MinTime(0.1);
+    for (const char *part : {"frame", "ratio"}) {
+        for (bool local : {false, true}) {
+            const std::string n = std::string("BM_SynthRegions/") + part + (local ? "/local" : "/global");
+            benchmark::RegisterBenchmark(n.c_str(), bmSynthRegions, local, std::string(part) == "ratio")
+                ->Unit(benchmark::kMillisecond)->Repetitions(5)->MinTime(0.2);
+        }
+    }
     benchmark::RegisterBenchmark("BM_SynthRest", bmSynthRest)->Unit(benchmark::kMillisecond)->Repetitions(5)->MinTime(0.2);
     // One core: OpenCV would otherwise spread remaps over the (shared) cores, and per-frame cost
     // on one core is what the device budget is about.
