@@ -104,10 +104,14 @@ static int run(int argc, char **argv) {
     }
     meta["frames"] = report.frames;
     meta["components"] = report.components;
-    meta["components_for_variance"] = json::object();
-    for (double v : {0.8, 0.9, 0.95, 0.97, 0.99}) {
-        meta["components_for_variance"][std::to_string(v).substr(0, 4)] = model->pca.componentsFor(v);
-    }
+    // Of the one eigenERI space, or of each region's (a localised model's spaces side by side
+    // have no joint variance curve).
+    auto curveOf = [](const texture::Pca &p) {
+        json c = json::object();
+        for (double v : {0.8, 0.9, 0.95, 0.97, 0.99}) c[std::to_string(v).substr(0, 4)] = p.componentsFor(v);
+        return c;
+    };
+    if (!model->localised()) meta["components_for_variance"] = curveOf(model->pca);
     meta["variance"] = report.variance;
     meta["regressor"] = texture::toString(trainOpts.regressor.kind);
     meta["cv"] = {{"mse", report.search.cvMse}, {"scc", report.search.cvScc},
@@ -128,7 +132,8 @@ static int run(int argc, char **argv) {
             std::vector<int> faps;
             for (int f : r.faps) faps.push_back(mpeg4::kProductFaps[static_cast<std::size_t>(f)]);
             meta["region_models"].push_back({{"name", r.name}, {"faps", faps}, {"components", r.pca.components()},
-                                             {"variance", r.pca.keptShare()}, {"support_vectors", r.regressor.supportVectors()},
+                                             {"variance", r.pca.keptShare()},
+                                             {"components_for_variance", curveOf(r.pca)}, {"support_vectors", r.regressor.supportVectors()},
                                              {"cv", {{"mse", s.cvMse}, {"scc", s.cvScc}, {"c", s.c}, {"gamma", s.gamma}}}});
             supportVectors += r.regressor.supportVectors();
         }
@@ -149,14 +154,16 @@ static int run(int argc, char **argv) {
         curve += (curve.empty() ? "" : ", ") + std::to_string(static_cast<int>(v * 100)) + "% in " +
                  std::to_string(model->pca.componentsFor(v));
     }
+    if (model->localised()) curve = "per region (above)";
     if (args.isSet("json")) {
         std::cout << meta.dump(2) << "\n";
     } else {
         if (model->localised()) {
             for (const auto &r : meta["region_models"]) {
-                std::printf("region      %-8s %3d eigenERIs (%.1f%% of its variance), %zu FAPs, CV SCC %.3f\n",
+                std::printf("region      %-8s %3d eigenERIs (%.1f%% of its variance; 90%% in %d), %zu FAPs, CV SCC %.3f\n",
                             r["name"].get<std::string>().c_str(), r["components"].get<int>(),
-                            100 * r["variance"].get<double>(), r["faps"].size(), r["cv"]["scc"].get<double>());
+                            100 * r["variance"].get<double>(), r["components_for_variance"]["0.90"].get<int>(),
+                            r["faps"].size(), r["cv"]["scc"].get<double>());
             }
         }
         std::printf("model       %s (%.1f MB)\nframes      %d from %zu clip(s)\ncomponents  %d "

@@ -41,10 +41,10 @@ std::vector<int> fapsOfGroups(std::initializer_list<int> groups) {
 
 const std::vector<RegionSpec> &localRegions() {
     static const std::vector<RegionSpec> regions = {
-        {"forehead", fapsOfGroups({4})},
-        {"eyes", fapsOfGroups({3, 4})},
-        {"cheeks", fapsOfGroups({2, 8, 9})},
-        {"mouth", fapsOfGroups({2, 8})},
+        {"forehead", fapsOfGroups({3, 4})},
+        {"eyes", fapsOfGroups({3, 4, 8})},
+        {"cheeks", fapsOfGroups({2, 3, 8, 9})},
+        {"mouth", fapsOfGroups({2, 8, 9})},
     };
     return regions;
 }

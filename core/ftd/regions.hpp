@@ -9,18 +9,25 @@
 // (forehead lines, crow's feet, nasolabial folds, chin dimpling) depends on the muscles under it,
 // which MPEG-4 describes with the FAP groups of the FPs in and around it.
 //
-// The FAP subsets, by MPEG-4 FAP group (../shared/mpeg4/faps.tsv; the product has groups 2, 3,
-// 4, 8 and 9, no cheek group 5):
-//   forehead/brows  group 4 (eyebrows, 31-38): frontalis raises the brows and lines the
-//                   forehead, corrugator squeezes them and folds the glabella.
-//   eyes            groups 3 and 4 (eyelids 19-22, eyebrows): the lids open and close the eye;
-//                   the brows hood the upper lid; a rising lower lid (21, 22) is the squint of a
-//                   smile that brings crow's feet and the lower-lid bulge.
-//   nasolabial/     groups 2, 8 and 9 (jaw and inner lip, outer lip, nose): the lip corners
-//   cheeks          (53, 54, 59, 60) deepen the nasolabial fold, the jaw (3) stretches the cheeks,
-//                   the nose FAPs (61-64) are the fold's upper end and the wrinkles of disgust.
-//   mouth/chin      groups 2 and 8 (jaw, chin and lips): the lips, the jaw and depress_chin (18)
-//                   move all there is below the nose.
+// The FAP subsets, by MPEG-4 FAP group (../shared/mpeg4/faps.tsv; the product has groups 2 jaw,
+// chin and inner lip, 3 eyelids, 4 eyebrows, 8 outer lip and 9 nose, and no cheek group 5): a
+// region's SVRs see the groups of the FPs in it and of the muscles that pull its skin from a
+// neighbouring region, and nothing else:
+//   forehead/brows  groups 4, 3: frontalis raises the brows and lines the forehead, corrugator
+//                   squeezes them and folds the glabella; the lids open with the one and close
+//                   with the other.
+//   eyes            groups 3, 4, 8: the lids; the brows hood the upper lid; the lip corners of a
+//                   smile (53, 54, 59, 60) raise the cheek into the lower lid, which brings the
+//                   crow's feet and the lower-lid bulge (the cheek FAPs 41, 42 are not tracked).
+//   nasolabial/     groups 2, 3, 8, 9: the lip corners deepen the nasolabial fold, the jaw (3)
+//   cheeks          stretches the cheeks, the nose FAPs (61-64) are the fold's upper end and the
+//                   wrinkles of disgust, the lower lids (21, 22) rise with the cheek.
+//   mouth/chin      groups 2, 8, 9: the lips, the jaw and depress_chin (18) move all there is
+//                   below the nose; the upper-lip raiser also wrinkles the nose.
+// Measured (README, localised models): with each region on its own groups only (4 | 3, 4 |
+// 2, 8, 9 | 2, 8) the block hold-out lost up to 0.6 dB against the global model (d14; franck
+// 0.5 dB); with all 31 FAPs per region it matched the global model, so the split costs nothing
+// and the lost information was the neighbours' muscles; these subsets recover it.
 //
 // Where a region is (in the model's neutral geometry): each pixel of the crop belongs to the
 // region of its nearest seed point, a Voronoi partition over control points: the brows and the

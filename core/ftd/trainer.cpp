@@ -130,6 +130,10 @@ Result<FtdModel> trainModel(const AlignedSet &set, const std::vector<int> &rowsI
             RegionModel r;
             r.name = localRegions()[i].name;
             r.faps = localRegions()[i].faps;
+            if (o.regionAllFaps) {
+                r.faps.clear();
+                for (int f = 0; f < static_cast<int>(mpeg4::kProductFapCount); ++f) r.faps.push_back(f);
+            }
             r.weight = masks[i];
             regions.push_back(std::move(r));
         }

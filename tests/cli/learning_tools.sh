@@ -48,6 +48,10 @@ cp "$data/joconde.jpg" "$work/notaclip.mp4"
 check train-fails-keeps-model 1 "notaclip.mp4" -- "$train" --clip "$work/notaclip.mp4" --out "$work/good.ftd"
 [ "$(sha256sum "$work/good.ftd" | cut -d' ' -f1)" = "$sum_before" ] && { echo "ok   model-untouched"; passes=$((passes + 1)); } || { echo "FAIL model-untouched"; fails=$((fails + 1)); }
 ls "$work"/good.ftd.tmp.* >/dev/null 2>&1 && { echo "FAIL temporary file left"; fails=$((fails + 1)); }
+check train-bad-regions 2 "--regions: expected 'global' or 'local', got 'regional'" -- "$train" --clip "$clip" --out "$work/m.ftd" --regions regional
+check train-local 0 "region +mouth +[0-9]+ eigenERIs" -- "$train" --clip "$clip" --out "$work/local.ftd" --max-frames "$(n 60)" --search-seconds 1 --regions local --region-components 8
+check eval-local 0 "localised model: [0-9]+ eigenERIs" -- "$eval" --clip "$clip" --report "$work/local-report" --max-frames "$(n 60)" --search-seconds 1 --compare-components 5 --sheet-rows 2 --regions local --region-components 8
+[ -s "$work/local-report/regions.png" ] && { echo "ok   eval-local-wrote-regions.png"; passes=$((passes + 1)); } || { echo "FAIL eval-local-wrote-regions.png"; fails=$((fails + 1)); }
 check train-json 0 '"components_for_variance"' -- "$train" --clip "$clip" --out "$work/j.ftd" --max-frames "$(n 40)" --search-seconds 1 --json
 
 check eval-help 0 "usage: ftd-eval" -- "$eval" --help

@@ -86,13 +86,13 @@ TEST(LocalModel, RegionsAreDrivenByTheFapsOfTheirMpeg4Groups) {
     const auto &r = localRegions();
     ASSERT_EQ(r.size(), 4u);
     EXPECT_EQ(r[0].name, "forehead");
-    EXPECT_EQ(r[0].faps, positions({31, 32, 33, 34, 35, 36, 37, 38}));
+    EXPECT_EQ(r[0].faps, positions({19, 20, 21, 22, 31, 32, 33, 34, 35, 36, 37, 38}));
     EXPECT_EQ(r[1].name, "eyes");
-    EXPECT_EQ(r[1].faps, positions({19, 20, 21, 22, 31, 32, 33, 34, 35, 36, 37, 38}));
+    EXPECT_EQ(r[1].faps, positions({19, 20, 21, 22, 31, 32, 33, 34, 35, 36, 37, 38, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60}));
     EXPECT_EQ(r[2].name, "cheeks");
-    EXPECT_EQ(r[2].faps, positions({3, 4, 5, 15, 18, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60, 61, 62, 63, 64}));
+    EXPECT_EQ(r[2].faps, positions({3, 4, 5, 15, 18, 19, 20, 21, 22, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60, 61, 62, 63, 64}));
     EXPECT_EQ(r[3].name, "mouth");
-    EXPECT_EQ(r[3].faps, positions({3, 4, 5, 15, 18, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60}));
+    EXPECT_EQ(r[3].faps, positions({3, 4, 5, 15, 18, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60, 61, 62, 63, 64}));
     EXPECT_EQ(parseRegionLayout("local").value(), RegionLayout::Local);
     EXPECT_EQ(parseRegionLayout("global").value(), RegionLayout::Global);
     EXPECT_EQ(parseRegionLayout("regional").error().message, "expected 'global' or 'local', got 'regional'");
@@ -275,7 +275,7 @@ TEST(LocalModel, BadRegionsAreRefusedNamingTheFileAndTheRegion) {
     {
         FtdModel bad = m;
         bad.regions[2].faps.pop_back();  // its bank has one input more than its FAPs
-        EXPECT_NE(errorOf(serialiseModel(bad)).find("region cheeks: SVR bank 19->"), std::string::npos);
+        EXPECT_NE(errorOf(serialiseModel(bad)).find("region cheeks: SVR bank 23->"), std::string::npos);
     }
     {
         FtdModel bad = m;

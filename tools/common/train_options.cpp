@@ -25,6 +25,8 @@ void declareLearningOptions(cli::Parser &a) {
     a.option("regions", "global|local", "one eigenERI space and SVR bank for the face, or one per region\n"
              "(forehead, eyes, cheeks, mouth), each driven by its own FAPs", "global");
     a.option("region-components", "K", "with --regions local: at most K eigenERIs per region", "40");
+    a.option("region-faps", "own|all", "with --regions local: each region's SVRs see its own FAP groups, or all 31\n"
+             "(a diagnostic)", "own");
 }
 
 ClipOptions clipOptions(const cli::Parser &a) {
@@ -74,6 +76,11 @@ texture::TrainerOptions trainerOptions(const cli::Parser &a) {
     if (!regions) throw std::runtime_error("--regions: " + regions.error().message);
     o.regions = *regions;
     o.regionMaxComponents = static_cast<int>(a.getInt("region-components", 1, 10000));
+    const std::string regionFaps = a.get("region-faps");
+    if (regionFaps != "own" && regionFaps != "all") {
+        throw std::runtime_error("--region-faps: expected 'own' or 'all', got '" + regionFaps + "'");
+    }
+    o.regionAllFaps = regionFaps == "all";
     return o;
 }
 
