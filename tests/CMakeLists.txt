@@ -78,13 +78,14 @@ add_test(NAME model.train_franck
          COMMAND ftd-train --clip ${FTD_DATA_DIR}/franck.mp4 --out ${FTD_TEST_MODEL}
                  --max-frames 300 --search-seconds 5)
 set_tests_properties(model.train_franck PROPERTIES FIXTURES_SETUP franck_model LABELS "data;programs")
-# The localised model of the same frames (--regions local): for bench_synth's BM_SynthRegions
-# and the tests that read a version-2 file made by the real ftd-train.
+# The localised model of the same frames (--regions local): it checks that the real ftd-train
+# makes one, and bench_synth's BM_SynthRegions reads it. Label "data" only: no test needs it, and
+# trained under ASan (the CI's programs stage) it would cost minutes for what -O2 shows.
 set(FTD_TEST_LOCAL_MODEL "${CMAKE_BINARY_DIR}/test-models/franck-local.ftd")
 add_test(NAME model.train_franck_local
          COMMAND ftd-train --clip ${FTD_DATA_DIR}/franck.mp4 --out ${FTD_TEST_LOCAL_MODEL}
                  --max-frames 300 --search-seconds 5 --regions local)
-set_tests_properties(model.train_franck_local PROPERTIES FIXTURES_SETUP franck_local_model LABELS "data;programs")
+set_tests_properties(model.train_franck_local PROPERTIES FIXTURES_SETUP franck_local_model LABELS "data")
 file(MAKE_DIRECTORY "${CMAKE_BINARY_DIR}/test-models")
 
 # Tests that need the trained franck model (the fixture above) and the real clips.
