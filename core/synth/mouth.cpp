@@ -228,7 +228,7 @@ double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, const cv
             // The copied interior in the lips' shadow near its outline (`d` is about 0.5 on the
             // outline, 1 well inside): copied at the portrait's smaller size and colour-matched
             // by the skin, the performer's own dark rim was lost, and the cavity read as more lip.
-            const float rim = 1.0f - kRimShadow * (1.0f - std::clamp((d[x] - 0.5f) / 0.4f, 0.0f, 1.0f));
+            const float rim = cp ? 1.0f - kRimShadow * (1.0f - std::clamp((d[x] - 0.5f) / 0.4f, 0.0f, 1.0f)) : 1.0f;
             for (int c = 0; c < 3; ++c) {
                 const float cavity = shade * lip_[c];
                 const float inside = cp ? rim * gain[c] * cp[3 * x + c] : cavity + tt[x] * (lit * teeth_[c] - cavity);

@@ -16,6 +16,16 @@ namespace {
 
 synth::TargetFace portraitTarget() { return test::syntheticPortraitTarget(); }
 
+// The mouth's inner outline through its corners (8.4, 8.3) and inner-lip middles (2.2, 2.3), as
+// MouthCavity draws it; `at` gives a feature point's position.
+template <typename At>
+std::vector<cv::Point> innerOutline(At at) {
+    std::vector<cv::Point> o;
+    synth::quadraticThrough(at({8, 4}), at({2, 2}), at({8, 3}), 16, 0, o);
+    synth::quadraticThrough(at({8, 3}), at({2, 3}), at({8, 4}), 16, 0, o);
+    return o;
+}
+
 }  // namespace
 
 // Live driving: an opened mouth shows the performer's own mouth interior (here painted pure
@@ -69,9 +79,7 @@ TEST(MouthCavity, ASmilingPerformersMouthFillsTheWholeCavity) {
     for (Point &q : performer.fps.points()) q = {std::round(q.x), std::round(q.y)};
     performer.fps.at(8, 3).y = performer.fps.at(8, 4).y = performer.fps.at(2, 2).y;
     const mpeg4::FeaturePoints &pf = performer.fps;
-    std::vector<cv::Point> inner;
-    synth::quadraticThrough(pf.at(8, 4), pf.at(2, 2), pf.at(8, 3), 16, 0, inner);
-    synth::quadraticThrough(pf.at(8, 3), pf.at(2, 3), pf.at(8, 4), 16, 0, inner);
+    const std::vector<cv::Point> inner = innerOutline([&](mpeg4::FeaturePointId id) { return pf.at(id); });
     cv::fillPoly(performer.image, std::vector<std::vector<cv::Point>>{inner}, cv::Scalar(0, 255, 0));
     // Their lips' edges magenta: a map that collapses onto the corners' line samples only these.
     cv::polylines(performer.image, std::vector<std::vector<cv::Point>>{inner}, true, cv::Scalar(255, 0, 255), 1);
@@ -80,9 +88,7 @@ TEST(MouthCavity, ASmilingPerformersMouthFillsTheWholeCavity) {
     const cv::Mat live = *s->render(wide, &performer);
     const auto &c = s->lastControl();
     const auto at = [&](mpeg4::FeaturePointId id) { return c[*mpeg4::productIndex(id)]; };
-    std::vector<cv::Point> cavity;
-    synth::quadraticThrough(at({8, 4}), at({2, 2}), at({8, 3}), 16, 0, cavity);
-    synth::quadraticThrough(at({8, 3}), at({2, 3}), at({8, 4}), 16, 0, cavity);
+    const std::vector<cv::Point> cavity = innerOutline(at);
     cv::Mat mask(live.size(), CV_8UC1, cv::Scalar(0));
     cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{cavity}, cv::Scalar(255));
     cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
@@ -114,16 +120,12 @@ TEST(MouthCavity, TheCopiedInteriorLiesInTheLipsShadowAlongItsOutline) {
     open[*mpeg4::productFapIndex(5)] = -1100;  // the lower inner lip down
     synth::PerformerFrame performer{test::syntheticPortrait(), mpeg4::applyFaps(t.fps, t.fapus, open)};
     const mpeg4::FeaturePoints &pf = performer.fps;
-    std::vector<cv::Point> inner;
-    synth::quadraticThrough(pf.at(8, 4), pf.at(2, 2), pf.at(8, 3), 16, 0, inner);
-    synth::quadraticThrough(pf.at(8, 3), pf.at(2, 3), pf.at(8, 4), 16, 0, inner);
+    const std::vector<cv::Point> inner = innerOutline([&](mpeg4::FeaturePointId id) { return pf.at(id); });
     cv::fillPoly(performer.image, std::vector<std::vector<cv::Point>>{inner}, cv::Scalar(0, 200, 0));
     const cv::Mat live = *s->render(open, &performer);
     const auto &c = s->lastControl();
     const auto at = [&](mpeg4::FeaturePointId id) { return c[*mpeg4::productIndex(id)]; };
-    std::vector<cv::Point> cavity;
-    synth::quadraticThrough(at({8, 4}), at({2, 2}), at({8, 3}), 16, 0, cavity);
-    synth::quadraticThrough(at({8, 3}), at({2, 3}), at({8, 4}), 16, 0, cavity);
+    const std::vector<cv::Point> cavity = innerOutline(at);
     cv::Mat mask(live.size(), CV_8UC1, cv::Scalar(0)), rim, core;
     cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{cavity}, cv::Scalar(255));
     const auto disc = [](int d) { return cv::getStructuringElement(cv::MORPH_ELLIPSE, {d, d}); };
