@@ -14,6 +14,7 @@ add_library(ftd_core
   mpeg4/fap_ease.cpp
   mpeg4/pose_free_faps.cpp
   face/face_landmarker.cpp
+  face/frontal_face_detector.cpp
   face/linear_resample.cpp
   face/face_features.cpp
   geometry/piecewise_affine.cpp
@@ -43,10 +44,13 @@ target_include_directories(ftd_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ftd_core PUBLIC opencv_core opencv_imgproc opencv_photo Eigen3::Eigen
                                PRIVATE dlib::dlib ${LIBSVM_LIBRARY} ZLIB::ZLIB ftd_warnings)
 target_include_directories(ftd_core SYSTEM PRIVATE ${LIBSVM_INCLUDE_DIR})
-# The ASan build compiles at -O1, except this file at -O2 (still instrumented): dlib's face
-# detector and its model loading are templates compiled here, and they are most of the CPU of
-# every test that runs a real program (ftd-train on 60 frames of franck under ASan: 34 s of CPU
-# with this file at -O1, 22 s at -O2); its compile takes 110 s of CPU instead of 69 s.
+# The ASan build compiles at -O1, except two files. The landmarker at -O2 (still instrumented):
+# its shape fit and dlib's model loading are most of the CPU of every test that runs a real
+# program (ftd-train on 60 frames of franck under ASan: 34 s of CPU at -O1, 22 s at -O2). dlib's
+# face detector, third-party code alone in its file (frontal_face_detector.hpp says why), at -O2
+# without the sanitizers, as uninstrumented as OpenCV: its compile 54 s of CPU instrumented, 10 s
+# not, and the detection that was most of those programs' CPU runs at the dev build's speed.
 if(_ftd_sanitize STREQUAL "address" OR _ftd_sanitize STREQUAL "on")
   set_source_files_properties(face/face_landmarker.cpp PROPERTIES COMPILE_OPTIONS -O2)
+  set_source_files_properties(face/frontal_face_detector.cpp PROPERTIES COMPILE_OPTIONS "-O2;-fno-sanitize=all")
 endif()

@@ -16,6 +16,7 @@
 #include "drivers/display/sdl_display.hpp"
 #include "firmware/frame_screen.hpp"
 #include "firmware/log.hpp"
+#include "firmware/pixel_handoff.hpp"
 
 namespace ftd::firmware {
 namespace {
@@ -242,13 +243,17 @@ cv::Mat &Daemon::freeFrame() {
         // Held by the pool alone: the output queue, the output thread, the recorder and the
         // display have let it go. The acquire pairs with the release of their last reference
         // (cv::Mat::release's CV_XADD), so their reads of the pixels are done.
-        if (m.empty() || !m.u || __atomic_load_n(&m.u->refcount, __ATOMIC_ACQUIRE) == 1) return m;
+        if (m.empty() || !m.u || __atomic_load_n(&m.u->refcount, __ATOMIC_ACQUIRE) == 1) {
+            takePixelsBack(m);
+            return m;
+        }
     }
     if (framePool_.size() < kFramePool) {
         framePool_.emplace_back();  // empty: the renderer starts it from the target
         return framePool_.back();
     }
     // Every pooled frame held (not expected: the queues hold fewer): a new one, not pooled.
+    takePixelsBack(spareFrame_);
     spareFrame_ = cv::Mat();
     return spareFrame_;
 }
@@ -264,6 +269,7 @@ void Daemon::processLoop() {
                 retired_.push_back(std::move(*pending_));
                 pending_.reset();
                 machine_.reset();
+                for (const cv::Mat &m : framePool_) takePixelsBack(m);
                 framePool_.clear();  // frames of the old renderer
                 ++rendererGeneration_;
                 log::info("reload: new tracker, model and target in use");
@@ -381,6 +387,7 @@ void Daemon::outputLoop() {
         }
         ++metrics_.framesOutput;
         metrics_.tickOutput();
+        donePixels(item->avatar);  // the processing thread may render into it once we let it go
     }
     if (captureDone_ && !stopping_) finished_ = true;
 }

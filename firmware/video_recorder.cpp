@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "firmware/log.hpp"
+#include "firmware/pixel_handoff.hpp"
 
 namespace ftd::firmware {
 
@@ -33,6 +34,7 @@ void VideoRecorder::loop() {
         }
         Result<void> w = item->jpeg ? sink_->writeJpeg(*item->jpeg, std::chrono::nanoseconds(0))
                                     : sink_->write(item->picture, std::chrono::nanoseconds(0));
+        donePixels(item->picture);  // the daemon renders into it again once it is let go
         if (!w) {
             log::warn("output.video: " + w.error().message);
             continue;

@@ -1,6 +1,57 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# How a unit-test executable's tests become CTest tests. The dev and release builds register each
+# test on its own (gtest_discover_tests): a fresh process per test, and CTest names the test that
+# failed. Under a sanitizer a fresh process costs 0.5-1 s before the test starts (the sanitizer's
+# runtime, ~270 shared libraries mapped, LeakSanitizer's scan at exit): 357 of the ASan stage's
+# 776 s of test time went to its 395 tests of under 3 s. There the executable runs in SHARDS
+# processes instead (gtest's own sharding: GTEST_TOTAL_SHARDS, GTEST_SHARD_INDEX; every test
+# still passes or fails by name in the shard's output), named TARGET.shardI. A test that needs a
+# process of its own (OWN_PROCESS: it sets what a library reads once per process) gets one, named
+# as the test; SKIP_UNDER_TSAN names the tests left out under ThreadSanitizer (why: at the call).
+function(ftd_add_gtests target)
+  cmake_parse_arguments(A "" "SHARDS" "LABELS;ENVIRONMENT;OWN_PROCESS;SKIP_UNDER_TSAN" ${ARGN})
+  if(_ftd_sanitize STREQUAL "" OR _ftd_sanitize STREQUAL "off")
+    # gtest_discover_tests flattens a list given in PROPERTIES: the first label there, all of
+    # them from a CTest include run after the discovered tests' own.
+    list(GET A_LABELS 0 first)
+    set(props LABELS ${first})
+    if(A_ENVIRONMENT)
+      list(APPEND props ENVIRONMENT "${A_ENVIRONMENT}")
+    endif()
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
+    list(LENGTH A_LABELS count)
+    if(count GREATER 1)
+      set(include "${CMAKE_CURRENT_BINARY_DIR}/${target}_labels.cmake")
+      file(WRITE "${include}" "foreach(t IN LISTS ${target}_TESTS)\n"
+                              "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${A_LABELS}\")\n"
+                              "endforeach()\n")
+      set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${include}")
+    endif()
+    return()
+  endif()
+  set(skip ${A_OWN_PROCESS})
+  if(_ftd_sanitize STREQUAL "thread")
+    list(APPEND skip ${A_SKIP_UNDER_TSAN})
+  endif()
+  set(env ${A_ENVIRONMENT} "GTEST_TOTAL_SHARDS=${A_SHARDS}")
+  if(skip)
+    list(JOIN skip ":" negative)
+    list(APPEND env "GTEST_FILTER=-${negative}")
+  endif()
+  math(EXPR last "${A_SHARDS} - 1")
+  foreach(i RANGE ${last})
+    add_test(NAME ${target}.shard${i} COMMAND ${target})
+    set_tests_properties(${target}.shard${i} PROPERTIES LABELS "${A_LABELS}"
+                         ENVIRONMENT "${env};GTEST_SHARD_INDEX=${i}")
+  endforeach()
+  foreach(t IN LISTS A_OWN_PROCESS)
+    add_test(NAME ${t} COMMAND ${target} --gtest_filter=${t})
+    set_tests_properties(${t} PROPERTIES LABELS "${A_LABELS}" ENVIRONMENT "${A_ENVIRONMENT}")
+  endforeach()
+endfunction()
+
 # Unit tests: fast, no real data; these also run under the ASan+UBSan preset in CI.
 add_executable(ftd_unit_tests
   mpeg4/test_fapu_faps.cpp
@@ -35,7 +86,7 @@ if(EXISTS "${PROJECT_SOURCE_DIR}/../shared/mpeg4/faps.tsv")
   target_compile_definitions(ftd_unit_tests PRIVATE
     FTD_FAPS_TSV="${PROJECT_SOURCE_DIR}/../shared/mpeg4/faps.tsv")
 endif()
-gtest_discover_tests(ftd_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+ftd_add_gtests(ftd_unit_tests LABELS unit SHARDS 2)
 
 # The command-line tools on small files of our own.
 add_test(NAME ftd_fap.check_valid COMMAND ftd-fap --check ${CMAKE_CURRENT_SOURCE_DIR}/data/smile.fap)
@@ -120,8 +171,8 @@ add_executable(ftd_driver_tests
 target_link_libraries(ftd_driver_tests PRIVATE ftd_drivers ftd_display ftd_v4l2_sim GTest::gtest_main
                       ftd_warnings)
 # libcamera logs every manager start at INFO level; only its errors are of interest in tests.
-gtest_discover_tests(ftd_driver_tests DISCOVERY_TIMEOUT 60
-  PROPERTIES LABELS unit ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
+ftd_add_gtests(ftd_driver_tests LABELS unit threads SHARDS 3 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR"
+  OWN_PROCESS LibcameraLog.TheManagersOwnLinesReachTheSinkWithoutColours)
 
 # The drivers on the real clips (label integration): replay of every clip, frame-exact seeking,
 # sinks writing franck.mp4 back out. Configured when the data step has run (CI always runs it).
@@ -227,20 +278,14 @@ target_link_libraries(ftd_firmware_tests PRIVATE ftd_firmware opencv_videoio GTe
 target_compile_definitions(ftd_firmware_tests PRIVATE FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}"
                            FTD_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
                            FTD_PROJECT_VERSION="${PROJECT_VERSION}")
-gtest_discover_tests(ftd_firmware_tests DISCOVERY_TIMEOUT 60
-  PROPERTIES LABELS unit ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR")
-
-# The tests that run threads of our own (the daemon's stages, the HTTP server, the queues, the
-# sources' reader threads) also carry the label threads: the ThreadSanitizer preset runs those.
-# gtest_discover_tests flattens a list given in PROPERTIES, so the second label is added by a
-# CTest include run after the discovered tests' own.
-file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/threads_label.cmake" [=[
-foreach(t IN LISTS ftd_firmware_tests_TESTS ftd_driver_tests_TESTS)
-  set_tests_properties("${t}" PROPERTIES LABELS "unit;threads")
-endforeach()
-]=])
-set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
-             "${CMAKE_CURRENT_BINARY_DIR}/threads_label.cmake")
+# The firmware's and the drivers' tests run threads of our own (the daemon's stages, the HTTP
+# server, the queues, the sources' reader threads), so they also carry the label threads: the
+# ThreadSanitizer preset runs those. Three count the frames of a real-time replay, which TSan's
+# slowdown makes skip; DaemonThreads.* runs the same paths (unplug, reload, viewers, stop)
+# without counting.
+ftd_add_gtests(ftd_firmware_tests LABELS unit threads SHARDS 6 ENVIRONMENT "LIBCAMERA_LOG_LEVELS=*:ERROR"
+  SKIP_UNDER_TSAN Daemon.ReplayWithAnUnplugAndReturn Daemon.ASlowStageDropsOldFramesInsteadOfFallingBehind
+                  Daemon.AFailedReloadKeepsTheRunningSetup)
 
 # The daemon with the real synthesis on the real clips (label data): the state sequence on cap13
 # with the camera covered, and ftd-puppet as a user and systemd run it (bad configs, routes,

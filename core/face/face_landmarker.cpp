@@ -2,9 +2,7 @@
 
 #include <sys/mman.h>
 
-#include <dlib/image_processing.h>
-#include <dlib/image_processing/frontal_face_detector.h>
-#include <dlib/opencv/cv_image.h>
+#include <dlib/image_processing/shape_predictor.h>
 
 #include <algorithm>
 #include <cmath>
@@ -14,6 +12,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "core/face/frontal_face_detector.hpp"
 #include "core/face/linear_resample.hpp"
 
 namespace ftd::face {
@@ -205,7 +204,7 @@ struct Predictor {
 }  // namespace
 
 struct FaceLandmarker::Impl {
-    dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
+    FrontalFaceDetector detector;
     Predictor predictor;
     mpeg4::IbugLandmarks meanShape{};
     // Per-call scratch, reused so that a frame allocates nothing (FaceLandmarker is not
@@ -263,14 +262,11 @@ std::vector<FaceBox> FaceLandmarker::detect(const cv::Mat &image, const DetectOp
         grey = impl_->detectScaled;
     }
     if (!grey.isContinuous()) grey = grey.clone();
-    dlib::cv_image<unsigned char> img(cvIplImage(grey));
-    std::vector<std::pair<double, dlib::rectangle>> dets;
-    impl_->detector(img, dets, options.threshold);
     std::vector<FaceBox> out;
-    for (const auto &[score, r] : dets) {
+    for (const FrontalDetection &d : impl_->detector.detect(grey, options.threshold)) {
         FaceBox b;
-        b.rect = cv::Rect2d(r.left() / s, r.top() / s, (r.width()) / s, (r.height()) / s);
-        b.score = score;
+        b.rect = cv::Rect2d(d.box.x / s, d.box.y / s, d.box.width / s, d.box.height / s);
+        b.score = d.score;
         out.push_back(b);
     }
     std::sort(out.begin(), out.end(),

@@ -29,9 +29,11 @@ Matrix3d rotationOf(const Vector3d &w) {
     return Matrix3d::Identity() + std::sin(theta) * k + (1.0 - std::cos(theta)) * k * k;
 }
 
-// The rotation nearest `m` (det +1).
+// The rotation nearest `m` (det +1). A square matrix needs no QR preconditioner; without one
+// Eigen instantiates a fraction of JacobiSVD (this file's decompositions were the longest compile
+// of every build: 70 s at -O2, 111 s under ASan).
 Matrix3d nearestRotation(const Matrix3d &m) {
-    Eigen::JacobiSVD<Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::JacobiSVD<Matrix3d, Eigen::NoQRPreconditioner> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
     Matrix3d d = Matrix3d::Identity();
     d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
     return svd.matrixU() * d * svd.matrixV().transpose();
@@ -93,15 +95,19 @@ Result<HeadPose3d> fitHeadPose3d(const IbugLandmarks &landmarks, const MeanFace3
     const Vector3d Xm = X.rowwise().mean();
     const Eigen::Matrix<double, 2, n> dx = x.colwise() - xm;
     const Eigen::Matrix<double, 3, n> dX = X.colwise() - Xm;
-    // The affine camera, made a scaled rotation.
+    // The affine camera, made a scaled rotation: A = S M with S = (A A^T)^(1/2) and M's two rows
+    // orthonormal (A's polar factor, U V^T of its SVD); the scale is the mean of A's singular
+    // values, the square roots of the eigenvalues of the 2x2 A A^T.
     const Eigen::Matrix<double, 2, 3> A = (dx * dX.transpose()) * (dX * dX.transpose()).inverse();
-    Eigen::JacobiSVD<Eigen::Matrix<double, 2, 3>> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    double s = 0.5 * (svd.singularValues()(0) + svd.singularValues()(1));
-    if (!(s > 1e-9) || !std::isfinite(s)) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig;
+    eig.computeDirect(A * A.transpose());
+    const Eigen::Vector2d sigma = eig.eigenvalues().cwiseMax(0.0).cwiseSqrt();
+    double s = 0.5 * (sigma(0) + sigma(1));
+    if (!(sigma.minCoeff() > 1e-9 * s) || !(s > 1e-9) || !std::isfinite(s)) {
         return makeError(ErrorCode::Degenerate, "head pose 3D: the rigid landmarks coincide");
     }
-    const Eigen::Matrix<double, 2, 3> M =
-        svd.matrixU() * svd.matrixV().transpose().topRows<2>();
+    const Eigen::Matrix<double, 2, 3> M = eig.eigenvectors() * sigma.cwiseInverse().asDiagonal() *
+                                          eig.eigenvectors().transpose() * A;
     Matrix3d R;
     R.row(0) = M.row(0);
     R.row(1) = M.row(1);
@@ -232,7 +238,9 @@ Result<TurnSlide> learnTurnSlide(const std::vector<std::vector<IbugLandmarks>> &
         const Eigen::VectorXd tanYaw = X.col(1);
         const double yawSd = std::sqrt((tanYaw.array() - tanYaw.mean()).square().mean());
         if (!(yawSd >= std::tan(kMinYawSd))) continue;
-        const Eigen::MatrixXd beta = X.colPivHouseholderQr().solve(Y);  // 3 x 136
+        // Least squares by the normal equations: X's three columns (1, tan yaw, tan pitch) are
+        // far from collinear once the yaw varies (checked above).
+        const Eigen::MatrixXd beta = (X.transpose() * X).ldlt().solve(X.transpose() * Y);  // 3 x 136
         if (!beta.allFinite()) continue;
         for (std::size_t i = 0; i < kIbugCount; ++i) {
             sum(static_cast<Eigen::Index>(i), 0) += beta(1, 2 * static_cast<Eigen::Index>(i));
@@ -284,10 +292,13 @@ Result<MeanFace3d> factoriseMeanFace(const std::vector<IbugLandmarks> &views) {
     const Eigen::VectorXd rigidMean = Wr.rowwise().mean();
     Wr.colwise() -= rigidMean;
     W.colwise() -= rigidMean;
-    Eigen::JacobiSVD<Eigen::MatrixXd> svd(Wr, Eigen::ComputeThinU | Eigen::ComputeThinV);
-    const Eigen::Vector3d sv = svd.singularValues().head<3>();
+    // Rank 3 from the small square Gram matrix Wr^T Wr (R x R; a square SVD needs no QR
+    // preconditioner): its singular values are Wr's squared, its V is Wr's, and with
+    // Wr = U S V^T the cameras U S^(1/2) are Wr V S^(-1/2).
+    Eigen::JacobiSVD<Eigen::MatrixXd, Eigen::NoQRPreconditioner> gram(Wr.transpose() * Wr, Eigen::ComputeFullV);
+    const Eigen::Vector3d sv = gram.singularValues().head<3>().cwiseSqrt();
     if (!(sv(2) > 1e-6 * sv(0))) return makeError(ErrorCode::Degenerate, "mean face: the views are flat");
-    const Eigen::MatrixXd M = svd.matrixU().leftCols<3>() * sv.cwiseSqrt().asDiagonal();
+    const Eigen::MatrixXd M = Wr * gram.matrixV().leftCols<3>() * sv.cwiseSqrt().cwiseInverse().asDiagonal();
 
     // Metric upgrade: L = Q Q^T such that each view's two rows of M Q are orthogonal and of
     // equal length.
@@ -309,7 +320,7 @@ Result<MeanFace3d> factoriseMeanFace(const std::vector<IbugLandmarks> &views) {
     // Mean squared row length 1 (the views are at unit scale), weighted like all the rest.
     G.row(2 * F) = norm / (2.0 * static_cast<double>(F)) * std::sqrt(static_cast<double>(F));
     rhs(2 * F) = std::sqrt(static_cast<double>(F));
-    const Eigen::Matrix<double, 6, 1> l = G.colPivHouseholderQr().solve(rhs);
+    const Eigen::Matrix<double, 6, 1> l = (G.transpose() * G).ldlt().solve(G.transpose() * rhs);
     Matrix3d L;
     L << l(0), l(1), l(2), l(1), l(3), l(4), l(2), l(4), l(5);
     Eigen::SelfAdjointEigenSolver<Matrix3d> eig(L);

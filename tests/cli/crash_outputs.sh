@@ -15,7 +15,9 @@ run=("$build/firmware/ftd-puppet" --config "$config"
 pid=$!
 trap 'kill -9 $pid 2>/dev/null || true' EXIT
 # Up to 60 s for the start (dlib's model loads first; slow under ASan or on a loaded machine).
-for _ in $(seq 600); do grep -q "state: starting -> waiting" "$work/log.txt" && break; sleep 0.1; done
+# Whichever state follows (waiting for a face, or driving at once).
+for _ in $(seq 600); do grep -q "state: starting -> " "$work/log.txt" && break; sleep 0.1; done
+grep -q "state: starting -> " "$work/log.txt" || fail "the first run did not start within 60 s"
 sleep 2
 kill -9 $pid; wait $pid 2>/dev/null || true
 trap - EXIT
