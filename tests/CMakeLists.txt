@@ -1,6 +1,14 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Under ASan the tests' own sources compile at -O0, the code they test (core, drivers, firmware,
+# tools) at the asan build's -O1: the test sources were half of that build's compile CPU (565 of
+# 1102 s), and -O0 takes about a quarter less (tests/synth/test_mouth.cpp 25.2 -> 19.0 s), while
+# what a test spends its time in is the code it tests.
+if(_ftd_sanitize STREQUAL "address" OR _ftd_sanitize STREQUAL "on")
+  add_compile_options(-O0)
+endif()
+
 # How a unit-test executable's tests become CTest tests. The dev and release builds register each
 # test on its own (gtest_discover_tests): a fresh process per test, and CTest names the test that
 # failed. Under a sanitizer a fresh process costs 0.5-1 s before the test starts (the sanitizer's
