@@ -22,6 +22,7 @@
 
 #include "core/ftd/model.hpp"
 #include "core/mpeg4/faps.hpp"
+#include "core/synth/eyelids.hpp"
 #include "core/synth/mouth.hpp"
 #include "core/synth/ratio_transfer.hpp"
 #include "core/synth/synthesizer.hpp"
@@ -281,6 +282,23 @@ void bmMouth(benchmark::State &state, bool live) {
     }
 }
 
+// The lids of both eyes closing (`irisd` FAPU of FAPs 19 and 20; 1024 shuts them): the fill of
+// the covered skin is the lids' cost.
+void bmLids(benchmark::State &state, double irisd) {
+    const Fixture &f = fixture();
+    const synth::TargetFace &t = f.targets.at("640x480");
+    const synth::EyeLids lids = synth::EyeLids::create(t);
+    mpeg4::FapVector shut{};
+    shut[*mpeg4::productFapIndex(19)] = irisd;
+    shut[*mpeg4::productFapIndex(20)] = irisd;
+    const mpeg4::FeaturePoints moved = mpeg4::applyFaps(t.fps, t.fapus, shut);
+    cv::Mat frame = t.image.clone();
+    for (auto _ : state) {
+        t.image.copyTo(frame);
+        benchmark::DoNotOptimize(lids.draw(moved, frame));
+    }
+}
+
 // Per benchmark name, the CPU time per iteration in ms, the least over the repetitions: other
 // load on a shared machine only ever adds time, for the closing ratios.
 class RatioReporter : public benchmark::ConsoleReporter {
@@ -359,6 +377,8 @@ int main(int argc, char **argv) {
     }
     benchmark::RegisterBenchmark("BM_Mouth/drawn", bmMouth, false)->Unit(benchmark::kMicrosecond)->Repetitions(5)->MinTime(0.1);
     benchmark::RegisterBenchmark("BM_Mouth/live", bmMouth, true)->Unit(benchmark::kMicrosecond)->Repetitions(5)->MinTime(0.1);
+    benchmark::RegisterBenchmark("BM_Lids/half_shut", bmLids, 600.0)->Unit(benchmark::kMicrosecond)->Repetitions(5)->MinTime(0.1);
+    benchmark::RegisterBenchmark("BM_Lids/shut", bmLids, 1024.0)->Unit(benchmark::kMicrosecond)->Repetitions(5)->MinTime(0.1);
     for (const char *part : {"frame", "ratio"}) {
         for (bool local : {false, true}) {
             const std::string n = std::string("BM_SynthRegions/") + part + (local ? "/local" : "/global");

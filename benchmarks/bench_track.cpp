@@ -308,6 +308,7 @@ int main(int argc, char **argv) {
         std::printf("%-36s %6s %6s %7s %7s %7s %7s %8s %8s %7s %8s %6s\n", "clip", "frames",
                     "ref", "found%", "track%", "dev%", "p95%", "ref ms", "trk ms", "speedup",
                     "trk p99", "lost");
+        std::vector<std::pair<std::string, double>> rechecked;  // clip, % of frames re-checked
         for (const std::string &path : clips) {
             const auto frames = readClip(path, maxFrames, box640);
             if (frames.empty()) {
@@ -318,12 +319,13 @@ int main(int argc, char **argv) {
             const double fps = cap.get(cv::CAP_PROP_FPS) > 0 ? cap.get(cv::CAP_PROP_FPS) : 25.0;
             const Reference ref = runReference(lm, frames);
             const Tracked trk = runTracker(lm, frames, fps);
-            long refN = 0, found = 0, tracking = 0;
+            long refN = 0, found = 0, tracking = 0, checked = 0;
             std::vector<double> dev;
             std::vector<long> lost;
             for (std::size_t i = 0; i < frames.size(); ++i) {
                 const auto &r = trk.results[i];
                 if (r.state == track::TrackState::Lost) lost.push_back(static_cast<long>(i));
+                checked += r.quality.checked;
                 if (!ref.found[i]) continue;
                 ++refN;
                 if (r.hasFace()) {
@@ -343,11 +345,17 @@ int main(int argc, char **argv) {
                         ref.msPerFrame, trkMs, ref.msPerFrame / trkMs, percentile(trk.ms, 0.99),
                         framesList(lost).c_str());
             std::fflush(stdout);
+            rechecked.emplace_back(name, 100.0 * checked / std::max<std::size_t>(1, frames.size()));
         }
         std::printf("found%%: tracker has the face (tracking or uncertain) in %% of the frames "
                     "where the reference finds one;\ntrack%%: same, tracking only; dev%%: mean "
                     "over those frames of the mean distance of the 32 FPs to the reference's,\nin "
-                    "%% of the reference's pupil distance; ms: CPU per frame (thread time).\n\n");
+                    "%% of the reference's pupil distance; ms: CPU per frame (thread time).\n");
+        // The detector's re-checks are a large part of the tracker's cost (TrackingConfig::
+        // verifyEvery and verifyEverySteady): how often they ran.
+        std::printf("re-checked (%% of the frames):");
+        for (const auto &[name, share] : rechecked) std::printf(" %s %.1f", name.c_str(), share);
+        std::printf("\n\n");
     }
 
     if (!args.isSet("no-jitter")) {

@@ -208,6 +208,32 @@ void EyeLids::drawEyeball(int k, const mpeg4::FeaturePoints &f, cv::Mat &frame, 
     }
 }
 
+namespace {
+// The covered area of `roi` (where `mask` is set) filled from its surroundings, into `lid` (the
+// rest of `lid` is `roi`'s own pixels). Telea's fill costs the filled pixels times the radius
+// squared: at the full size it was the renderer's largest single cost while an eye closed
+// (benchmarks/README.md). A lid is smooth skin, so a large box is filled at half the size (a
+// quarter of the pixels, half the radius: about a sixteenth of the work) and scaled back; the
+// mask is grown at the small size so every covered pixel gets a filled value, and the cover's
+// soft edge (draw()) hides the half-size fill's edge.
+void fillLid(const cv::Mat &roi, const cv::Mat &mask, double radius, cv::Mat &lid) {
+    constexpr int kHalveFrom = 24;  // boxes narrower or lower than this are filled as they are
+    if (roi.cols < kHalveFrom || roi.rows < kHalveFrom) {
+        cv::inpaint(roi, mask, lid, radius, cv::INPAINT_TELEA);
+        return;
+    }
+    const cv::Size half((roi.cols + 1) / 2, (roi.rows + 1) / 2);
+    cv::Mat small, smallMask, smallLid, back;
+    cv::resize(roi, small, half, 0, 0, cv::INTER_AREA);
+    cv::resize(mask, smallMask, half, 0, 0, cv::INTER_AREA);
+    cv::threshold(smallMask, smallMask, 0, 255, cv::THRESH_BINARY);
+    cv::inpaint(small, smallMask, smallLid, 0.5 * radius, cv::INPAINT_TELEA);
+    cv::resize(smallLid, back, roi.size(), 0, 0, cv::INTER_LINEAR);
+    roi.copyTo(lid);
+    back.copyTo(lid, mask);
+}
+}  // namespace
+
 double EyeLids::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, cv::Rect *touched) const {
     double most = 0;
     for (int k = 0; k < 2; ++k) {
@@ -265,7 +291,7 @@ double EyeLids::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, cv::Rect *to
         const int grow = std::max(1, static_cast<int>(std::lround(0.02 * eyeDistance_)));
         cv::dilate(fill, fill, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * grow + 1, 2 * grow + 1}));
         cv::Mat roi = frame(box), lid;
-        cv::inpaint(roi, fill, lid, 0.04 * eyeDistance_ + 2, cv::INPAINT_TELEA);
+        fillLid(roi, fill, 0.04 * eyeDistance_ + 2, lid);
         cv::Mat cover, lashA;
         m8.convertTo(cover, CV_32F, 1.0 / 255);
         l8.convertTo(lashA, CV_32F, 1.0 / 255);
