@@ -212,10 +212,13 @@ namespace {
 // The covered area of `roi` (where `mask` is set) filled from its surroundings, into `lid` (the
 // rest of `lid` is `roi`'s own pixels). Telea's fill costs the filled pixels times the radius
 // squared: at the full size it was the renderer's largest single cost while an eye closed
-// (benchmarks/README.md). A lid is smooth skin, so a large box is filled at half the size (a
-// quarter of the pixels, half the radius: about a sixteenth of the work) and scaled back; the
-// mask is grown at the small size so every covered pixel gets a filled value, and the cover's
-// soft edge (draw()) hides the half-size fill's edge.
+// (benchmarks/README.md, change 16). A lid is smooth skin, so a large box is filled at half the
+// size and scaled back: a quarter of the pixels, 1.88 -> 0.63 ms for both lids shut (BM_Lids).
+// The radius stays the same number of pixels, so it reaches twice as far in the face: halving it
+// too (a sixteenth of the work) blurred the lid into something dlib no longer read as a wink
+// (tests/cli/wink_follows.py: r 0.68 -> 0.55), the same radius keeps it (0.67). The mask is grown
+// at the small size so every covered pixel gets a filled value, and the cover's soft edge
+// (draw()) hides the half-size fill's edge.
 void fillLid(const cv::Mat &roi, const cv::Mat &mask, double radius, cv::Mat &lid) {
     constexpr int kHalveFrom = 24;  // boxes narrower or lower than this are filled as they are
     if (roi.cols < kHalveFrom || roi.rows < kHalveFrom) {
@@ -227,7 +230,7 @@ void fillLid(const cv::Mat &roi, const cv::Mat &mask, double radius, cv::Mat &li
     cv::resize(roi, small, half, 0, 0, cv::INTER_AREA);
     cv::resize(mask, smallMask, half, 0, 0, cv::INTER_AREA);
     cv::threshold(smallMask, smallMask, 0, 255, cv::THRESH_BINARY);
-    cv::inpaint(small, smallMask, smallLid, 0.5 * radius, cv::INPAINT_TELEA);
+    cv::inpaint(small, smallMask, smallLid, radius, cv::INPAINT_TELEA);
     cv::resize(smallLid, back, roi.size(), 0, 0, cv::INTER_LINEAR);
     roi.copyTo(lid);
     back.copyTo(lid, mask);
