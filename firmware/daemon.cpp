@@ -14,7 +14,7 @@ namespace ftd::firmware {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-// /healthz fails when the processing thread has not looped for this long.
+// /healthz fails when the processing or the render thread has not looped for this long.
 constexpr double kStaleSeconds = 5.0;
 
 // Names the calling thread (top -H, /proc/PID/task/TID/comm; at most 15 characters). Threads it
@@ -29,6 +29,7 @@ Daemon::Daemon(const Config &config, RendererFactory factory, drivers::SourceEnv
       env_(std::move(env)),
       machine_(config.avatar.easeSeconds),
       captureQueue_(static_cast<std::size_t>(config.pipeline.queueDepth)),
+      renderQueue_(static_cast<std::size_t>(config.pipeline.queueDepth)),
       outputQueue_(static_cast<std::size_t>(config.pipeline.queueDepth)) {}
 
 Daemon::~Daemon() { (void)stop(); }
@@ -40,6 +41,8 @@ Result<std::unique_ptr<Daemon>> Daemon::create(const Config &config, RendererFac
     if (!setup) return setup.error();
     d->setup_ = std::move(*setup);
     d->avatarSize_ = d->setup_.renderer->size();
+    d->renderSetup_.renderer = std::move(d->setup_.renderer);
+    d->renderSetup_.easeSeconds = d->setup_.easeSeconds;
 
     if (isUdpSourceUri(config.source.uri)) {
         if (auto r = d->openFapInput(); !r) return r.error();
@@ -204,6 +207,7 @@ void Daemon::guarded(const char *name, void (Daemon::*body)()) {
     if (failed) {
         // A dead stage ends the pipeline (systemd restarts the service: Restart=on-failure).
         captureQueue_.close();
+        renderQueue_.close();
         outputQueue_.close();
         finished_ = true;
     }
@@ -214,8 +218,14 @@ void Daemon::start() {
     started_ = true;
     t0_ = Clock::now();
     heartbeatNs_ = Clock::now().time_since_epoch().count();
-    // The target at rest before the first frame, so viewers see something at once.
-    emitOutput({}, nullptr, nullptr, Clock::now(), false);
+    renderHeartbeatNs_ = heartbeatNs_.load();
+    // The target at rest before the first frame, so viewers see something at once: the render
+    // thread's first job (it alone uses the renderer).
+    RenderJob rest;
+    rest.state = machine_.state();
+    rest.arrival = Clock::now();
+    rest.generation = trackGeneration_;
+    queueRender(std::move(rest));
     capture_ = std::thread([this] {
         nameThread("ftd-capture");
         guarded("capture", &Daemon::captureLoop);
@@ -223,6 +233,10 @@ void Daemon::start() {
     process_ = std::thread([this] {
         nameThread("ftd-process");
         guarded("processing", &Daemon::processLoop);
+    });
+    render_ = std::thread([this] {
+        nameThread("ftd-render");
+        guarded("render", &Daemon::renderLoop);
     });
     output_ = std::thread([this] {
         nameThread("ftd-output");
@@ -255,6 +269,8 @@ Result<void> Daemon::stop() {
     if (capture_.joinable()) capture_.join();
     captureQueue_.close();
     if (process_.joinable()) process_.join();
+    renderQueue_.close();
+    if (render_.joinable()) render_.join();
     outputQueue_.close();
     if (output_.joinable()) output_.join();
     if (http_) http_->stop();
@@ -268,7 +284,11 @@ Result<void> Daemon::stop() {
             first = makeError(c.error().code, "output.fap: " + c.error().message);
         }
     }
-    retired_.clear();
+    {
+        std::lock_guard<std::mutex> lock(pendingMutex_);
+        handoffs_.clear();  // renderers of reloads no job reached
+        retired_.clear();
+    }
     return first;
 }
 
@@ -291,8 +311,8 @@ Result<void> Daemon::applyReload(const Config &config, Setup fresh) {
     describe(config.http.port, config_.http.port, "http.port");
     describe(config.output.video, config_.output.video, "output.video");
     {
-        // Setups the processing thread retired are no longer used: destroyed here, off the frame
-        // path. A pending one never taken is simply replaced.
+        // Halves the processing and render threads retired are no longer used: destroyed here,
+        // off the frame path. A pending setup never taken is simply replaced.
         std::lock_guard<std::mutex> lock(pendingMutex_);
         retired_.clear();
         pending_ = std::move(fresh);
@@ -309,12 +329,17 @@ std::pair<bool, std::string> Daemon::health() const {
         std::lock_guard<std::mutex> lock(failureMutex_);
         if (!failure_.empty()) return {false, failure_};
     }
-    const double age =
-        std::chrono::duration<double>(Clock::now().time_since_epoch() -
-                                      Clock::duration(heartbeatNs_.load()))
+    auto age = [](const std::atomic<std::int64_t> &beat) {
+        return std::chrono::duration<double>(Clock::now().time_since_epoch() - Clock::duration(beat.load()))
             .count();
-    if (started_ && age > kStaleSeconds) {
-        return {false, "processing stalled for " + std::to_string(static_cast<int>(age)) + " s"};
+    };
+    // Both threads loop at least every 100 ms while they wait, so only one stuck in the tracker
+    // or the renderer goes stale; each is checked, as either alone would freeze the avatar.
+    if (const double a = age(heartbeatNs_); started_ && a > kStaleSeconds) {
+        return {false, "processing stalled for " + std::to_string(static_cast<int>(a)) + " s"};
+    }
+    if (const double a = age(renderHeartbeatNs_); started_ && a > kStaleSeconds) {
+        return {false, "rendering stalled for " + std::to_string(static_cast<int>(a)) + " s"};
     }
     return {true, toString(metrics_.state())};
 }

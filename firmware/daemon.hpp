@@ -2,7 +2,8 @@
 // Daemon: the device pipeline of ftd-puppet, from the camera to the outputs.
 //
 //   capture thread     source->nextFrame() -> captureQueue          (only enqueues)
-//   processing thread  captureQueue -> tracker -> StateMachine -> renderer -> outputQueue
+//   processing thread  captureQueue -> tracker -> StateMachine -> renderQueue
+//   render thread      renderQueue -> head pose, renderer -> outputQueue
 //   output thread      outputQueue -> one JPEG of the avatar (JpegEncoder: only the tiles
 //                      that changed) when the viewers want one or the video stores it; the
 //                      HTTP channels (/stream.mjpg, /preview.mjpg), .fap recorder, UDP FAPs,
@@ -12,27 +13,53 @@
 //                      drops recorded frames, never delays the live path)
 //   HTTP threads       HttpServer (accept + one per connection)
 //
-// Both queues hold PipelineSettings::queueDepth items and drop the oldest, so the avatar shown
-// is always from the newest frame the processing could take: the live path never falls behind
-// the camera; drops are counted (Metrics). The capture thread owns the source: on a stall or a
-// disconnect it reports SourceLost, stops the source and restarts it with a backoff that doubles
-// from source.retry_initial_ms to source.retry_max_ms. While no frames come, the processing
-// thread keeps rendering a few frames a second so the avatar eases to rest and viewers see it.
+// Tracking and rendering are two threads so that a board's second core tracks frame n+1 while
+// frame n is rendered: a frame's latency is still track + render + output, but a slow render no
+// longer holds up the tracker (whose filters and calibration want every frame) and the two
+// costs no longer add up against the frame period.
+//
+// The three queues hold PipelineSettings::queueDepth items and drop the oldest, so the avatar
+// shown is always from the newest frame the stages could take: the live path never falls behind
+// the camera; drops are counted (Metrics: framesQueueDropped, renderJobsDropped,
+// avatarFramesDropped). The capture thread owns the source: on a stall or a disconnect it
+// reports SourceLost, stops the source and restarts it with a backoff that doubles from
+// source.retry_initial_ms to source.retry_max_ms. While no frames come, the processing thread
+// keeps sending the render thread a few jobs a second so the avatar eases to rest and viewers
+// see it.
 //
 // With source.uri = "udp:[HOST:]PORT" the device renders FAPs another device sends (its
 // output.udp): the capture thread receives the datagrams instead of frames, the processing
 // thread shows the sender's state and FAPs (no tracking), and when the packets stop for
 // source.frame_timeout_ms the device reports SourceLost and the avatar eases to rest.
 //
+// Ownership across the threads: the processing thread alone uses the tracker (setup_), the
+// StateMachine and the device state it sets; the render thread alone uses the renderer
+// (renderSetup_), the frame pool and the head pose (headShown_, headRest_), so neither needs a
+// lock on the frame path. Everything a render needs travels in its RenderJob, by value: the
+// camera picture is moved into the job and the processing thread keeps no reference to it, so
+// the render thread is the last to hold it (pixel_handoff.hpp: the other order is one TSan
+// cannot see). A reload swaps the tracker on the processing thread and hands the renderer over
+// in handoffs_, tagged with the generation of the first job tracked with the new tracker; the
+// render thread takes it when that generation reaches it, so tracker and renderer change at
+// the same frame even when the queue drops jobs (a renderer carried in a job would be lost with
+// it). Each thread retires what it replaced into retired_, and only the control thread destroys
+// retired setups: by then no thread uses them.
+//
 // Life cycle: create() (setup; may fail with a one-line Error), start(), then any of
 // requestReload() / finished() / health(), and stop() (within about a second: every wait is
-// sliced at 100-200 ms; the video and .fap files are finished). Exceptions never leave a thread:
-// each thread body catches everything, logs it and ends the pipeline (health() then says why).
+// sliced at 100-200 ms; the video and .fap files are finished). stop() ends the threads in
+// pipeline order, each one downstream of capture once its input queue is closed and drained, so
+// no frame already taken is lost between two of them. Exceptions never leave a
+// thread: each thread body catches everything, logs it and ends the pipeline (every queue is
+// closed, health() then says why). The processing and render threads each beat a heartbeat at
+// every loop (at least every 100 ms while idle), so health() fails when either is stuck inside
+// the tracker or the renderer, not when it merely waits.
 // Thread-safety: create/start/stop/reload from one control thread (main); metrics(),
 // finished() and health() from any.
 
 #include <atomic>
 #include <chrono>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -77,12 +104,14 @@ std::string portraitsDir(const AvatarSettings &avatar);
 const char *visitorBanner(DeviceState state);
 
 // What a reload can swap between two frames: the tracker (with its landmarker) and the renderer
-// (model and target).
+// (model and target). Once running, the daemon splits it in two: the processing thread keeps the
+// tracker half, the render thread the renderer half (the renderer only borrowed the landmarker
+// while it was made).
 struct Setup {
     std::unique_ptr<face::FaceLandmarker> landmarker;
     std::unique_ptr<track::FaceTracker> tracker;
     std::unique_ptr<Renderer> renderer;
-    // avatar.ease_seconds of the config it was loaded from: the processing thread reads it here,
+    // avatar.ease_seconds of the config it was loaded from: the render thread reads it here,
     // never from the daemon's config, which a reload rewrites from the control thread.
     double easeSeconds = 0.5;
 };
@@ -140,6 +169,21 @@ class Daemon {
         // real-time replay), else the time it reached the capture thread. Latency counts from it.
         std::chrono::steady_clock::time_point arrival;
     };
+    // One avatar frame to render: what the processing thread knew of it (the render thread
+    // reads nothing of the processing thread's own state).
+    struct RenderJob {
+        mpeg4::FapVector faps{};
+        cv::Mat camera;  // the frame tracked; empty for a FAP packet or an idle render
+        std::optional<track::TrackResult> result;  // the tracker's, with `camera`
+        // Visitors the tracker started so far: a change resets the rest pose (headRest_). A
+        // count, not the frame's newVisitor flag, which a dropped job would take with it.
+        std::uint64_t visitors = 0;
+        DeviceState state = DeviceState::Starting;
+        std::chrono::steady_clock::time_point arrival;
+        bool fromFrame = false;  // false: an idle render while the source is lost
+        // The setup it was tracked with (+1 per reload): rendered with that setup's renderer.
+        std::uint64_t generation = 0;
+    };
     struct Output {
         cv::Mat avatar, preview;
         cv::Mat inset;  // the camera for the kiosk screen's inset (output.display_inset)
@@ -166,6 +210,13 @@ class Daemon {
     bool markSourceLost(const std::string &warning);
     bool markSourceBack(const std::string &message);
     void processLoop();
+    // Hands a job to the render thread (any thread before start(), then the processing thread).
+    void queueRender(RenderJob job);
+    void renderLoop();
+    void render(RenderJob &job);  // the render thread: one avatar frame to the outputs
+    // The render thread: takes the renderer of `generation` from handoffs_, retiring those it
+    // replaces and the frames they drew.
+    void useRendererOf(std::uint64_t generation);
     void outputLoop();
     // Whether the page's MJPEG viewers want a picture now, `sent` parts having gone out so far
     // (output thread).
@@ -176,9 +227,6 @@ class Daemon {
                            std::uint64_t sent, std::chrono::steady_clock::time_point now);
     void guarded(const char *name, void (Daemon::*body)());
     void setState(DeviceState s);
-    void emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
-                    const track::TrackResult *result, std::chrono::steady_clock::time_point arrival,
-                    bool fromFrame);
     double now() const;
     ControlAnswer control(const std::string &action, const std::string &body);
     void publishAbout();
@@ -189,14 +237,21 @@ class Daemon {
     std::unique_ptr<drivers::FrameSource> source_;
     double sourceFps_ = 0.0;  // the frame rate the source reported when opened; 0 unknown
     std::optional<UdpFapReceiver> fapInput_;  // a udp: source, instead of source_
-    Setup setup_;
-    std::mutex pendingMutex_;
+    Setup setup_;        // the processing thread's half: landmarker and tracker
+    Setup renderSetup_;  // the render thread's half: renderer and easeSeconds
+    std::mutex pendingMutex_;  // guards pending_, handoffs_ and retired_
     std::optional<Setup> pending_;  // a reloaded setup, taken by the processing thread
-    std::vector<Setup> retired_;    // setups replaced, destroyed by the control thread
+    // Renderer halves of the setups the processing thread took, oldest first, each with the
+    // generation of the first job to render with it; taken by the render thread.
+    std::deque<std::pair<std::uint64_t, Setup>> handoffs_;
+    std::vector<Setup> retired_;    // halves replaced, destroyed by the control thread
+    std::uint64_t trackGeneration_ = 0;  // processing thread: +1 per reload taken
+    std::uint64_t visitors_ = 0;         // processing thread: visitors the tracker started
 
     Metrics metrics_;
     StateMachine machine_;
     BoundedQueue<Captured> captureQueue_;
+    BoundedQueue<RenderJob> renderQueue_;
     BoundedQueue<Output> outputQueue_;
     JpegChannel avatarJpeg_, previewJpeg_;
     std::unique_ptr<HttpServer> http_;
@@ -215,30 +270,32 @@ class Daemon {
     std::atomic<bool> finished_{false};
     std::atomic<bool> sourceLost_{false};
     std::atomic<bool> captureDone_{false};
-    std::atomic<std::int64_t> heartbeatNs_{0};
+    // Steady-clock times (ns) the processing and the render thread last looped: health().
+    std::atomic<std::int64_t> heartbeatNs_{0}, renderHeartbeatNs_{0};
     mutable std::mutex failureMutex_;
     std::string failure_;
     std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
-    std::thread capture_, process_, output_;
-    // The avatar frames rendered into (processing thread). Renderer::render takes any earlier
+    std::thread capture_, process_, render_, output_;
+    // The avatar frames rendered into (render thread). Renderer::render takes any earlier
     // frame of the renderer and rewrites what differs from the target, so a frame nobody holds
     // any more is rendered into again: no full-frame copy per frame (a 640x994 portrait is 1.9 MB).
     static constexpr std::size_t kFramePool = 24;
     cv::Mat &freeFrame();
     std::vector<cv::Mat> framePool_;
     cv::Mat spareFrame_;
-    std::uint64_t rendererGeneration_ = 0;  // processing thread: +1 per reload
+    std::uint64_t rendererGeneration_ = 0;  // render thread: the generation of renderSetup_
     // Output thread: the renderer of the last avatar JPEG (its picture is the encoder's previous
     // one; another renderer's is compared whole). None yet: the first is encoded whole anyway.
     std::uint64_t jpegRenderer_ = ~std::uint64_t{0};
     // The head pose the avatar shows: the visitor's while driving, else easing back to the front
-    // and upright (processing thread only).
+    // and upright (render thread only).
     synth::HeadPose headShown_;
     double headTime_ = 0;
     synth::HeadRest headRest_;  // the visitor's rest pose: the avatar shows turns from it
+    std::uint64_t headVisitors_ = 0;  // RenderJob::visitors when headRest_ was last reset
     cv::Size avatarSize_;
-    std::uint64_t outputSequence_ = 0;
-    double lastTrackTime_ = -1.0;
+    std::uint64_t outputSequence_ = 0;  // render thread
+    double lastTrackTime_ = -1.0;       // processing thread
     // publishForViewers() (output thread only): metrics_.streamFramesSent when the last picture
     // was published, and when.
     bool jpegPublished_ = false;

@@ -1,6 +1,7 @@
 // The daemon's threads (Daemon::start() starts them): capture (frames from the source, or
-// FAPs from a .fap input), processing (tracking and rendering) and output (the page's JPEG, the
-// video, the FAP outputs, the screen). Each stage's CPU is timed on its own thread.
+// FAPs from a .fap input), processing (tracking and the state machine), render (the avatar) and
+// output (the page's JPEG, the video, the FAP outputs, the screen). Each stage's CPU is timed on
+// its own thread.
 #include "firmware/daemon.hpp"
 
 #include <time.h>
@@ -183,36 +184,74 @@ void Daemon::receiveLoop() {
     captureQueue_.close();
 }
 
-void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
-                        const track::TrackResult *result, Clock::time_point arrival,
-                        bool fromFrame) {
+void Daemon::queueRender(RenderJob job) {
+    if (renderQueue_.push(std::move(job))) ++metrics_.renderJobsDropped;
+}
+
+void Daemon::renderLoop() {
+    while (true) {
+        renderHeartbeatNs_ = Clock::now().time_since_epoch().count();
+        auto job = renderQueue_.pop(kSlice);
+        if (!job) {
+            if (renderQueue_.closed()) break;
+            continue;
+        }
+        if (job->generation != rendererGeneration_) useRendererOf(job->generation);
+        render(*job);
+    }
+    outputQueue_.close();
+}
+
+void Daemon::useRendererOf(std::uint64_t generation) {
+    {
+        std::lock_guard<std::mutex> lock(pendingMutex_);
+        // Every handoff up to this generation: a reload followed by another before any of its
+        // jobs was rendered (or all were dropped) leaves a renderer that is never used.
+        while (!handoffs_.empty() && handoffs_.front().first <= generation) {
+            std::swap(renderSetup_, handoffs_.front().second);
+            retired_.push_back(std::move(handoffs_.front().second));
+            handoffs_.pop_front();
+        }
+    }
+    // Frames of the old renderer: the new one starts its own from its target.
+    for (const cv::Mat &m : framePool_) takePixelsBack(m);
+    framePool_.clear();
+    rendererGeneration_ = generation;
+}
+
+void Daemon::render(RenderJob &job) {
     Output out;
     const auto t = Clock::now();
     const double cpu0 = threadCpu();
+    const cv::Mat *camera = job.camera.empty() ? nullptr : &job.camera;
+    const track::TrackResult *result = job.result ? &*job.result : nullptr;
     // The head eases to the front and upright like the FAPs (about 95% of the way within
     // avatar.ease_seconds): roll, yaw and pitch alike.
     // Turns are shown from the visitor's own rest pose (HeadRest), not from the camera's axis.
     const double tn = now();
-    if (result && result->newVisitor) headRest_.reset();
+    if (job.visitors != headVisitors_) {
+        headRest_.reset();
+        headVisitors_ = job.visitors;
+    }
     if (result && result->hasFaps) {
         headShown_ = headRest_.relative(synth::HeadPose::fromFaps(result->hasHeadPitchYaw ? result->headPitch : 0.0,
                                                                   result->hasHeadPitchYaw ? result->headYaw : 0.0,
                                                                   result->headRoll));
     } else {
-        headShown_ = synth::easedToRest(headShown_, tn - headTime_, setup_.easeSeconds);
+        headShown_ = synth::easedToRest(headShown_, tn - headTime_, renderSetup_.easeSeconds);
     }
     headTime_ = tn;
     std::optional<synth::PerformerFrame> performer;
     if (camera && result && result->hasFaps) performer = synth::PerformerFrame{*camera, result->fps};
     cv::Mat &frame = freeFrame();
-    if (auto r = setup_.renderer->render(faps, headShown_, performer ? &*performer : nullptr, frame); !r) {
+    if (auto r = renderSetup_.renderer->render(job.faps, headShown_, performer ? &*performer : nullptr, frame); !r) {
         log::warn("render: " + r.error().message);
         return;
     }
     metrics_.addTiming(Stage::Render, std::chrono::duration<double>(Clock::now() - t).count());
     metrics_.addCpu(Stage::Render, threadCpu() - cpu0);
     out.avatar = frame;  // shared, not copied: the pool does not hand it out while it is held
-    out.mayDiffer = setup_.renderer->touched();
+    out.mayDiffer = renderSetup_.renderer->touched();
     out.renderer = rendererGeneration_;
     // The preview (a copy of the camera frame, drawn on) only while someone watches it.
     if (camera && config_.http.preview && http_ && previewJpeg_.watchers() > 0) {
@@ -229,12 +268,12 @@ void Daemon::emitOutput(const mpeg4::FapVector &faps, const cv::Mat *camera,
     if (camera && display_ && config_.output.displayInset) {
         out.inset = out.preview.empty() ? camera->clone() : out.preview;
     }
-    out.faps = faps;
-    out.state = machine_.state();
+    out.faps = job.faps;
+    out.state = job.state;
     out.sequence = outputSequence_++;
     out.time = now();
-    out.arrival = arrival;
-    out.fromFrame = fromFrame;
+    out.arrival = job.arrival;
+    out.fromFrame = job.fromFrame;
     if (outputQueue_.push(std::move(out))) ++metrics_.avatarFramesDropped;
 }
 
@@ -260,18 +299,32 @@ cv::Mat &Daemon::freeFrame() {
 
 void Daemon::processLoop() {
     double lastIdle = -1.0;
+    // A job of what the processing thread knows now; the caller adds the frame's part.
+    auto job = [this](const mpeg4::FapVector &faps, Clock::time_point arrival, bool fromFrame) {
+        RenderJob j;
+        j.faps = faps;
+        j.visitors = visitors_;
+        j.state = machine_.state();
+        j.arrival = arrival;
+        j.fromFrame = fromFrame;
+        j.generation = trackGeneration_;
+        return j;
+    };
     while (true) {
         heartbeatNs_ = Clock::now().time_since_epoch().count();
         {
             std::lock_guard<std::mutex> lock(pendingMutex_);
             if (pending_) {
+                // The renderer goes to the render thread, which takes it with the first job of
+                // the new tracker: jobs already queued are still rendered with the old one.
+                Setup part;
+                part.renderer = std::move(pending_->renderer);
+                part.easeSeconds = pending_->easeSeconds;
+                handoffs_.emplace_back(++trackGeneration_, std::move(part));
                 std::swap(setup_, *pending_);
                 retired_.push_back(std::move(*pending_));
                 pending_.reset();
                 machine_.reset();
-                for (const cv::Mat &m : framePool_) takePixelsBack(m);
-                framePool_.clear();  // frames of the old renderer
-                ++rendererGeneration_;
                 log::info("reload: new tracker, model and target in use");
             }
         }
@@ -289,7 +342,7 @@ void Daemon::processLoop() {
                 const auto faps = machine_.onSourceLost(now());
                 setState(machine_.state());
                 metrics_.setFaps(faps);
-                emitOutput(faps, nullptr, nullptr, Clock::now(), false);
+                queueRender(job(faps, Clock::now(), false));
             }
             continue;
         }
@@ -298,17 +351,21 @@ void Daemon::processLoop() {
             setState(machine_.state());
             metrics_.setFaps(faps);
             ++metrics_.framesProcessed;
-            emitOutput(faps, nullptr, nullptr, item->arrival, true);
+            queueRender(job(faps, item->arrival, true));
             continue;
         }
-        auto bgr = item->frame.bgr();
-        if (!bgr) {
-            ++metrics_.badFrames;
-            log::debug("frame " + std::to_string(item->frame.sequence()) + ": " + bgr.error().message);
-            continue;
+        cv::Mat image;
+        {
+            auto bgr = item->frame.bgr();
+            if (!bgr) {
+                ++metrics_.badFrames;
+                log::debug("frame " + std::to_string(item->frame.sequence()) + ": " + bgr.error().message);
+                continue;
+            }
+            image = *bgr;
         }
-        const cv::Mat image = *bgr;
-        metrics_.addTiming(Stage::Capture, std::chrono::duration<double>(Clock::now() - item->arrival).count());
+        const auto arrival = item->arrival;
+        metrics_.addTiming(Stage::Capture, std::chrono::duration<double>(Clock::now() - arrival).count());
         // The tracker's filters need increasing times; a restarted source may restart its clock.
         double t = std::chrono::duration<double>(item->frame.timestamp()).count();
         if (t <= lastTrackTime_) t = lastTrackTime_ + 1e-3;
@@ -318,7 +375,10 @@ void Daemon::processLoop() {
         auto result = setup_.tracker->process(image, t);
         metrics_.addTiming(Stage::Track, std::chrono::duration<double>(Clock::now() - t1).count());
         metrics_.addCpu(Stage::Track, threadCpu() - cpu1);
-        item->frame.release();  // the buffer goes back to the camera now
+        // The buffer goes back to the camera now, and the frame's cached picture with it: from
+        // here `image` is the only reference, moved into the job, so the render thread is the
+        // last to let the pixels go (pixel_handoff.hpp).
+        item.reset();
         if (!result) {
             ++metrics_.badFrames;
             log::debug("track: " + result.error().message);
@@ -329,9 +389,13 @@ void Daemon::processLoop() {
         setState(machine_.state());
         metrics_.setFaps(faps);
         ++metrics_.framesProcessed;
-        emitOutput(faps, &image, &*result, item->arrival, true);
+        if (result->newVisitor) ++visitors_;
+        RenderJob j = job(faps, arrival, true);
+        j.camera = std::move(image);
+        j.result = std::move(*result);
+        queueRender(std::move(j));
     }
-    outputQueue_.close();
+    renderQueue_.close();
 }
 
 void Daemon::outputLoop() {
@@ -387,7 +451,7 @@ void Daemon::outputLoop() {
         }
         ++metrics_.framesOutput;
         metrics_.tickOutput();
-        donePixels(item->avatar);  // the processing thread may render into it once we let it go
+        donePixels(item->avatar);  // the render thread may render into it once we let it go
     }
     if (captureDone_ && !stopping_) finished_ = true;
 }

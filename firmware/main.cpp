@@ -312,7 +312,8 @@ int run(int argc, char **argv) {
                           static_cast<unsigned long long>(m.framesCaptured.load()),
                           static_cast<unsigned long long>(m.framesOutput.load()),
                           static_cast<unsigned long long>(m.framesQueueDropped.load() +
-                                                          m.framesSourceDropped.load()));
+                                                          m.framesSourceDropped.load() +
+                                                          m.renderJobsDropped.load()));
             log::write(statusLevel, line);
             sd_notify(0, (std::string("STATUS=") + line).c_str());
         }
@@ -327,12 +328,13 @@ int run(int argc, char **argv) {
     char line[320];
     std::snprintf(line, sizeof line,
                   "stopped in %.0f ms: captured %llu, processed %llu, output %llu, queue drops %llu, "
-                  "source drops %llu, source losses %llu, reconnects %llu",
+                  "render drops %llu, source drops %llu, source losses %llu, reconnects %llu",
                   std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - stopStart).count(),
                   static_cast<unsigned long long>(m.framesCaptured.load()),
                   static_cast<unsigned long long>(m.framesProcessed.load()),
                   static_cast<unsigned long long>(m.framesOutput.load()),
                   static_cast<unsigned long long>(m.framesQueueDropped.load()),
+                  static_cast<unsigned long long>(m.renderJobsDropped.load()),
                   static_cast<unsigned long long>(m.framesSourceDropped.load()),
                   static_cast<unsigned long long>(m.sourceLosses.load()),
                   static_cast<unsigned long long>(m.reconnects.load()));

@@ -184,7 +184,11 @@ std::string Metrics::prometheus() const {
             framesQueueDropped);
     counter("avatar_frames_dropped_total", "Avatar frames dropped by the full output queue (oldest first).",
             avatarFramesDropped);
-    counter("frames_processed_total", "Frames tracked and rendered.", framesProcessed);
+    counter("render_jobs_dropped_total",
+            "Frames tracked but not rendered: dropped by the full render queue (oldest first).",
+            renderJobsDropped);
+    counter("frames_processed_total", "Frames tracked (or FAP packets taken) and handed to the render thread.",
+            framesProcessed);
     counter("frames_output_total", "Avatar frames sent to the outputs.", framesOutput);
     counter("bad_frames_total", "Frames not used: undecodable, of the wrong size, or failed tracking.",
             badFrames);
@@ -262,7 +266,7 @@ std::string Metrics::statusJson() const {
     j["frames"] = {{"captured", framesCaptured.load()},
                    {"processed", framesProcessed.load()},
                    {"output", framesOutput.load()},
-                   {"dropped", framesQueueDropped.load() + framesSourceDropped.load()}};
+                   {"dropped", framesQueueDropped.load() + framesSourceDropped.load() + renderJobsDropped.load()}};
     nlohmann::json timings;
     for (std::size_t i = 0; i < static_cast<std::size_t>(Stage::kCount); ++i) {
         timings[toString(static_cast<Stage>(i))] = stage(static_cast<Stage>(i)).ewma * 1e3;

@@ -29,7 +29,10 @@ class Metrics {
     std::atomic<std::uint64_t> framesSourceDropped{0};  // sequence gaps reported by the source
     std::atomic<std::uint64_t> framesQueueDropped{0};   // camera frames dropped by the full capture queue
     std::atomic<std::uint64_t> avatarFramesDropped{0};  // avatar frames dropped by the full output queue
-    std::atomic<std::uint64_t> framesProcessed{0};
+    // Frames tracked (or FAP packets, idle renders) never rendered: dropped by the full render
+    // queue, as a render slower than the tracker makes it.
+    std::atomic<std::uint64_t> renderJobsDropped{0};
+    std::atomic<std::uint64_t> framesProcessed{0};  // tracked (or FAP packets taken), then sent to render
     std::atomic<std::uint64_t> framesOutput{0};
     std::atomic<std::uint64_t> badFrames{0};  // not used: not convertible, wrong size, tracker error
     std::atomic<std::uint64_t> framesWrongSize{0};  // of badFrames: not the stream's size

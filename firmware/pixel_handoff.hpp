@@ -1,9 +1,9 @@
 #pragma once
 // The hand-back of a pooled picture between threads, told to ThreadSanitizer.
 //
-// The processing thread renders the avatar into pooled pictures (Daemon::freeFrame); the output
+// The render thread renders the avatar into pooled pictures (Daemon::freeFrame); the output
 // thread (JPEG, display) and the video recorder's thread read them and then drop their reference.
-// The processing thread renders into a picture again, or frees it, once OpenCV's reference count
+// The render thread renders into a picture again, or frees it, once OpenCV's reference count
 // says it holds it alone. The count's atomic read-modify-writes order the other threads' reads
 // before that reuse, but in OpenCV 4.6 they run inside libopencv_core (cv::Mat::release and
 // ~Mat are not inline), which Debian does not build with -fsanitize=thread: TSan does not see the
@@ -14,6 +14,12 @@
 // takePixelsBack() before it writes into or frees it. Outside a TSan build both are empty.
 // Both may be called from any thread, on any picture (an empty one is ignored); neither keeps a
 // reference nor touches the pixels.
+//
+// The camera's picture, tracked on the processing thread and then read by the render thread,
+// needs neither: the processing thread moves its only reference into the render job, so the
+// last reference always goes on a thread that every reader handed the picture to through a
+// queue (the render thread; or the processing thread itself when the full queue drops the job
+// unread), an order TSan sees. Keeping a reference past the hand-off would break that.
 
 #include <opencv2/core/mat.hpp>
 

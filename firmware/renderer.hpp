@@ -4,7 +4,7 @@
 // validated config; the pipeline only sees this interface, so a reload swaps the whole renderer
 // (model and target) between two frames.
 // Ownership: a renderer owns its model reference, its target and its scratch.
-// Thread-safety: not thread-safe; the processing thread owns the renderer in use.
+// Thread-safety: not thread-safe; the daemon's render thread owns the renderer in use.
 
 #include <memory>
 

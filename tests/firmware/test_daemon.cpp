@@ -109,7 +109,9 @@ TEST(Daemon, ASlowStageDropsOldFramesInsteadOfFallingBehind) {
     ASSERT_TRUE(ftd::test::writeVideo(dir / "clip.avi", 75, 25.0, {64, 48}));
     Config c = baseConfig("replay:" + (dir / "clip.avi") + "?realtime=1");
     c.http.enabled = false;
-    // Rendering takes 80 ms for frames 40 ms apart: half the frames must go.
+    // Rendering takes 80 ms for frames 40 ms apart: half the frames must go. The renderer has a
+    // thread of its own, so it is the render queue that drops them (the tracker, on frames
+    // without a face, keeps up: how many it takes is left to a loaded machine).
     auto d = Daemon::create(c, ftd::testing::fakeRendererFactory(80ms));
     ASSERT_TRUE(d) << d.error().message;
     (*d)->start();
@@ -117,8 +119,9 @@ TEST(Daemon, ASlowStageDropsOldFramesInsteadOfFallingBehind) {
     ASSERT_TRUE((*d)->finished());
     Metrics &m = (*d)->metrics();
     EXPECT_EQ(m.framesCaptured.load(), 75u);
-    EXPECT_GT(m.framesQueueDropped.load(), 20u);
-    EXPECT_LT(m.framesProcessed.load(), 50u);
+    EXPECT_EQ(m.framesProcessed.load() + m.framesQueueDropped.load() + m.badFrames.load(), 75u);
+    EXPECT_GT(m.renderJobsDropped.load(), 20u);
+    EXPECT_LT(m.framesOutput.load(), 50u);
     // Latency stays bounded by the queues (2 frames each) and a few renders, not by the clip's
     // length: a pipeline that queued every frame would end about 3 s behind (75 frames at 80 ms
     // for 3 s of clip). Measured 0.2-0.3 s here; under ASan on a loaded machine more.
