@@ -129,6 +129,7 @@ struct Run {
     Metrics::StageStats track, render, output, e2e;
     double p50 = 0, p90 = 0, p99 = 0;
     std::uint64_t captured = 0, processed = 0, dropped = 0, output_ = 0, sent = 0, encoded = 0, videoDropped = 0;
+    std::uint64_t notRendered = 0;  // tracked, then dropped by the full render queue
     std::uint64_t tiles = 0, tilesEncoded = 0;
     double benchCpu = 0;  // the benchmark's own client threads: viewers, probes, sampling
     std::map<std::string, double> threads;  // CPU seconds by thread name
@@ -188,6 +189,7 @@ Result<Run> runOnce(const Config &c, int viewers) {
     r.captured = m.framesCaptured;
     r.processed = m.framesProcessed;
     r.dropped = m.framesQueueDropped + m.framesSourceDropped;
+    r.notRendered = m.renderJobsDropped;
     if (auto s = (*d)->stop(); !s) return s.error();
     return r;
 }
@@ -259,10 +261,12 @@ int main(int argc, char **argv) {
         std::cerr << live.error().message << "\n";
         return 1;
     }
-    std::printf("live at 30 fps: %llu captured, %llu processed, %llu dropped in %.2f s\n",
+    std::printf("live at 30 fps: %llu captured, %llu processed, %llu dropped in %.2f s (and %llu processed "
+                "but not rendered: the render queue's drops)\n",
                 static_cast<unsigned long long>(live->captured),
                 static_cast<unsigned long long>(live->processed),
-                static_cast<unsigned long long>(live->dropped), live->wall);
+                static_cast<unsigned long long>(live->dropped), live->wall,
+                static_cast<unsigned long long>(live->notRendered));
     std::printf("  per frame (wall): track %.2f ms, render (FTD) %.2f ms, output (JPEG, viewers, recorder's queue) "
                 "%.2f ms; total %.2f ms (max track %.1f, render %.1f)\n",
                 mean(live->track) * 1e3, mean(live->render) * 1e3, mean(live->output) * 1e3,
