@@ -6,6 +6,8 @@
 
 #include <algorithm>
 
+#include <opencv2/core/utility.hpp>
+
 #include "drivers/camera/source_uri.hpp"
 #include "drivers/display/sdl_display.hpp"
 #include "firmware/log.hpp"
@@ -216,6 +218,12 @@ void Daemon::guarded(const char *name, void (Daemon::*body)()) {
 void Daemon::start() {
     if (started_) return;
     started_ = true;
+    // OpenCV's own worker pool (TBB in Debian's build) split each remap and resize with one
+    // worker that spent about a third of its time spinning and yielding between the small jobs
+    // of a frame: 1.0% of a core for the worker in ftd_bench_firmware. The pipeline's threads
+    // already keep the cores busy, so OpenCV runs on the calling thread: 3.98-4.07 -> 3.76-3.87
+    // ms of CPU a frame, latency unchanged (benchmarks/README.md, change 19). Process-wide.
+    cv::setNumThreads(0);
     t0_ = Clock::now();
     heartbeatNs_ = Clock::now().time_since_epoch().count();
     renderHeartbeatNs_ = heartbeatNs_.load();

@@ -45,6 +45,9 @@
 // it). Each thread retires what it replaced into retired_, and only the control thread destroys
 // retired setups: by then no thread uses them.
 //
+// start() turns OpenCV's own worker pool off for the process (cv::setNumThreads(0)): the
+// pipeline's threads use the cores, OpenCV's pool only added spinning (daemon.cpp).
+//
 // Life cycle: create() (setup; may fail with a one-line Error), start(), then any of
 // requestReload() / finished() / health(), and stop() (within about a second: every wait is
 // sliced at 100-200 ms; the video and .fap files are finished). stop() ends the threads in
