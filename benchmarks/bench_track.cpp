@@ -352,7 +352,7 @@ int main(int argc, char **argv) {
                     "over those frames of the mean distance of the 32 FPs to the reference's,\nin "
                     "%% of the reference's pupil distance; ms: CPU per frame (thread time).\n");
         // The detector's re-checks are a large part of the tracker's cost (TrackingConfig::
-        // verifyEvery and verifyEverySteady): how often they ran.
+        // verifyEvery): how often they ran.
         std::printf("re-checked (%% of the frames):");
         for (const auto &[name, share] : rechecked) std::printf(" %s %.1f", name.c_str(), share);
         std::printf("\n\n");

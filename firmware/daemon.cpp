@@ -229,11 +229,7 @@ void Daemon::start() {
     renderHeartbeatNs_ = heartbeatNs_.load();
     // The target at rest before the first frame, so viewers see something at once: the render
     // thread's first job (it alone uses the renderer).
-    RenderJob rest;
-    rest.state = machine_.state();
-    rest.arrival = Clock::now();
-    rest.generation = trackGeneration_;
-    queueRender(std::move(rest));
+    queueRender(renderJob({}, Clock::now(), false));
     capture_ = std::thread([this] {
         nameThread("ftd-capture");
         guarded("capture", &Daemon::captureLoop);

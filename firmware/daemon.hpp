@@ -213,6 +213,11 @@ class Daemon {
     bool markSourceLost(const std::string &warning);
     bool markSourceBack(const std::string &message);
     void processLoop();
+    // A job of what the processing thread knows now (its visitors, state and setup generation);
+    // the caller adds the frame's camera picture and TrackResult. The control thread before
+    // start(), then the processing thread.
+    RenderJob renderJob(const mpeg4::FapVector &faps, std::chrono::steady_clock::time_point arrival,
+                        bool fromFrame) const;
     // Hands a job to the render thread (any thread before start(), then the processing thread).
     void queueRender(RenderJob job);
     void renderLoop();

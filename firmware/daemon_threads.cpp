@@ -184,6 +184,18 @@ void Daemon::receiveLoop() {
     captureQueue_.close();
 }
 
+Daemon::RenderJob Daemon::renderJob(const mpeg4::FapVector &faps, Clock::time_point arrival,
+                                     bool fromFrame) const {
+    RenderJob j;
+    j.faps = faps;
+    j.visitors = visitors_;
+    j.state = machine_.state();
+    j.arrival = arrival;
+    j.fromFrame = fromFrame;
+    j.generation = trackGeneration_;
+    return j;
+}
+
 void Daemon::queueRender(RenderJob job) {
     if (renderQueue_.push(std::move(job))) ++metrics_.renderJobsDropped;
 }
@@ -299,17 +311,6 @@ cv::Mat &Daemon::freeFrame() {
 
 void Daemon::processLoop() {
     double lastIdle = -1.0;
-    // A job of what the processing thread knows now; the caller adds the frame's part.
-    auto job = [this](const mpeg4::FapVector &faps, Clock::time_point arrival, bool fromFrame) {
-        RenderJob j;
-        j.faps = faps;
-        j.visitors = visitors_;
-        j.state = machine_.state();
-        j.arrival = arrival;
-        j.fromFrame = fromFrame;
-        j.generation = trackGeneration_;
-        return j;
-    };
     while (true) {
         heartbeatNs_ = Clock::now().time_since_epoch().count();
         {
@@ -342,7 +343,7 @@ void Daemon::processLoop() {
                 const auto faps = machine_.onSourceLost(now());
                 setState(machine_.state());
                 metrics_.setFaps(faps);
-                queueRender(job(faps, Clock::now(), false));
+                queueRender(renderJob(faps, Clock::now(), false));
             }
             continue;
         }
@@ -351,7 +352,7 @@ void Daemon::processLoop() {
             setState(machine_.state());
             metrics_.setFaps(faps);
             ++metrics_.framesProcessed;
-            queueRender(job(faps, item->arrival, true));
+            queueRender(renderJob(faps, item->arrival, true));
             continue;
         }
         cv::Mat image;
@@ -390,7 +391,7 @@ void Daemon::processLoop() {
         metrics_.setFaps(faps);
         ++metrics_.framesProcessed;
         if (result->newVisitor) ++visitors_;
-        RenderJob j = job(faps, arrival, true);
+        RenderJob j = renderJob(faps, arrival, true);
         j.camera = std::move(image);
         j.result = std::move(*result);
         queueRender(std::move(j));
