@@ -39,6 +39,7 @@ add_library(ftd_core
   synth/eyelids.cpp
   synth/composite_alpha.cpp
   synth/synthesizer.cpp
+  synth/response.cpp
 )
 target_include_directories(ftd_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ftd_core PUBLIC opencv_core opencv_imgproc opencv_photo Eigen3::Eigen

@@ -42,6 +42,9 @@ struct AvatarSettings {
     double headRollDegrees = 12.0;   // the avatar's head tilts with the visitor's, up to this (0: never)
     double headYawDegrees = 15.0;    // ... turns left and right with the visitor's (0: never)
     double headPitchDegrees = 10.0;  // ... nods with the visitor's (0: never)
+    // Measure at enrolment how much of each FAP group's movement dlib reads back off the
+    // portrait, and move its mesh by the inverse (synth::measureResponse).
+    bool response = true;
     // The portraits an operator may switch among (POST /control/target): image files directly
     // in this folder. "" = the folder of avatar.target.
     std::string targetsDir;

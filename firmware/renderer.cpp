@@ -86,6 +86,15 @@ Result<std::unique_ptr<Renderer>> build(const AvatarSettings &settings, face::Fa
     options.maxYawDegrees = settings.headYawDegrees;
     options.maxPitchDegrees = settings.headPitchDegrees;
     auto shared = std::make_shared<const texture::FtdModel>(std::move(*model));
+    if (settings.response) {
+        // A portrait whose response cannot be measured is still driven, by the FAPs as given.
+        if (auto gains = synth::measureResponse(shared, *target, options, landmarker); gains) {
+            options.response = *gains;
+            log::info("avatar.target: " + settings.target + ": response " + gains->describe());
+        } else {
+            log::warn("avatar.target: " + settings.target + ": " + gains.error().message + "; driven without response gains");
+        }
+    }
     auto synthesizer = synth::Synthesizer::create(shared, std::move(*target), options);
     if (!synthesizer) return synthesizer.error();
     return std::unique_ptr<Renderer>(new SynthRenderer(std::move(*synthesizer)));

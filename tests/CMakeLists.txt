@@ -83,6 +83,7 @@ add_executable(ftd_unit_tests
   synth/test_ratio_transfer.cpp
   synth/test_head_turn.cpp
   synth/test_lids.cpp
+  synth/test_response.cpp
   synth/test_synth_frames.cpp
   face/test_face_features.cpp
   face/test_linear_resample.cpp
@@ -421,6 +422,9 @@ add_test(NAME ftd_synth.bad_pose COMMAND sh -c
          "${FTD_RUN} $<TARGET_FILE:ftd-synth> --model m --target t --drive v --out o --pose 3D 2>&1; test $? -eq 2")
 set_tests_properties(ftd_synth.bad_pose PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "--pose: expected 3d, 3d-rigid or 2d, got '3D'")
+add_test(NAME ftd_synth.bad_response COMMAND sh -c
+         "${FTD_RUN} $<TARGET_FILE:ftd-synth> --model m --target t --faps f --out o --response on 2>&1; test $? -eq 2")
+set_tests_properties(ftd_synth.bad_response PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "--response: 'on' is not auto or off")
 set(SYNTH_OUT "${CMAKE_CURRENT_BINARY_DIR}/synth-out")
 add_test(NAME ftd_synth.missing_target_exit_1 COMMAND sh -c
          "${FTD_RUN} $<TARGET_FILE:ftd-synth> --model ${FTD_TEST_MODEL} --target /nonexistent.png --faps ${CMAKE_CURRENT_SOURCE_DIR}/data/smile.fap --out ${SYNTH_OUT}/none 2>&1; test $? -eq 1")
@@ -441,6 +445,12 @@ add_test(NAME ftd_synth.drive_video_to_avi COMMAND sh -c
          "rm -f ${SYNTH_OUT}/drive.avi && ${FTD_RUN} $<TARGET_FILE:ftd-synth> --model ${FTD_TEST_MODEL} --target ${FTD_DATA_DIR}/joconde.jpg --drive ${FTD_DATA_DIR}/franck.mp4 --first-frames 48 --out ${SYNTH_OUT}/drive.avi --sheet ${SYNTH_OUT}/drive.png --compare --sheet-rows 4 && test -s ${SYNTH_OUT}/drive.avi && test -s ${SYNTH_OUT}/drive.png")
 set_tests_properties(ftd_synth.drive_video_to_avi PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
                      PASS_REGULAR_EXPRESSION "48 frames at 24.00 fps")
+# The response gains (core/synth/response.hpp): measured and reported by default, all 1 with
+# --response off.
+add_test(NAME ftd_synth.response_gains COMMAND sh -c
+         "rm -rf ${SYNTH_OUT}/response && mkdir -p ${SYNTH_OUT}/response && ${FTD_RUN} $<TARGET_FILE:ftd-synth> --model ${FTD_TEST_MODEL} --target ${FTD_DATA_DIR}/joconde.jpg --faps ${CMAKE_CURRENT_SOURCE_DIR}/data/smile.fap --out ${SYNTH_OUT}/response/auto --json > ${SYNTH_OUT}/response-auto.json && ${FTD_RUN} $<TARGET_FILE:ftd-synth> --model ${FTD_TEST_MODEL} --target ${FTD_DATA_DIR}/joconde.jpg --faps ${CMAKE_CURRENT_SOURCE_DIR}/data/smile.fap --out ${SYNTH_OUT}/response/off --response off --json > ${SYNTH_OUT}/response-off.json && python3 -c \"import json,sys; a=json.load(open(sys.argv[1]))['response']; o=json.load(open(sys.argv[2]))['response']; assert set(a)=={'brows','mouth_width','mouth_corners','lips_apart','jaw'}, a; assert all(1<=v['gain']<=1.5 for v in a.values()), a; assert any(v['gain']>1 for v in a.values()), a; assert all(v['gain']==1 and v['read']==0 for v in o.values()), o; print('response gains ok')\" ${SYNTH_OUT}/response-auto.json ${SYNTH_OUT}/response-off.json")
+set_tests_properties(ftd_synth.response_gains PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
+                     PASS_REGULAR_EXPRESSION "response gains ok")
 # The follow report of a driven portrait: follow.json with every feature, the performer's rest
 # frame (the sheet opens with it), the plot and the sheet.
 add_test(NAME ftd_synth.follow_report COMMAND sh -c

@@ -164,6 +164,16 @@ Result<std::shared_ptr<const texture::FtdModel>> loadModel(const std::string &pa
     return std::shared_ptr<const texture::FtdModel>(std::make_shared<texture::FtdModel>(std::move(*m)));
 }
 
+// Per group, the gain the mesh moves by and the share dlib read without it.
+json responseJson(const synth::ResponseGains &r) {
+    json j = json::object();
+    for (std::size_t g = 0; g < synth::kResponseGroupCount; ++g) {
+        j[synth::responseGroupName(static_cast<synth::ResponseGroup>(g))] = {
+            {"gain", r.gain[g]}, {"read", r.read[g]}, {"read_error", r.error[g]}};
+    }
+    return j;
+}
+
 }  // namespace
 
 static int run(int argc, char **argv) {
@@ -219,6 +229,10 @@ static int run(int argc, char **argv) {
     args.option("edge-margin", "F", "the ratio fades in from the face outline over this many eye distances", "0.2");
     args.flag("no-mouth", "do not draw the cavity of an opened mouth");
     args.flag("no-lids", "do not draw the lid over a closing eye");
+    args.option("response", "auto|off", "auto: measure at enrolment how much of each FAP group's movement\n"
+                "(brows, mouth width, corners, lips, jaw) dlib reads back off this portrait's\n"
+                "renders, and move its mesh by the inverse (1-1.5x), so the avatar's features\n"
+                "move as far as the performer's; off: the FAPs as given", "auto");
     args.option("feather", "F", "composite feather, in eye distances", "0.05");
     args.option("head-roll", "DEG", "the avatar's head tilts with the performer's, up to DEG degrees (0: never)", "12");
     args.option("head-yaw", "DEG", "the avatar's head turns left and right with the performer's (FAP 49, the\n"
@@ -298,6 +312,9 @@ static int run(int argc, char **argv) {
         }
         opts.mouthCavity = !args.isSet("no-mouth");
         opts.eyeLids = !args.isSet("no-lids");
+        if (args.get("response") != "auto" && args.get("response") != "off") {
+            return fail("--response: '" + args.get("response") + "' is not auto or off", kExitUsage);
+        }
         opts.featherSigma = args.getDouble("feather", 0, 0.5);
         opts.maxRollDegrees = args.getDouble("head-roll", 0, 30);
         opts.maxYawDegrees = args.getDouble("head-yaw", 0, 30);
@@ -339,7 +356,7 @@ static int run(int argc, char **argv) {
     auto model = loadModel(args.get("model"), maxModelMb);
     if (!model) return fail("--model: " + model.error().message);
     std::optional<face::FaceLandmarker> landmarker;
-    const bool needDlib = !args.has("target-points") || args.has("drive");
+    const bool needDlib = !args.has("target-points") || args.has("drive") || args.get("response") == "auto";
     if (needDlib) {
         auto lm = tools::openLandmarker(args.get("landmarks"));
         if (!lm) return fail(lm.error().message);
@@ -356,6 +373,16 @@ static int run(int argc, char **argv) {
     }
     if (!target) return fail(targetPath + ": " + target.error().message);
     const mpeg4::Fapus targetFapus = target->fapus;
+    if (args.get("response") == "auto") {
+        const auto t0 = std::chrono::steady_clock::now();
+        auto gains = synth::measureResponse(*model, *target, opts, *landmarker);
+        if (!gains) return fail(targetPath + ": " + gains.error().message + " (--response off drives it without)");
+        opts.response = *gains;
+        if (!args.isSet("json")) {
+            std::printf("response    %s (%.2f s)\n", gains->describe().c_str(),
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        }
+    }
 
     // ---- the FAPs (and, with --drive, the performer's frames)
     std::vector<mpeg4::FapVector> faps;
@@ -482,6 +509,7 @@ static int run(int argc, char **argv) {
         synth::SynthOptions so = opts;
         so.method = synth::Method::Ftd;
         so.transfer = synth::TransferOptions::raw(m);
+        so.response = {};  // measured for the target, not for the model's own face
         auto s = synth::Synthesizer::create(*model, *selfTarget, so);
         if (!s) return fail(s.error().message);
         self.emplace(std::move(*s));
@@ -647,7 +675,8 @@ static int run(int argc, char **argv) {
     json followSummary = nullptr;
     if (follow) {
         json about = {{"tool", "ftd-synth"}, {"performer", args.get("drive")}, {"target", targetPath},
-                      {"model", args.get("model")}, {"method", synth::toString(opts.method)}, {"pose", args.get("pose")}};
+                      {"model", args.get("model")}, {"method", synth::toString(opts.method)}, {"pose", args.get("pose")},
+                      {"response", responseJson(opts.response)}};
         auto rep = follow->write(args.get("report"), about);
         if (!rep) return fail("--report: " + rep.error().message);
         followSummary = (*rep)["summary"];
@@ -679,7 +708,8 @@ static int run(int argc, char **argv) {
                 {"face_intensity_flicker", flicker},
                 {"head_turns_scaled", {{"frames", turnsScaled}, {"least_share", leastTurnScale}}},
                 {"pose", args.has("drive") ? json(args.get("pose")) : json(nullptr)}, {"pose_2d_frames", poseFallbacks}, {"applied_ratio", ratioStats}, {"seconds", seconds},
-                {"follow", followSummary}, {"texture", textureSummary}, {"warnings", warnings}};
+                {"follow", followSummary}, {"texture", textureSummary}, {"response", responseJson(opts.response)},
+                {"warnings", warnings}};
     for (const auto &w : warnings) std::cerr << "ftd-synth: warning: " << w << "\n";
     if (args.isSet("json")) {
         std::cout << out.dump(2) << "\n";

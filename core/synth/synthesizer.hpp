@@ -40,6 +40,7 @@
 #include "core/synth/head_turn.hpp"
 #include "core/synth/mouth.hpp"
 #include "core/synth/ratio_transfer.hpp"
+#include "core/synth/response.hpp"
 #include "core/synth/target.hpp"
 #include "core/synth/target_warp.hpp"
 
@@ -68,6 +69,10 @@ struct SynthOptions {
     // a triangle is made smaller still (TargetWarp::movedControl).
     double maxYawDegrees = 15.0;
     double maxPitchDegrees = 10.0;
+    // Per FAP group, how much more the mesh moves than the FAPs say, so that a landmarker reads
+    // the avatar's features moving as far as the performer's (measureResponse, response.hpp);
+    // the texture model always sees the FAPs as given. Identity by default.
+    ResponseGains response;
 };
 
 // A performer's video frame with its FPs (Liu's method).

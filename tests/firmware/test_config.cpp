@@ -45,10 +45,13 @@ TEST_F(ConfigTest, DefaultsAndRelativePaths) {
     EXPECT_DOUBLE_EQ(c->avatar.headRollDegrees, 12);
     EXPECT_DOUBLE_EQ(c->avatar.headYawDegrees, 15);
     EXPECT_DOUBLE_EQ(c->avatar.headPitchDegrees, 10);
-    auto off = parse(base(), {"avatar.head_yaw_degrees=0", "avatar.head_pitch_degrees=4.5"});
+    // ... and so are the response gains.
+    EXPECT_TRUE(c->avatar.response);
+    auto off = parse(base(), {"avatar.head_yaw_degrees=0", "avatar.head_pitch_degrees=4.5", "avatar.response=false"});
     ASSERT_TRUE(off) << off.error().message;
     EXPECT_DOUBLE_EQ(off->avatar.headYawDegrees, 0);
     EXPECT_DOUBLE_EQ(off->avatar.headPitchDegrees, 4.5);
+    EXPECT_FALSE(off->avatar.response);
 }
 
 TEST_F(ConfigTest, OverridesWinAndAreChecked) {
@@ -110,6 +113,8 @@ TEST_F(ConfigTest, EachBadConfigGivesItsLine) {
          "config: avatar.ease_seconds: expected a number in [0, 10], got -1"},
         {"head yaw range", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "head_yaw_degrees": 31}, "tracker": {"landmarks": "lm.dat"}})",
          "config: avatar.head_yaw_degrees: expected a number in [0, 30], got 31"},
+        {"response not a boolean", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "response": "auto"}, "tracker": {"landmarks": "lm.dat"}})",
+         "config: avatar.response: expected true or false, got \"auto\""},
         {"head pitch range", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "head_pitch_degrees": -1}, "tracker": {"landmarks": "lm.dat"}})",
          "config: avatar.head_pitch_degrees: expected a number in [0, 30], got -1"},
         {"missing model file", R"({"avatar": {"model": "nope.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat"}})",

@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/ftd/face_geometry.hpp"
+#include "core/face/face_features.hpp"
 #include "core/ftd/model.hpp"
 #include "core/mpeg4/fapu.hpp"
 #include "core/mpeg4/head_pose_3d.hpp"
@@ -316,4 +317,56 @@ TEST(SynthData, TheAvatarsHeadYawAndPitchFollowThePerformers) {
     EXPECT_GT(gyaw, 0.6);
     EXPECT_LT(gyaw, 1.4);
     EXPECT_GE(rpitch, 0.8);
+}
+
+TEST(SynthData, TheResponseGainsMakeDlibReadTheMonaLisasMouthAsWideAsTheFapsMakeIt) {
+    auto t = synth::enrolTarget(monaLisa(), landmarker());
+    ASSERT_TRUE(t.ok()) << t.error().message;
+    auto gains = synth::measureResponse(model(), *t, {}, landmarker());
+    ASSERT_TRUE(gains.ok()) << gains.error().message;
+    std::cout << "Mona Lisa: " << gains->describe() << "\n";
+    for (std::size_t g = 0; g < synth::kResponseGroupCount; ++g) {
+        EXPECT_GE(gains->gain[g], 1.0) << g;
+        EXPECT_LE(gains->gain[g], 1.5) << g;
+        EXPECT_TRUE(std::isfinite(gains->read[g])) << g;
+    }
+    // dlib reads her mouth widening by about 0.6 of what the warp does (0.58 +- 0.07 measured).
+    const auto width = static_cast<std::size_t>(synth::ResponseGroup::MouthWidth);
+    EXPECT_GT(gains->gain[width], 1.2);
+
+    // Closed loop: with the gains, what dlib reads of a widening (stretch_*_cornerlip_o of 0.04,
+    // 0.07 and 0.1 MW) against what those FAPs ask, in eye distances, is nearer 1.
+    std::vector<face::FaceBox> faces = landmarker().detect(monaLisa(), {t->detectScale});
+    ASSERT_FALSE(faces.empty());
+    const cv::Rect2d box = faces.front().rect;
+    const auto rest = face::measureFeatures(landmarker().fit(monaLisa(), box));
+    ASSERT_TRUE(rest.has_value());
+    auto share = [&](const synth::ResponseGains &response) {
+        synth::SynthOptions o;
+        o.method = synth::Method::Geometry;
+        o.response = response;
+        auto s = synth::Synthesizer::create(model(), *t, o);
+        EXPECT_TRUE(s.ok());
+        double cc = 0, cr = 0;
+        for (double mw : {0.04, 0.07, 0.1}) {
+            mpeg4::FapVector f{};
+            f[*mpeg4::productFapIndex(53)] = f[*mpeg4::productFapIndex(54)] = mw * 1024;
+            auto frame = s->render(f);
+            EXPECT_TRUE(frame.ok());
+            const auto now = face::measureFeatures(landmarker().fit(*frame, box));
+            if (!now) continue;
+            const mpeg4::FeaturePoints asked = mpeg4::applyFaps(t->fps, t->fapus, f);
+            const double c = (asked.at(8, 3).x - t->fps.at(8, 3).x - (asked.at(8, 4).x - t->fps.at(8, 4).x)) / t->eyeDistance;
+            const double r = (*now)[static_cast<std::size_t>(face::Feature::MouthWidth)] -
+                             (*rest)[static_cast<std::size_t>(face::Feature::MouthWidth)];
+            cc += c * c;
+            cr += c * r;
+        }
+        return cc > 0 ? cr / cc : 0.0;
+    };
+    const double without = share({}), with = share(*gains);
+    std::cout << "mouth width read back: " << without << " without the gains, " << with << " with them\n";
+    EXPECT_LT(std::abs(with - 1), std::abs(without - 1));
+    EXPECT_GT(with, 0.75);
+    EXPECT_LT(with, 1.3);
 }

@@ -1,0 +1,185 @@
+#include "core/synth/response.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <initializer_list>
+#include <utility>
+#include <vector>
+
+#include "core/face/face_features.hpp"
+#include "core/mpeg4/fap_table.hpp"
+#include "core/synth/synthesizer.hpp"
+
+namespace ftd::synth {
+
+namespace {
+
+constexpr std::array<const char *, kResponseGroupCount> kNames = {"brows", "mouth_width", "mouth_corners",
+                                                                   "lips_apart", "jaw"};
+
+// The index of a FAP (by its MPEG-4 number) in a FapVector; every FAP named here is a product one.
+std::size_t slot(int fap) { return *mpeg4::productFapIndex(fap); }
+
+struct GroupFaps {
+    ResponseGroup group;
+    std::initializer_list<int> faps;
+};
+const GroupFaps kGroups[] = {
+    {ResponseGroup::Brows, {31, 32, 33, 34, 35, 36}},
+    {ResponseGroup::MouthWidth, {53, 54}},
+    {ResponseGroup::MouthCorners, {59, 60}},
+    {ResponseGroup::LipsApart, {4, 5, 51, 52, 55, 56, 57, 58}},
+    {ResponseGroup::Jaw, {3}},
+};
+
+// A probe: FAP values (fractions of their FAPU, so 0.15 = 0.15 ENS), the groups whose response
+// it measures, and whether it is also rendered the other way (brows lowered, a mouth narrowed,
+// corners down; lips cannot part less than shut). Sizes of a clear, plausible expression at
+// full amplitude (the clips' 80th-95th percentile in FAPU): brows up by 0.15 ENS, a mouth 20%
+// wider, the lips parted by about an MNS with the jaw half an MNS down.
+struct Probe {
+    std::initializer_list<std::pair<int, double>> faps;
+    std::initializer_list<ResponseGroup> groups;
+    bool bothWays;
+};
+const Probe kProbes[] = {
+    {{{31, 0.15}, {32, 0.15}, {33, 0.15}, {34, 0.15}, {35, 0.15}, {36, 0.15}}, {ResponseGroup::Brows}, true},
+    {{{53, 0.1}, {54, 0.1}}, {ResponseGroup::MouthWidth}, true},
+    {{{59, 0.2}, {60, 0.2}}, {ResponseGroup::MouthCorners}, true},
+    {{{3, 0.5}, {4, 0.05}, {5, -0.5}, {52, -0.5}, {57, -0.45}, {58, -0.45}}, {ResponseGroup::LipsApart, ResponseGroup::Jaw}, false},
+};
+constexpr double kScales[] = {0.4, 0.7, 1.0};
+
+// A group's feature change, from the FPs (commanded) or the fit (read), in eye distances: the
+// same definitions as face_features.cpp's on the FPs that are those landmarks (fromIbug68).
+double commanded(ResponseGroup g, const mpeg4::FeaturePoints &rest, const mpeg4::FeaturePoints &moved,
+                 Point down, double eyeDistance) {
+    auto dy = [&](int a, int b) { const Point d = moved.at(a, b) - rest.at(a, b); return (d.x * down.x + d.y * down.y) / eyeDistance; };
+    auto dx = [&](int a, int b) { const Point d = moved.at(a, b) - rest.at(a, b); return (d.x * down.y - d.y * down.x) / eyeDistance; };
+    switch (g) {
+        case ResponseGroup::Brows: return -0.25 * (dy(4, 1) + dy(4, 2) + dy(4, 5) + dy(4, 6));
+        case ResponseGroup::MouthWidth: return dx(8, 3) - dx(8, 4);
+        case ResponseGroup::MouthCorners: return -0.5 * (dy(8, 3) + dy(8, 4));
+        case ResponseGroup::LipsApart: return dy(2, 3) - dy(2, 2);
+        case ResponseGroup::Jaw: return dy(2, 1);
+    }
+    return 0;
+}
+
+double read(ResponseGroup g, const face::FeatureVector &rest, const face::FeatureVector &now) {
+    auto d = [&](face::Feature f) { return now[static_cast<std::size_t>(f)] - rest[static_cast<std::size_t>(f)]; };
+    switch (g) {
+        case ResponseGroup::Brows: return 0.5 * (d(face::Feature::BrowInner) + d(face::Feature::BrowOuter));
+        case ResponseGroup::MouthWidth: return d(face::Feature::MouthWidth);
+        case ResponseGroup::MouthCorners: return d(face::Feature::MouthCorners);
+        case ResponseGroup::LipsApart: return d(face::Feature::MouthOpen);
+        case ResponseGroup::Jaw: return d(face::Feature::JawDrop);
+    }
+    return 0;
+}
+
+}  // namespace
+
+const char *responseGroupName(ResponseGroup g) { return kNames[static_cast<std::size_t>(g)]; }
+
+mpeg4::FapVector ResponseGains::apply(const mpeg4::FapVector &faps) const {
+    mpeg4::FapVector out = faps;
+    for (const GroupFaps &g : kGroups) {
+        const double k = of(g.group);
+        if (k == 1) continue;
+        for (const int fap : g.faps) {
+            const std::size_t i = slot(fap);
+            out[i] *= k;
+        }
+    }
+    return out;
+}
+
+bool ResponseGains::identity() const {
+    return std::all_of(gain.begin(), gain.end(), [](double k) { return k == 1; });
+}
+
+std::string ResponseGains::describe() const {
+    std::string s;
+    char buf[96];
+    for (std::size_t g = 0; g < kResponseGroupCount; ++g) {
+        std::snprintf(buf, sizeof buf, "%s%s x%.2f (read %.2f +- %.2f)", g ? ", " : "", kNames[g], gain[g], read[g], error[g]);
+        s += buf;
+    }
+    return s;
+}
+
+Result<ResponseGains> measureResponse(std::shared_ptr<const texture::FtdModel> model, const TargetFace &target,
+                                      const SynthOptions &options, face::FaceLandmarker &landmarker,
+                                      const ResponseOptions &bounds) {
+    SynthOptions probeOptions = options;
+    probeOptions.method = Method::Geometry;
+    probeOptions.response = ResponseGains{};
+    auto synth = Synthesizer::create(std::move(model), target, probeOptions);
+    if (!synth) return synth.error();
+
+    // One face box for every probe, found on the portrait at rest: the probes then differ in the
+    // face alone, not in where the detector put its box.
+    const cv::Rect grown = [&] {
+        const cv::Rect b = target.faceBox.empty() ? target.region : target.faceBox;
+        const int mx = b.width / 2, my = b.height / 2;
+        return cv::Rect(b.x - mx, b.y - my, b.width + 2 * mx, b.height + 2 * my) & cv::Rect(cv::Point(0, 0), target.image.size());
+    }();
+    std::vector<face::FaceBox> faces;
+    for (double s : {target.detectScale > 0 ? target.detectScale : 1.0, 1.0, 0.5, 2.0}) {
+        faces = landmarker.detect(target.image(grown), {s});
+        if (!faces.empty()) break;
+    }
+    if (faces.empty()) return makeError(ErrorCode::NotFound, "the response probes: no face found in the target at rest");
+    cv::Rect2d box = faces.front().rect;
+    box.x += grown.x;
+    box.y += grown.y;
+    const auto rest = face::measureFeatures(landmarker.fit(target.image, box));
+    if (!rest) return makeError(ErrorCode::Degenerate, "the response probes: the target's fit at rest is degenerate");
+
+    const Point eyeLine = target.fps.at(3, 7) - target.fps.at(3, 8);
+    const double len = std::hypot(eyeLine.x, eyeLine.y);
+    const Point down{-eyeLine.y / len, eyeLine.x / len};
+    const double eyeDistance = std::hypot(target.fps.at(3, 5).x - target.fps.at(3, 6).x, target.fps.at(3, 5).y - target.fps.at(3, 6).y);
+
+    // Per group, (commanded, read) pairs over the probes.
+    std::array<std::vector<std::pair<double, double>>, kResponseGroupCount> pairs;
+    cv::Mat frame;
+    for (const Probe &p : kProbes) {
+        for (const double sign : {1.0, -1.0}) {
+            if (sign < 0 && !p.bothWays) continue;
+            for (const double scale : kScales) {
+                mpeg4::FapVector faps{};
+                for (const auto &[fap, value] : p.faps) faps[slot(fap)] = sign * value * scale * 1024.0;
+                if (auto r = synth->render(faps, frame); !r) return r.error();
+                const auto now = face::measureFeatures(landmarker.fit(frame, box));
+                if (!now) continue;
+                const mpeg4::FeaturePoints moved = mpeg4::applyFaps(target.fps, target.fapus, faps);
+                for (const ResponseGroup g : p.groups) {
+                    pairs[static_cast<std::size_t>(g)].emplace_back(commanded(g, target.fps, moved, down, eyeDistance),
+                                                                   read(g, *rest, *now));
+                }
+            }
+        }
+    }
+    // The share read: the least-squares slope through zero. A fit that jumps about from one
+    // probe to the next (a slope's standard error over a fifth of it) is not followed.
+    ResponseGains out;
+    for (std::size_t g = 0; g < kResponseGroupCount; ++g) {
+        double cc = 0, cr = 0;
+        for (const auto &[c, r] : pairs[g]) cc += c * c, cr += c * r;
+        if (pairs[g].size() < 3 || !(cc > 0)) continue;
+        const double slope = cr / cc;
+        double rss = 0;
+        for (const auto &[c, r] : pairs[g]) rss += (r - slope * c) * (r - slope * c);
+        out.read[g] = slope;
+        out.error[g] = std::sqrt(rss / static_cast<double>(pairs[g].size() - 1) / cc);
+        if (slope >= bounds.minRead && out.error[g] <= bounds.maxError * slope) {
+            out.gain[g] = std::clamp(1.0 / slope, bounds.minGain, bounds.maxGain);
+        }
+    }
+    return out;
+}
+
+}  // namespace ftd::synth

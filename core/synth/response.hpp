@@ -1,0 +1,96 @@
+#pragma once
+// How much of what the FAPs move a landmarker reads back off a target's avatar, and the gains
+// that make the two agree: measured once per target, at enrolment.
+//
+// A piecewise-affine warp moves a portrait's FPs exactly where the FAPs put them, yet dlib's
+// 68-point fit of the picture reads a fraction of it, and a fraction that depends on the
+// portrait: of the brows' rise and fall 0.24-0.73, of the mouth's widening and narrowing
+// 0.19-0.64, of the corners' rise 0.35-0.82, of the lips parting 0.40-1.28 (the six portraits
+// and the Mona Lisa of ../shared/data, the probes below). A fit regresses towards its mean
+// shape, and a warp moves a feature without the shading the real movement brings (the deepened
+// mouth corner, the stretched lid), so the fit sees less of it. The follow report (`ftd-synth
+// --report`) measures the avatar against the performer with that fit, so what the visitor does
+// reached the avatar at a gain of 0.66 (mouth width) to 0.82 (inner brows), medians over the
+// 56 pairs of the follow matrix.
+//
+// measureResponse renders the target with a few FAP patterns of a plausible size (brows raised, mouth widened, corners raised, lips parted with the jaw dropped), fits the
+// landmarker to each render in the face box found on the portrait at rest, and compares each
+// feature's change (face_features.hpp: inter-ocular distances) with the change the FAPs made to
+// the portrait's FPs. The gain of a group is the inverse of that share, bounded; a group whose
+// share reads under `minRead` (the fit does not follow it at all: amplifying would be guessing)
+// keeps a gain of 1, as does one that jumps about from probe to probe. The synthesiser multiplies the FAPs of each group by its gain before it
+// moves the mesh (SynthOptions::response), and only for the geometry: the texture model is
+// asked with the FAPs as measured, the domain it was trained on.
+//
+// Pure computation with the landmarker given (no I/O); not thread-safe with respect to that
+// landmarker; the gains are plain data.
+
+#include <array>
+#include <memory>
+#include <string>
+
+#include "core/common/result.hpp"
+#include "core/face/face_landmarker.hpp"
+#include "core/mpeg4/faps.hpp"
+#include "core/synth/target.hpp"
+
+namespace ftd::texture {
+struct FtdModel;
+}
+
+namespace ftd::synth {
+
+struct SynthOptions;
+
+// The FAP groups the response is measured and corrected for.
+//
+// The eyes are left out: their FAPs are in IRISD, the portrait's own opening, so a blink shuts
+// any eye exactly and a wink shuts one, and the lids are drawn over a closing eye (eyelids.hpp),
+// which the fit reads. Amplified towards closing (x1.5 on s1, read 0.65) they shut early and
+// stayed shut: the follow report's eye r fell from 0.98 to 0.83 on d3 x s1 and its gain too.
+enum class ResponseGroup {
+    Brows,         // raise_*_eyebrow, 31-36
+    MouthWidth,    // stretch_*_cornerlip_o, 53-54
+    MouthCorners,  // raise_*_cornerlip_o, 59-60
+    LipsApart,     // the lips' vertical FAPs: 4, 5, 51, 52, 55-58
+    Jaw,           // open_jaw, 3
+};
+constexpr std::size_t kResponseGroupCount = 5;
+const char *responseGroupName(ResponseGroup g);  // "brows", "mouth_width", ...
+
+struct ResponseGains {
+    std::array<double, kResponseGroupCount> gain{1, 1, 1, 1, 1};
+    // The share of the FAPs' movement the landmarker read without a gain (least squares over the
+    // probes); 0 where nothing was read (no fit, or no movement).
+    std::array<double, kResponseGroupCount> read{};
+    std::array<double, kResponseGroupCount> error{};  // the standard error of `read`
+
+    double of(ResponseGroup g) const { return gain[static_cast<std::size_t>(g)]; }
+    // The FAPs with each group's values times its gain.
+    mpeg4::FapVector apply(const mpeg4::FapVector &faps) const;
+    bool identity() const;
+    // "brows x1.32 (read 0.76 +- 0.04), mouth_width ..." for a log line.
+    std::string describe() const;
+};
+
+struct ResponseOptions {
+    // A feature the fit over-reads is not toned down (1): the lips parting read 1.1-1.3 of the
+    // FAPs on four of the seven portraits (the drawn cavity reads as open), yet in the follow
+    // matrix the avatar's mouth opened at a gain of 0.61 (median), from the FAPUs' ratio between
+    // performer and portrait, not from the render; a gain of 0.8 there lowered d14 x s42's
+    // mouth-opening r from 0.94 to 0.87.
+    double minGain = 1.0;
+    double maxGain = 1.5;  // ... and one it under-reads amplified at most to this
+    double minRead = 0.2;  // a share read under this leaves the group's gain at 1
+    double maxError = 0.2;  // ... and so does one whose standard error is over this share of it
+};
+
+// Requires an enrolled target (enrolTarget) and the model the synthesiser will use; `options`
+// as the synthesiser's (their own `response` is ignored: the probes are rendered without gains,
+// geometry-only, so the texture's faint shading does not enter). Fails (NotFound) when the
+// landmarker finds no face in the target at rest, and with the synthesiser's errors.
+Result<ResponseGains> measureResponse(std::shared_ptr<const texture::FtdModel> model, const TargetFace &target,
+                                      const SynthOptions &options, face::FaceLandmarker &landmarker,
+                                      const ResponseOptions &bounds = {});
+
+}  // namespace ftd::synth

@@ -1,0 +1,79 @@
+// The response gains (core/synth/response.hpp) on exact small cases (label "unit").
+#include <gtest/gtest.h>
+
+#include "core/mpeg4/faps.hpp"
+#include "core/synth/response.hpp"
+#include "core/synth/synthesizer.hpp"
+#include "tests/support/synthetic_portrait.hpp"
+
+using namespace ftd;
+using mpeg4::FapVector;
+
+namespace {
+
+std::size_t at(int fap) { return *mpeg4::productFapIndex(fap); }
+
+TEST(ResponseGains, DefaultIsTheIdentity) {
+    const synth::ResponseGains g;
+    EXPECT_TRUE(g.identity());
+    FapVector f;
+    for (std::size_t i = 0; i < f.size(); ++i) f[i] = static_cast<double>(i) - 12.5;
+    EXPECT_EQ(g.apply(f), f);
+}
+
+TEST(ResponseGains, EachGroupScalesItsOwnFapsAndNoOther) {
+    synth::ResponseGains g;
+    g.gain[static_cast<std::size_t>(synth::ResponseGroup::Brows)] = 1.5;
+    g.gain[static_cast<std::size_t>(synth::ResponseGroup::MouthWidth)] = 1.25;
+    g.gain[static_cast<std::size_t>(synth::ResponseGroup::MouthCorners)] = 0.8;
+    g.gain[static_cast<std::size_t>(synth::ResponseGroup::LipsApart)] = 1.1;
+    g.gain[static_cast<std::size_t>(synth::ResponseGroup::Jaw)] = 1.2;
+    EXPECT_FALSE(g.identity());
+    FapVector f;
+    f.fill(100);
+    f[at(54)] = -40;  // a narrowing corner is scaled alike
+    const FapVector out = g.apply(f);
+    for (int fap : {31, 32, 33, 34, 35, 36}) EXPECT_DOUBLE_EQ(out[at(fap)], 150) << fap;
+    EXPECT_DOUBLE_EQ(out[at(53)], 125);
+    EXPECT_DOUBLE_EQ(out[at(54)], -50);
+    for (int fap : {59, 60}) EXPECT_DOUBLE_EQ(out[at(fap)], 80) << fap;
+    for (int fap : {4, 5, 51, 52, 55, 56, 57, 58}) EXPECT_DOUBLE_EQ(out[at(fap)], 110) << fap;
+    EXPECT_DOUBLE_EQ(out[at(3)], 120);
+    // Untouched: the lids (IRISD: a blink shuts any eye), the brows' squeeze, the jaw's shift,
+    // the chin, the nose.
+    for (int fap : {19, 20, 21, 22, 37, 38, 15, 18, 61, 62, 63, 64}) EXPECT_DOUBLE_EQ(out[at(fap)], 100) << fap;
+}
+
+TEST(ResponseGains, TheSynthesizerMovesTheMeshByTheGainAndAsksTheModelWithoutIt) {
+    // stretch_l_cornerlip_o (53) of 100 with a mouth-width gain of 1.25 moves the corner 8.3 by
+    // 125 MW units; the texture model gets the 100 (the ratio equals the one without the gain).
+    const synth::TargetFace t = test::syntheticPortraitTarget();
+    const auto model = test::syntheticLinearModel();
+    synth::SynthOptions plain;
+    plain.transfer = synth::TransferOptions::raw(*model);  // the model's ratio as predicted: no gate
+    synth::SynthOptions gained = plain;
+    gained.response.gain[static_cast<std::size_t>(synth::ResponseGroup::MouthWidth)] = 1.25;
+    auto a = synth::Synthesizer::create(model, t, plain);
+    auto b = synth::Synthesizer::create(model, t, gained);
+    ASSERT_TRUE(a.ok() && b.ok());
+    FapVector f{};
+    f[at(53)] = 100;
+    ASSERT_TRUE(a->render(f).ok());
+    ASSERT_TRUE(b->render(f).ok());
+    const std::size_t corner = *mpeg4::productIndex({8, 3});
+    const Point rest = t.fps.at(8, 3);
+    const double mw = t.fapus.mw;
+    EXPECT_NEAR(a->lastControl()[corner].x - rest.x, 100 * mw, 1e-9);
+    EXPECT_NEAR(b->lastControl()[corner].x - rest.x, 125 * mw, 1e-9);
+    EXPECT_NEAR(b->lastControl()[corner].y, rest.y, 1e-9);
+    cv::Mat diff;
+    cv::absdiff(a->lastRatio(), b->lastRatio(), diff);
+    EXPECT_EQ(cv::countNonZero(diff.reshape(1) > 0), 0);
+    // (The ratio does move with that FAP: at 125 it differs.)
+    f[at(53)] = 125;
+    ASSERT_TRUE(a->render(f).ok());
+    cv::absdiff(a->lastRatio(), b->lastRatio(), diff);
+    EXPECT_GT(cv::countNonZero(diff.reshape(1) > 1e-4), 0);
+}
+
+}  // namespace
