@@ -13,15 +13,14 @@ namespace ftd::synth {
 
 namespace {
 
-// The depth of a mean-face x-y point without a landmark: inverse squared distance weights over
-// the 4 nearest landmarks (their depth exactly on one of them).
-double interpolatedDepth(Point p) {
+// The depth at a point without a landmark: inverse squared distance weights over the 4 nearest
+// landmarks `at` (their depth `z` exactly on one of them).
+double nearestDepth(Point p, const std::array<Point, mpeg4::kIbugCount> &at, const std::array<double, mpeg4::kIbugCount> &z) {
     constexpr std::size_t kNearest = 4;
     std::array<std::pair<double, double>, mpeg4::kIbugCount> d2z{};
     for (std::size_t i = 0; i < mpeg4::kIbugCount; ++i) {
-        const auto &m = mpeg4::kMeanFace3d[i];
-        const double dx = p.x - m.x, dy = p.y - m.y;
-        d2z[i] = {dx * dx + dy * dy, m.z};
+        const double dx = p.x - at[i].x, dy = p.y - at[i].y;
+        d2z[i] = {dx * dx + dy * dy, z[i]};
     }
     std::partial_sort(d2z.begin(), d2z.begin() + kNearest, d2z.end());
     if (d2z[0].first < 1e-12) return d2z[0].second;
@@ -75,10 +74,37 @@ HeadPose HeadRest::relative(const HeadPose &a) {
     return {a.roll - median(roll_, scratch_), a.yaw - median(yaw_, scratch_), a.pitch - median(pitch_, scratch_)};
 }
 
-HeadTurn::HeadTurn(const mpeg4::FeaturePoints &fps, const std::vector<Point> &control)
+HeadTurn::HeadTurn(const mpeg4::FeaturePoints &fps, const std::vector<Point> &control,
+                   const mpeg4::IbugLandmarks *landmarks)
     : depth_(control.size(), 0.0) {
     const Point p = 0.5 * (fps.at(9, 15) + fps.at(2, 1));
     pivot_ = {p.x, p.y, 0.0};
+    const std::size_t face = std::min(kFaceCount, control.size());
+    if (landmarks) {
+        if (auto pose = mpeg4::fitHeadPose3d(*landmarks); pose && pose->scale > 0) {
+            // Depth away from the camera of a mean-face point turned by the portrait's yaw, in
+            // pixels: the third row of Ry(yaw). Its pitch is left out: with no neutral to refer
+            // it to, the fit's pitch carries the mean face's own bias (5.6-6.9 degrees on the four
+            // frontal portraits of ../shared/data, 21-22 on the Mona Lisa and s10), and the roll
+            // does not change a depth.
+            ownYaw_ = pose->yaw;
+            const double s = std::sin(pose->yaw), c = std::cos(pose->yaw);
+            auto depthOf = [&](const mpeg4::Point3 &m) { return pose->scale * (-s * m.x + c * m.z); };
+            std::array<double, mpeg4::kIbugCount> z{};
+            for (std::size_t i = 0; i < mpeg4::kIbugCount; ++i) z[i] = depthOf(mpeg4::kMeanFace3d[i]);
+            const std::array<Point, mpeg4::kIbugCount> &at = *landmarks;
+            const auto mean3 = mpeg4::featurePoints3d(mpeg4::kMeanFace3d);
+            double rim = 0;
+            for (std::size_t i = 0; i < face; ++i) {
+                depth_[i] = i < mpeg4::kFpCount ? depthOf(mean3[i]) : nearestDepth(control[i], at, z);
+                if (i >= mpeg4::kFpCount) rim += depth_[i];
+            }
+            if (face > mpeg4::kFpCount) pivot_.z = rim / static_cast<double>(face - mpeg4::kFpCount);
+            pitchDepth_ = depth_[*mpeg4::productIndex({2, 1})];
+            for (std::size_t i = face; i < depth_.size(); ++i) depth_[i] = pivot_.z;
+            return;
+        }
+    }
     mpeg4::FeaturePoints meanXy;
     std::array<double, mpeg4::kFpCount> meanZ{};
     const auto mean3 = mpeg4::featurePoints3d(mpeg4::kMeanFace3d);
@@ -89,10 +115,15 @@ HeadTurn::HeadTurn(const mpeg4::FeaturePoints &fps, const std::vector<Point> &co
     auto toMean = mpeg4::fitPose(fps, meanXy);
     if (!toMean || !(toMean->scale > 0)) return;
     const double pxPerUnit = 1.0 / toMean->scale;
-    const std::size_t face = std::min(kFaceCount, control.size());
+    std::array<Point, mpeg4::kIbugCount> meanAt{};
+    std::array<double, mpeg4::kIbugCount> meanDepth{};
+    for (std::size_t i = 0; i < mpeg4::kIbugCount; ++i) {
+        meanAt[i] = {mpeg4::kMeanFace3d[i].x, mpeg4::kMeanFace3d[i].y};
+        meanDepth[i] = mpeg4::kMeanFace3d[i].z;
+    }
     double rim = 0;
     for (std::size_t i = 0; i < face; ++i) {
-        const double z = i < mpeg4::kFpCount ? meanZ[i] : interpolatedDepth(toMean->apply(control[i]));
+        const double z = i < mpeg4::kFpCount ? meanZ[i] : nearestDepth(toMean->apply(control[i]), meanAt, meanDepth);
         depth_[i] = z * pxPerUnit;
         if (i >= mpeg4::kFpCount) rim += depth_[i];
     }
@@ -107,9 +138,26 @@ std::vector<Point> HeadTurn::turned(const std::vector<Point> &points, const Head
     const double cr = std::cos(pose.roll), sr = std::sin(pose.roll);
     const double cy = std::cos(pose.yaw), sy = std::sin(pose.yaw);
     const double cp = std::cos(pose.pitch), sp = std::sin(pose.pitch);
-    // The first two rows of Rz(roll) Ry(yaw) Rx(pitch).
-    const double r00 = cr * cy, r01 = cr * sy * sp - sr * cp, r02 = cr * sy * cp + sr * sp;
-    const double r10 = sr * cy, r11 = sr * sy * sp + cr * cp, r12 = sr * sy * cp - cr * sp;
+    // R = Rz(roll) Ry(yaw) Rx(pitch), about the head's own axes: for a portrait turned by its own
+    // yaw t, Ry(t) R Ry(-t) in the camera's (a three-quarter head nods about its own ear-to-ear
+    // axis; about the camera's x its far side would rise against its near one, a tilt).
+    double r[3][3] = {{cr * cy, cr * sy * sp - sr * cp, cr * sy * cp + sr * sp},
+                      {sr * cy, sr * sy * sp + cr * cp, sr * sy * cp - cr * sp},
+                      {-sy, cy * sp, cy * cp}};
+    if (ownYaw_ != 0) {
+        const double ct = std::cos(ownYaw_), st = std::sin(ownYaw_);
+        const double a[3][3] = {{ct, 0, st}, {0, 1, 0}, {-st, 0, ct}};  // Ry(t); Ry(-t) is its transpose
+        double ar[3][3], m[3][3];
+        for (int i = 0; i < 3; ++i) {
+            for (int j = 0; j < 3; ++j) ar[i][j] = a[i][0] * r[0][j] + a[i][1] * r[1][j] + a[i][2] * r[2][j];
+        }
+        for (int i = 0; i < 3; ++i) {
+            for (int j = 0; j < 3; ++j) m[i][j] = ar[i][0] * a[j][0] + ar[i][1] * a[j][1] + ar[i][2] * a[j][2];
+        }
+        std::copy(&m[0][0], &m[0][0] + 9, &r[0][0]);
+    }
+    const double r00 = r[0][0], r01 = r[0][1], r02 = r[0][2];
+    const double r10 = r[1][0], r11 = r[1][1], r12 = r[1][2];
     const std::size_t face = std::min({kFaceCount, out.size(), depth_.size()});
     for (std::size_t i = 0; i < face; ++i) {
         const double dx = out[i].x - pivot_.x, dy = out[i].y - pivot_.y;

@@ -6,8 +6,15 @@
 // Depth. A portrait has none, so each control point takes the project's 3D mean face's
 // (mpeg4::kMeanFace3d), scaled to the portrait's face: an FP its mean-face FP's depth; a forehead
 // or cheek point (no mean-face counterpart) the inverse-distance-weighted depth of the 4 nearest
-// mean-face landmarks, in the mean face's frontal x-y, where the portrait's points are mapped by
-// the similarity that fits its stable FPs onto the mean face's.
+// mean-face landmarks. With the portrait's landmarks, the mean face is first turned by the
+// portrait's own yaw (mpeg4::fitHeadPose3d), and each depth is the turned face's, away from the
+// camera, interpolated among the portrait's landmarks: a three-quarter portrait's far cheek is
+// deeper than its near one, and a turn moves each side by its own depth. Without them (a
+// portrait given by its FPs) the face is taken as frontal: the mean face's frontal x-y, where the
+// portrait's points are mapped by the similarity that fits its stable FPs onto the mean face's.
+// A frontal depth on a three-quarter portrait (s10, the Girl with a Pearl Earring, 28 degrees of
+// yaw in the mean face's measure; the frontal portraits of ../shared/data 0.7-9) turned the near
+// cheek as deep as the far one.
 // Why the mean face's depth, not an anthropometric one: the tracker measures the performer's
 // angles with this same mean face, whose depth is about twice a real face's, so its angles are
 // about half the true ones; what the fit matches is the image displacement, depth * sin(angle).
@@ -32,6 +39,7 @@
 #include "core/common/point.hpp"
 #include "core/mpeg4/fapu.hpp"
 #include "core/mpeg4/feature_points.hpp"
+#include "core/mpeg4/ibug68.hpp"
 
 namespace ftd::synth {
 
@@ -86,9 +94,11 @@ private:
 class HeadTurn {
 public:
     // `fps` a neutral face's FPs and `control` its texture::neutralControlPoints (image
-    // coordinates). If its stable FPs coincide (not after enrolTarget), every depth is 0: yaw and
-    // pitch then only foreshorten.
-    HeadTurn(const mpeg4::FeaturePoints &fps, const std::vector<Point> &control);
+    // coordinates); `landmarks` (optional, borrowed for the call) its 68 landmarks, to which its
+    // own 3D pose is fitted. If its stable FPs coincide (not after enrolTarget), every depth is
+    // 0: yaw and pitch then only foreshorten.
+    HeadTurn(const mpeg4::FeaturePoints &fps, const std::vector<Point> &control,
+             const mpeg4::IbugLandmarks *landmarks = nullptr);
 
     // Per control point, pixels away from the camera (the nose tip smallest); the far anchors
     // have the pivot's.
@@ -101,11 +111,15 @@ public:
     // `points` (control-point order, e.g. the control points moved by the FAPs) with every point
     // but the far anchors turned by `pose` about the pivot, at its neutral depth, and projected
     // orthographically: x' = px + R00 dx + R01 dy + R02 (z - pz),
-    // y' = py + R10 dx + R11 dy + R12 (z - pitchDepth()), (dx, dy) = point - pivot.
+    // y' = py + R10 dx + R11 dy + R12 (z - pitchDepth()), (dx, dy) = point - pivot, where R is
+    // the pose's rotation about the portrait's own axes: Ry(t) R Ry(-t) for a portrait of yaw t.
     std::vector<Point> turned(const std::vector<Point> &points, const HeadPose &pose) const;
+    // The portrait's own yaw (radians; 0 when it is taken as frontal).
+    double ownYaw() const { return ownYaw_; }
 
 private:
     std::vector<double> depth_;
+    double ownYaw_ = 0;  // the portrait's own yaw (radians; 0 when taken as frontal)
     Point3d pivot_;
     double pitchDepth_ = 0;
 };

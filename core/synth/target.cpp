@@ -141,6 +141,7 @@ Result<TargetFace> enrolTarget(const cv::Mat &image, face::FaceLandmarker &landm
     t->otherFaces = others;
     t->jaw.assign(lm.begin(), lm.begin() + 17);
     for (const int i : {43, 44, 46, 47, 37, 38, 40, 41}) t->lids.push_back(lm[static_cast<std::size_t>(i)]);
+    t->landmarks = lm;
     return t;
 }
 

@@ -41,6 +41,9 @@ struct TargetFace {
     // lower lid (46, 47), then the right eye's (37, 38; 40, 41). The warp moves the lids there
     // (target_warp.hpp). Empty when the FPs were given.
     std::vector<Point> lids;
+    // All 68 of dlib's landmarks, image coordinates: the head turn fits the portrait's own 3D
+    // pose to them (head_turn.hpp). nullopt when the FPs were given.
+    std::optional<mpeg4::IbugLandmarks> landmarks;
 };
 
 struct EnrolOptions {

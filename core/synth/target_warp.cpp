@@ -82,7 +82,7 @@ TargetWarp::TargetWarp(const TargetFace &target, std::vector<geometry::Triangle>
       neutral_(shifted(target.control, target.region.tl())),
       base_(neutral_, std::move(triangles), target.region.size()),
       frame_(neutral_, {}, target.region.size()),
-      turn_(target.fps, target.control) {
+      turn_(target.fps, target.control, target.landmarks ? &*target.landmarks : nullptr) {
     const int b = static_cast<int>(std::ceil(border));
     inner_ = cv::Rect(b, b, std::max(1, region_.width - 2 * b), std::max(1, region_.height - 2 * b));
     movingPoint_ = movingPoints();

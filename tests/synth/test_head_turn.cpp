@@ -114,6 +114,53 @@ TEST(HeadTurn, DepthsComeFromTheMeanFaceAtThePortraitsScale) {
 // A pure yaw of theta: x - px becomes (x - px) cos theta + (z - pz) sin theta, y stays; a pure
 // pitch: y - py becomes (y - py) cos phi - (z - pz') sin phi, x stays (pz' the chin's depth). Zero angles change nothing
 // and the far anchors never move.
+// With the portrait's landmarks, the depths are those of the mean face posed as its head is: a
+// three-quarter face's far eye corner is deeper than its near one by the corners' spread times
+// sin(yaw), where the frontal depths (and a frontal portrait's) have them level.
+TEST(HeadTurn, AThreeQuarterPortraitsFarSideIsDeeper) {
+    auto landmarksAt = [](double yaw) {
+        mpeg4::HeadPose3d pose;  // Ry(yaw), 3 px per mean-face unit, centred at (320, 300)
+        pose.rotation[0][0] = std::cos(yaw), pose.rotation[0][2] = std::sin(yaw);
+        pose.rotation[2][0] = -std::sin(yaw), pose.rotation[2][2] = std::cos(yaw);
+        pose.scale = 3;
+        pose.translation = {320, 300};
+        mpeg4::IbugLandmarks lm{};
+        for (std::size_t i = 0; i < mpeg4::kIbugCount; ++i) lm[i] = pose.project(mpeg4::kMeanFace3d[i]);
+        return lm;
+    };
+    const auto &m = mpeg4::kMeanFace3d;
+    for (const double yaw : {0.0, 25 * kDeg}) {
+        const mpeg4::IbugLandmarks lm = landmarksAt(yaw);
+        const mpeg4::FeaturePoints fps = mpeg4::fromIbug68(lm);
+        const std::vector<Point> control = texture::neutralControlPoints(fps);
+        const synth::HeadTurn posed(fps, control, &lm), frontal(fps, control);
+        // FP 3.7 is landmark 45, 3.8 landmark 36: depth = 3 (-sin(yaw) x + cos(yaw) z).
+        const double expected = 3 * (-std::sin(yaw) * (m[45].x - m[36].x) + std::cos(yaw) * (m[45].z - m[36].z));
+        EXPECT_NEAR(posed.depth()[fp(3, 7)] - posed.depth()[fp(3, 8)], expected, 0.02 * 3 * 100) << yaw;
+        EXPECT_NEAR(frontal.depth()[fp(3, 7)] - frontal.depth()[fp(3, 8)], 0, 0.05 * 3 * 100) << yaw;
+        if (yaw > 0) {
+            EXPECT_GT(std::abs(expected), 0.3 * 3 * 100);  // the case tells them apart
+            EXPECT_NEAR(posed.ownYaw(), yaw, 1e-6);
+        }
+        // A nod turns the head about its own ear-to-ear axis, along which the eye corners lie:
+        // both move down alike (about the camera's x axis the deeper one would move more, a tilt).
+        const auto nod = posed.turned(control, synth::HeadPose{0, 0, 8 * kDeg});
+        const double down7 = nod[fp(3, 7)].y - control[fp(3, 7)].y, down8 = nod[fp(3, 8)].y - control[fp(3, 8)].y;
+        EXPECT_GT(std::abs(down7), 1.0) << yaw;
+        EXPECT_NEAR(down7, down8, 0.02 * std::abs(down7)) << yaw;
+        // Every face point's depth lies within the posed landmarks' (no wild interpolation).
+        double lo = 1e300, hi = -1e300;
+        for (const auto &p : m) {
+            const double z = 3 * (-std::sin(yaw) * p.x + std::cos(yaw) * p.z);
+            lo = std::min(lo, z), hi = std::max(hi, z);
+        }
+        for (std::size_t i = 0; i < kFace; ++i) {
+            EXPECT_GE(posed.depth()[i], lo - 1e-6) << i;
+            EXPECT_LE(posed.depth()[i], hi + 1e-6) << i;
+        }
+    }
+}
+
 TEST(HeadTurn, YawAndPitchMoveEachPointByItsDepth) {
     const synth::TargetFace t = portraitTarget();
     const synth::HeadTurn turn(t.fps, t.control);
