@@ -356,11 +356,14 @@ static int run(int argc, char **argv) {
     auto model = loadModel(args.get("model"), maxModelMb);
     if (!model) return fail("--model: " + model.error().message);
     std::optional<face::FaceLandmarker> landmarker;
-    const bool needDlib = !args.has("target-points") || args.has("drive") || args.get("response") == "auto";
-    if (needDlib) {
+    std::vector<std::string> warnings;
+    const bool needDlib = !args.has("target-points") || args.has("drive");
+    const bool response = args.get("response") == "auto";
+    if (needDlib || response) {
         auto lm = tools::openLandmarker(args.get("landmarks"));
-        if (!lm) return fail(lm.error().message);
-        landmarker.emplace(std::move(*lm));
+        if (lm) landmarker.emplace(std::move(*lm));
+        else if (needDlib) return fail(lm.error().message);
+        else warnings.push_back("--response auto: " + lm.error().message + "; driven without response gains");
     }
     Result<synth::TargetFace> target = makeError(ErrorCode::Internal, "unset");
     if (args.has("target-points")) {
@@ -373,14 +376,18 @@ static int run(int argc, char **argv) {
     }
     if (!target) return fail(targetPath + ": " + target.error().message);
     const mpeg4::Fapus targetFapus = target->fapus;
-    if (args.get("response") == "auto") {
+    if (response && landmarker) {
+        // A portrait whose response cannot be measured is still driven, by the FAPs as given.
         const auto t0 = std::chrono::steady_clock::now();
         auto gains = synth::measureResponse(*model, *target, opts, *landmarker);
-        if (!gains) return fail(targetPath + ": " + gains.error().message + " (--response off drives it without)");
-        opts.response = *gains;
-        if (!args.isSet("json")) {
-            std::printf("response    %s (%.2f s)\n", gains->describe().c_str(),
-                        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        if (!gains) {
+            warnings.push_back(targetPath + ": " + gains.error().message + "; driven without response gains");
+        } else {
+            opts.response = *gains;
+            if (!args.isSet("json")) {
+                std::printf("response    %s (%.2f s)\n", gains->describe().c_str(),
+                            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+            }
         }
     }
 
@@ -393,7 +400,6 @@ static int run(int argc, char **argv) {
     mpeg4::Fapus performerFapus{};
     double inFps = 25;
     int neutralRow = 0;
-    std::vector<std::string> warnings;
     if (!target->otherFaces.empty() && !args.has("face")) warnings.push_back(targetPath + ": " + target->otherFaces);
     if (args.has("faps")) {
         std::ifstream in(args.get("faps"));
