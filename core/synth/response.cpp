@@ -15,11 +15,13 @@ namespace ftd::synth {
 
 namespace {
 
-constexpr std::array<const char *, kResponseGroupCount> kNames = {"brows", "mouth_width", "mouth_corners",
-                                                                   "lips_apart", "jaw"};
+constexpr std::array<const char *, kResponseGroupCount> kNames = {
+    "brows", "mouth_width", "mouth_corners", "lips_apart", "jaw"};
 
 // The index of a FAP (by its MPEG-4 number) in a FapVector; every FAP named here is a product one.
-std::size_t slot(int fap) { return *mpeg4::productFapIndex(fap); }
+std::size_t slot(int fap) {
+    return *mpeg4::productFapIndex(fap);
+}
 
 struct GroupFaps {
     ResponseGroup group;
@@ -44,44 +46,68 @@ struct Probe {
     bool bothWays;
 };
 const Probe kProbes[] = {
-    {{{31, 0.15}, {32, 0.15}, {33, 0.15}, {34, 0.15}, {35, 0.15}, {36, 0.15}}, {ResponseGroup::Brows}, true},
+    {{{31, 0.15}, {32, 0.15}, {33, 0.15}, {34, 0.15}, {35, 0.15}, {36, 0.15}},
+     {ResponseGroup::Brows},
+     true},
     {{{53, 0.1}, {54, 0.1}}, {ResponseGroup::MouthWidth}, true},
     {{{59, 0.2}, {60, 0.2}}, {ResponseGroup::MouthCorners}, true},
-    {{{3, 0.5}, {4, 0.05}, {5, -0.5}, {52, -0.5}, {57, -0.45}, {58, -0.45}}, {ResponseGroup::LipsApart, ResponseGroup::Jaw}, false},
+    {{{3, 0.5}, {4, 0.05}, {5, -0.5}, {52, -0.5}, {57, -0.45}, {58, -0.45}},
+     {ResponseGroup::LipsApart, ResponseGroup::Jaw},
+     false},
 };
 constexpr double kScales[] = {0.4, 0.7, 1.0};
 
 // A group's feature change, from the FPs (commanded) or the fit (read), in eye distances: the
 // same definitions as face_features.cpp's on the FPs that are those landmarks (fromIbug68).
-double commanded(ResponseGroup g, const mpeg4::FeaturePoints &rest, const mpeg4::FeaturePoints &moved,
-                 Point down, double eyeDistance) {
-    auto dy = [&](int a, int b) { const Point d = moved.at(a, b) - rest.at(a, b); return (d.x * down.x + d.y * down.y) / eyeDistance; };
-    auto dx = [&](int a, int b) { const Point d = moved.at(a, b) - rest.at(a, b); return (d.x * down.y - d.y * down.x) / eyeDistance; };
+double commanded(ResponseGroup g, const mpeg4::FeaturePoints &rest,
+                 const mpeg4::FeaturePoints &moved, Point down, double eyeDistance) {
+    auto dy = [&](int a, int b) {
+        const Point d = moved.at(a, b) - rest.at(a, b);
+        return (d.x * down.x + d.y * down.y) / eyeDistance;
+    };
+    auto dx = [&](int a, int b) {
+        const Point d = moved.at(a, b) - rest.at(a, b);
+        return (d.x * down.y - d.y * down.x) / eyeDistance;
+    };
     switch (g) {
-        case ResponseGroup::Brows: return -0.25 * (dy(4, 1) + dy(4, 2) + dy(4, 5) + dy(4, 6));
-        case ResponseGroup::MouthWidth: return dx(8, 3) - dx(8, 4);
-        case ResponseGroup::MouthCorners: return -0.5 * (dy(8, 3) + dy(8, 4));
-        case ResponseGroup::LipsApart: return dy(2, 3) - dy(2, 2);
-        case ResponseGroup::Jaw: return dy(2, 1);
+        case ResponseGroup::Brows:
+            return -0.25 * (dy(4, 1) + dy(4, 2) + dy(4, 5) + dy(4, 6));
+        case ResponseGroup::MouthWidth:
+            return dx(8, 3) - dx(8, 4);
+        case ResponseGroup::MouthCorners:
+            return -0.5 * (dy(8, 3) + dy(8, 4));
+        case ResponseGroup::LipsApart:
+            return dy(2, 3) - dy(2, 2);
+        case ResponseGroup::Jaw:
+            return dy(2, 1);
     }
     return 0;
 }
 
 double read(ResponseGroup g, const face::FeatureVector &rest, const face::FeatureVector &now) {
-    auto d = [&](face::Feature f) { return now[static_cast<std::size_t>(f)] - rest[static_cast<std::size_t>(f)]; };
+    auto d = [&](face::Feature f) {
+        return now[static_cast<std::size_t>(f)] - rest[static_cast<std::size_t>(f)];
+    };
     switch (g) {
-        case ResponseGroup::Brows: return 0.5 * (d(face::Feature::BrowInner) + d(face::Feature::BrowOuter));
-        case ResponseGroup::MouthWidth: return d(face::Feature::MouthWidth);
-        case ResponseGroup::MouthCorners: return d(face::Feature::MouthCorners);
-        case ResponseGroup::LipsApart: return d(face::Feature::MouthOpen);
-        case ResponseGroup::Jaw: return d(face::Feature::JawDrop);
+        case ResponseGroup::Brows:
+            return 0.5 * (d(face::Feature::BrowInner) + d(face::Feature::BrowOuter));
+        case ResponseGroup::MouthWidth:
+            return d(face::Feature::MouthWidth);
+        case ResponseGroup::MouthCorners:
+            return d(face::Feature::MouthCorners);
+        case ResponseGroup::LipsApart:
+            return d(face::Feature::MouthOpen);
+        case ResponseGroup::Jaw:
+            return d(face::Feature::JawDrop);
     }
     return 0;
 }
 
 }  // namespace
 
-const char *responseGroupName(ResponseGroup g) { return kNames[static_cast<std::size_t>(g)]; }
+const char *responseGroupName(ResponseGroup g) {
+    return kNames[static_cast<std::size_t>(g)];
+}
 
 mpeg4::FapVector ResponseGains::apply(const mpeg4::FapVector &faps) const {
     mpeg4::FapVector out = faps;
@@ -104,14 +130,16 @@ std::string ResponseGains::describe() const {
     std::string s;
     char buf[96];
     for (std::size_t g = 0; g < kResponseGroupCount; ++g) {
-        std::snprintf(buf, sizeof buf, "%s%s x%.2f (read %.2f +- %.2f)", g ? ", " : "", kNames[g], gain[g], read[g], error[g]);
+        std::snprintf(buf, sizeof buf, "%s%s x%.2f (read %.2f +- %.2f)", g ? ", " : "", kNames[g],
+                      gain[g], read[g], error[g]);
         s += buf;
     }
     return s;
 }
 
-Result<ResponseGains> measureResponse(std::shared_ptr<const texture::FtdModel> model, const TargetFace &target,
-                                      const SynthOptions &options, face::FaceLandmarker &landmarker,
+Result<ResponseGains> measureResponse(std::shared_ptr<const texture::FtdModel> model,
+                                      const TargetFace &target, const SynthOptions &options,
+                                      face::FaceLandmarker &landmarker,
                                       const ResponseOptions &bounds) {
     SynthOptions probeOptions = options;
     probeOptions.method = Method::Geometry;
@@ -124,24 +152,30 @@ Result<ResponseGains> measureResponse(std::shared_ptr<const texture::FtdModel> m
     const cv::Rect grown = [&] {
         const cv::Rect b = target.faceBox.empty() ? target.region : target.faceBox;
         const int mx = b.width / 2, my = b.height / 2;
-        return cv::Rect(b.x - mx, b.y - my, b.width + 2 * mx, b.height + 2 * my) & cv::Rect(cv::Point(0, 0), target.image.size());
+        return cv::Rect(b.x - mx, b.y - my, b.width + 2 * mx, b.height + 2 * my) &
+               cv::Rect(cv::Point(0, 0), target.image.size());
     }();
     std::vector<face::FaceBox> faces;
     for (double s : {target.detectScale > 0 ? target.detectScale : 1.0, 1.0, 0.5, 2.0}) {
         faces = landmarker.detect(target.image(grown), {s});
         if (!faces.empty()) break;
     }
-    if (faces.empty()) return makeError(ErrorCode::NotFound, "the response probes: no face found in the target at rest");
+    if (faces.empty())
+        return makeError(ErrorCode::NotFound,
+                         "the response probes: no face found in the target at rest");
     cv::Rect2d box = faces.front().rect;
     box.x += grown.x;
     box.y += grown.y;
     const auto rest = face::measureFeatures(landmarker.fit(target.image, box));
-    if (!rest) return makeError(ErrorCode::Degenerate, "the response probes: the target's fit at rest is degenerate");
+    if (!rest)
+        return makeError(ErrorCode::Degenerate,
+                         "the response probes: the target's fit at rest is degenerate");
 
     const Point eyeLine = target.fps.at(3, 7) - target.fps.at(3, 8);
     const double len = std::hypot(eyeLine.x, eyeLine.y);
     const Point down{-eyeLine.y / len, eyeLine.x / len};
-    const double eyeDistance = std::hypot(target.fps.at(3, 5).x - target.fps.at(3, 6).x, target.fps.at(3, 5).y - target.fps.at(3, 6).y);
+    const double eyeDistance = std::hypot(target.fps.at(3, 5).x - target.fps.at(3, 6).x,
+                                          target.fps.at(3, 5).y - target.fps.at(3, 6).y);
 
     // Per group, (commanded, read) pairs over the probes.
     std::array<std::vector<std::pair<double, double>>, kResponseGroupCount> pairs;
@@ -151,14 +185,15 @@ Result<ResponseGains> measureResponse(std::shared_ptr<const texture::FtdModel> m
             if (sign < 0 && !p.bothWays) continue;
             for (const double scale : kScales) {
                 mpeg4::FapVector faps{};
-                for (const auto &[fap, value] : p.faps) faps[slot(fap)] = sign * value * scale * 1024.0;
+                for (const auto &[fap, value] : p.faps)
+                    faps[slot(fap)] = sign * value * scale * 1024.0;
                 if (auto r = synth->render(faps, frame); !r) return r.error();
                 const auto now = face::measureFeatures(landmarker.fit(frame, box));
                 if (!now) continue;
                 const mpeg4::FeaturePoints moved = mpeg4::applyFaps(target.fps, target.fapus, faps);
                 for (const ResponseGroup g : p.groups) {
-                    pairs[static_cast<std::size_t>(g)].emplace_back(commanded(g, target.fps, moved, down, eyeDistance),
-                                                                   read(g, *rest, *now));
+                    pairs[static_cast<std::size_t>(g)].emplace_back(
+                        commanded(g, target.fps, moved, down, eyeDistance), read(g, *rest, *now));
                 }
             }
         }

@@ -13,14 +13,16 @@
 // reached the avatar at a gain of 0.66 (mouth width) to 0.82 (inner brows), medians over the
 // 56 pairs of the follow matrix.
 //
-// measureResponse renders the target with a few FAP patterns of a plausible size (brows raised, mouth widened, corners raised, lips parted with the jaw dropped), fits the
-// landmarker to each render in the face box found on the portrait at rest, and compares each
-// feature's change (face_features.hpp: inter-ocular distances) with the change the FAPs made to
-// the portrait's FPs. The gain of a group is the inverse of that share, bounded; a group whose
-// share reads under `minRead` (the fit does not follow it at all: amplifying would be guessing)
-// keeps a gain of 1, as does one that jumps about from probe to probe. The synthesiser multiplies the FAPs of each group by its gain before it
-// moves the mesh (SynthOptions::response), and only for the geometry: the texture model is
-// asked with the FAPs as measured, the domain it was trained on.
+// measureResponse renders the target with a few FAP patterns of a plausible size, both ways
+// where a feature goes both ways (brows up and down, the mouth wider and narrower, its corners up
+// and down; the lips parted with the jaw dropped), fits the landmarker to each render in the face
+// box found on the portrait at rest, and compares each feature's change (face_features.hpp:
+// inter-ocular distances) with the change the FAPs made to the portrait's FPs. The gain of a
+// group is the inverse of that share, bounded; a group whose share reads under `minRead` (the fit
+// does not follow it at all: amplifying would be guessing) keeps a gain of 1, as does one that
+// jumps about from probe to probe. The synthesiser multiplies the FAPs of each group by its gain
+// before it moves the mesh (SynthOptions::response), and only for the geometry: the texture model
+// is asked with the FAPs as measured, the domain it was trained on.
 //
 // Pure computation with the landmarker given (no I/O); not thread-safe with respect to that
 // landmarker; the gains are plain data.
@@ -80,8 +82,8 @@ struct ResponseOptions {
     // performer and portrait, not from the render; a gain of 0.8 there lowered d14 x s42's
     // mouth-opening r from 0.94 to 0.87.
     double minGain = 1.0;
-    double maxGain = 1.5;  // ... and one it under-reads amplified at most to this
-    double minRead = 0.2;  // a share read under this leaves the group's gain at 1
+    double maxGain = 1.5;   // ... and one it under-reads amplified at most to this
+    double minRead = 0.2;   // a share read under this leaves the group's gain at 1
     double maxError = 0.2;  // ... and so does one whose standard error is over this share of it
 };
 
@@ -89,8 +91,9 @@ struct ResponseOptions {
 // as the synthesiser's (their own `response` is ignored: the probes are rendered without gains,
 // geometry-only, so the texture's faint shading does not enter). Fails (NotFound) when the
 // landmarker finds no face in the target at rest, and with the synthesiser's errors.
-Result<ResponseGains> measureResponse(std::shared_ptr<const texture::FtdModel> model, const TargetFace &target,
-                                      const SynthOptions &options, face::FaceLandmarker &landmarker,
+Result<ResponseGains> measureResponse(std::shared_ptr<const texture::FtdModel> model,
+                                      const TargetFace &target, const SynthOptions &options,
+                                      face::FaceLandmarker &landmarker,
                                       const ResponseOptions &bounds = {});
 
 }  // namespace ftd::synth

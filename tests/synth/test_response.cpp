@@ -11,7 +11,9 @@ using mpeg4::FapVector;
 
 namespace {
 
-std::size_t at(int fap) { return *mpeg4::productFapIndex(fap); }
+std::size_t at(int fap) {
+    return *mpeg4::productFapIndex(fap);
+}
 
 TEST(ResponseGains, DefaultIsTheIdentity) {
     const synth::ResponseGains g;
@@ -41,7 +43,8 @@ TEST(ResponseGains, EachGroupScalesItsOwnFapsAndNoOther) {
     EXPECT_DOUBLE_EQ(out[at(3)], 120);
     // Untouched: the lids (IRISD: a blink shuts any eye), the brows' squeeze, the jaw's shift,
     // the chin, the nose.
-    for (int fap : {19, 20, 21, 22, 37, 38, 15, 18, 61, 62, 63, 64}) EXPECT_DOUBLE_EQ(out[at(fap)], 100) << fap;
+    for (int fap : {19, 20, 21, 22, 37, 38, 15, 18, 61, 62, 63, 64})
+        EXPECT_DOUBLE_EQ(out[at(fap)], 100) << fap;
 }
 
 TEST(ResponseGains, TheSynthesizerMovesTheMeshByTheGainAndAsksTheModelWithoutIt) {
@@ -50,7 +53,8 @@ TEST(ResponseGains, TheSynthesizerMovesTheMeshByTheGainAndAsksTheModelWithoutIt)
     const synth::TargetFace t = test::syntheticPortraitTarget();
     const auto model = test::syntheticLinearModel();
     synth::SynthOptions plain;
-    plain.transfer = synth::TransferOptions::raw(*model);  // the model's ratio as predicted: no gate
+    plain.transfer =
+        synth::TransferOptions::raw(*model);  // the model's ratio as predicted: no gate
     synth::SynthOptions gained = plain;
     gained.response.gain[static_cast<std::size_t>(synth::ResponseGroup::MouthWidth)] = 1.25;
     auto a = synth::Synthesizer::create(model, t, plain);
