@@ -39,6 +39,7 @@ struct Fixture {
     synth::PerformerFrame neutral;
     std::vector<synth::PerformerFrame> frames;
     std::vector<mpeg4::FapVector> faps;
+    std::shared_ptr<face::FaceLandmarker> landmarker;  // dlib's, for the response probes
 };
 
 [[noreturn]] void die(const std::string &msg) {
@@ -116,6 +117,7 @@ const Fixture &fixture() {
         auto vga = synth::enrolTarget(jo(win), fps);
         if (!vga) die("640x480 target: " + vga.error().message);
         x.targets.emplace("640x480", std::move(*vga));
+        x.landmarker = std::make_shared<face::FaceLandmarker>(std::move(*lm));
         return x;
     }();
     return f;
@@ -151,6 +153,49 @@ void bmSynth(benchmark::State &state, synth::Method method, const std::string &t
     const cv::Rect reg = s->target().region;
     state.SetLabel(targetName + ", region " + std::to_string(reg.width) + "x" + std::to_string(reg.height) +
                    ", Btemp " + std::to_string(s->btemp().cols) + "x" + std::to_string(s->btemp().rows));
+}
+
+// The response gains' measurement at enrolment (21 renders and dlib fits, response.hpp), and FTD
+// per frame with the gains it finds (the FAPs scaled before the mesh moves).
+void bmResponse(benchmark::State &state) {
+    const Fixture &f = fixture();
+    std::string gains;
+    for (auto _ : state) {
+        auto g = synth::measureResponse(f.model, f.targets.at("640x480"), {}, *f.landmarker);
+        if (!g) {
+            state.SkipWithError(g.error().message.c_str());
+            return;
+        }
+        gains = g->describe();
+    }
+    state.SetLabel("640x480: " + gains);
+}
+
+void bmSynthWithResponse(benchmark::State &state) {
+    const Fixture &f = fixture();
+    synth::SynthOptions o;
+    auto g = synth::measureResponse(f.model, f.targets.at("640x480"), o, *f.landmarker);
+    if (!g) {
+        state.SkipWithError(g.error().message.c_str());
+        return;
+    }
+    o.response = *g;
+    auto s = synth::Synthesizer::create(f.model, f.targets.at("640x480"), o);
+    if (!s) {
+        state.SkipWithError(s.error().message.c_str());
+        return;
+    }
+    cv::Mat frame;
+    std::size_t i = 0;
+    for (auto _ : state) {
+        const std::size_t k = i++ % f.faps.size();
+        if (auto r = s->render(f.faps[k], frame, &f.frames[k]); !r) {
+            state.SkipWithError(r.error().message.c_str());
+            return;
+        }
+        benchmark::DoNotOptimize(frame.data);
+    }
+    state.SetLabel(o.response.identity() ? "640x480, gains all 1" : "640x480, with gains");
 }
 
 // FTD per frame with the head still, rolled only (the face's whole warp rebuilt per frame, as
@@ -386,6 +431,8 @@ int main(int argc, char **argv) {
                 ->Unit(benchmark::kMillisecond)->Repetitions(5)->MinTime(0.2);
         }
     }
+    benchmark::RegisterBenchmark("BM_Response/measure", bmResponse)->Unit(benchmark::kMillisecond)->Repetitions(3)->MinTime(0.5);
+    benchmark::RegisterBenchmark("BM_Response/ftd_640x480", bmSynthWithResponse)->Unit(benchmark::kMillisecond)->Repetitions(5)->MinTime(0.2);
     benchmark::RegisterBenchmark("BM_SynthRest", bmSynthRest)->Unit(benchmark::kMillisecond)->Repetitions(5)->MinTime(0.2);
     // One core: OpenCV would otherwise spread remaps over the (shared) cores, and per-frame cost
     // on one core is what the device budget is about.
