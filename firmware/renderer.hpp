@@ -40,8 +40,10 @@ class Renderer {
 };
 
 // Reads the model (avatar.model) and the target (avatar.target), enrols the target with
-// `landmarker` (borrowed for the call only) and makes the synthesizer. Setup: errors name the
-// file and the reason.
+// `landmarker` (borrowed for the call only), measures its response gains with it when
+// avatar.response is on (synth::measureResponse, about 50 ms for a 640-px portrait here; a
+// failed measurement is logged and the portrait driven without gains) and makes the
+// synthesizer. Setup: errors name the file and the reason.
 Result<std::unique_ptr<Renderer>> makeRenderer(const AvatarSettings &settings,
                                                face::FaceLandmarker &landmarker);
 
