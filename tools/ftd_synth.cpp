@@ -591,7 +591,12 @@ static int run(int argc, char **argv) {
         // Frames whose yaw and pitch the fold guard scaled down (TargetWarp::movedControl).
         if (synth->warp().turnScale() < 1) ++turnsScaled, leastTurnScale = std::min(leastTurnScale, synth->warp().turnScale());
         if (auto w = sink->write(frame); !w) return fail(w.error().message);
-        if (follow && cur) follow->add(cur->image, frame, grown(region, 0.5, frame.size()));
+        if (follow && cur) {
+            // What the synthesis asked of the avatar's geometry: its FPs where this frame put them.
+            mpeg4::FeaturePoints asked;
+            for (std::size_t k = 0; k < mpeg4::kFpCount; ++k) asked[k] = synth->lastControl()[k];
+            follow->add(cur->image, frame, grown(region, 0.5, frame.size()), face::featuresOfFps(asked));
+        }
         if (texture) {
             if (auto r = textureGeometry->render(faps[i], geometryFrame, cur, heads[i]); !r) return fail(r.error().message);
             texture->add(frame, geometryFrame, score[i]);

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "core/mpeg4/feature_points.hpp"
 #include "core/mpeg4/ibug68.hpp"
 
 namespace ftd::face {
@@ -46,6 +47,13 @@ const char *featureName(std::size_t index);
 // The features of one face. Requires landmarks of a face (not all in one point); returns nullopt
 // when the eye distance is degenerate (under 1 px).
 std::optional<FeatureVector> measureFeatures(const mpeg4::IbugLandmarks &landmarks);
+
+// The same features read off a face's 32 MPEG-4 FPs (mpeg4::fromIbug68's points): what a
+// synthesiser asked of its avatar's geometry. Exactly measureFeatures of landmarks whose FPs
+// these are for the eyes, the inner and outer brows, the mouth's width and corners, the jaw and
+// the roll; the side brows from 3 of their 5 points, the mouth opening from the inner lips'
+// middles alone.
+std::optional<FeatureVector> featuresOfFps(const mpeg4::FeaturePoints &fps);
 
 // How faithfully one series follows another, per feature, over the frames where both have a face.
 struct FollowStat {

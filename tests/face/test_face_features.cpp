@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/face/face_features.hpp"
+#include "core/mpeg4/ibug68.hpp"
 
 using namespace ftd;
 using face::Feature;
@@ -66,6 +67,28 @@ TEST(FaceFeatures, RollAndScaleDoNotChangeTheExpression) {
     ASSERT_TRUE(base && f);
     for (std::size_t i = 0; i + 1 < face::kFeatureCount; ++i) EXPECT_NEAR((*f)[i], (*base)[i], 1e-9) << face::featureName(i);
     EXPECT_NEAR(at(*f, Feature::HeadRoll), 20.0, 1e-9);
+}
+
+// Read off the face's 32 FPs (what a synthesiser asks of an avatar), the features are the
+// landmarks' exactly where the FPs are those landmarks or their means, and near them elsewhere.
+TEST(FaceFeatures, TheFpsGiveTheSameFeatures) {
+    mpeg4::IbugLandmarks l = levelFace(14, 9, 11);
+    // Uneven brows and lips, a tilt: the exact features must not depend on a level, flat face.
+    for (int i = 17; i <= 26; ++i) l[static_cast<std::size_t>(i)].y -= 0.7 * (i % 5);
+    l[61].y -= 3, l[65].y += 2;
+    const double a = 8.0 * 3.14159265358979323846 / 180;
+    for (Point &p : l) p = {std::cos(a) * p.x - std::sin(a) * p.y + 5, std::sin(a) * p.x + std::cos(a) * p.y};
+    const auto dlib = face::measureFeatures(l), fps = face::featuresOfFps(mpeg4::fromIbug68(l));
+    ASSERT_TRUE(dlib && fps);
+    for (Feature k : {Feature::EyeLeft, Feature::EyeRight, Feature::EyeBoth, Feature::BrowInner, Feature::BrowOuter,
+                      Feature::MouthWidth, Feature::MouthCorners, Feature::JawDrop, Feature::HeadRoll}) {
+        EXPECT_NEAR(at(*fps, k), at(*dlib, k), 1e-9) << face::featureName(k);
+    }
+    // The side brows from 3 of their 5 points, the opening from the lips' middles alone.
+    for (Feature k : {Feature::BrowLeft, Feature::BrowRight, Feature::MouthOpen}) {
+        EXPECT_NEAR(at(*fps, k), at(*dlib, k), 0.03) << face::featureName(k);
+    }
+    EXPECT_FALSE(face::featuresOfFps(mpeg4::FeaturePoints{}));
 }
 
 TEST(FaceFeatures, ADegenerateFaceIsRefused) {

@@ -77,7 +77,9 @@ std::optional<face::FeatureVector> FaceMeter::measure(const cv::Mat &frame, cv::
     return std::nullopt;
 }
 
-void FollowRecorder::add(const cv::Mat &performerFrame, const cv::Mat &avatarFrame, const cv::Rect &avatarWithin) {
+void FollowRecorder::add(const cv::Mat &performerFrame, const cv::Mat &avatarFrame, const cv::Rect &avatarWithin,
+                         std::optional<face::FeatureVector> asked) {
+    asked_.push_back(asked);
     cv::Rect bp, ba;
     p_.push_back(performer_->measure(performerFrame, &bp));
     a_.push_back(avatar_->measure(avatarFrame, &ba, avatarWithin));
@@ -87,13 +89,20 @@ void FollowRecorder::add(const cv::Mat &performerFrame, const cv::Mat &avatarFra
 
 std::string FollowRecorder::table() const {
     const auto st = stats();
+    const bool split = std::any_of(asked_.begin(), asked_.end(), [](const auto &v) { return v.has_value(); });
+    const auto toAsked = face::followStats(p_, asked_), fromAsked = face::followStats(asked_, a_);
     std::ostringstream os;
-    os << "feature         r      gain   sd perf.  sd avatar  moved\n";
+    os << "feature         r      gain   sd perf.  sd avatar  moved" << (split ? "   gain asked  gain read" : "") << "\n";
     for (std::size_t k = 0; k < face::kFeatureCount; ++k) {
-        char line[128];
-        std::snprintf(line, sizeof line, "%-14s %6.3f %6.3f  %8.4f  %9.4f  %s\n", face::featureName(k), st[k].r,
+        char line[160];
+        std::snprintf(line, sizeof line, "%-14s %6.3f %6.3f  %8.4f  %9.4f  %-5s", face::featureName(k), st[k].r,
                       st[k].gain, st[k].sdPerformer, st[k].sdAvatar, st[k].moved ? "yes" : "no");
         os << line;
+        if (split) {
+            std::snprintf(line, sizeof line, "  %10.3f  %9.3f", toAsked[k].gain, fromAsked[k].gain);
+            os << line;
+        }
+        os << "\n";
     }
     return os.str();
 }
@@ -110,9 +119,16 @@ Result<json> FollowRecorder::write(const std::string &dir, const json &about) co
     json features = json::object();
     double minR = 1, minGain = 1e300, maxGain = 0;
     std::string worst;
+    const bool split = std::any_of(asked_.begin(), asked_.end(), [](const auto &v) { return v.has_value(); });
+    const auto toAsked = face::followStats(p_, asked_), fromAsked = face::followStats(asked_, a_);
     for (std::size_t k = 0; k < face::kFeatureCount; ++k) {
         features[face::featureName(k)] = {{"r", st[k].r}, {"gain", st[k].gain}, {"sd_performer", st[k].sdPerformer},
                                           {"sd_avatar", st[k].sdAvatar}, {"frames", st[k].frames}, {"moved", st[k].moved}};
+        if (split) {
+            // The gain in two: performer -> asked (the FAPs and their units) and asked -> read.
+            features[face::featureName(k)]["asked"] = {{"gain", toAsked[k].gain}, {"r", toAsked[k].r}};
+            features[face::featureName(k)]["read"] = {{"gain", fromAsked[k].gain}, {"r", fromAsked[k].r}};
+        }
         if (!st[k].moved) continue;
         if (st[k].r < minR) minR = st[k].r, worst = face::featureName(k);
         minGain = std::min(minGain, st[k].gain);
@@ -127,6 +143,13 @@ Result<json> FollowRecorder::write(const std::string &dir, const json &about) co
             sa.push_back(a_[i] ? json(std::round((*a_[i])[k] * 1e5) / 1e5) : json(nullptr));
         }
         series[face::featureName(k)] = {{"performer", sp}, {"avatar", sa}};
+        if (split) {
+            json sk = json::array();
+            for (std::size_t i = 0; i < n; ++i) {
+                sk.push_back(i < asked_.size() && asked_[i] ? json(std::round((*asked_[i])[k] * 1e5) / 1e5) : json(nullptr));
+            }
+            series[face::featureName(k)]["asked"] = sk;
+        }
     }
     json report = {{"about", about},
                    {"meter", "dlib HOG detection and 68-point fit afresh on every frame of both; lengths in inter-ocular "

@@ -46,8 +46,12 @@ public:
     FollowRecorder(FaceMeter &performer, FaceMeter &avatar) : performer_(&performer), avatar_(&avatar) {}
 
     // Measures one pair of frames (8-bit BGR) and keeps small thumbnails for the sheet;
-    // `avatarWithin` as FaceMeter::measure's `within`.
-    void add(const cv::Mat &performerFrame, const cv::Mat &avatarFrame, const cv::Rect &avatarWithin = {});
+    // `avatarWithin` as FaceMeter::measure's `within`. `asked` (optional): the avatar's features
+    // as its synthesiser moved its FPs (face::featuresOfFps), which splits each gain in two: from
+    // the performer to what was asked (the FAPs, their units, the response gains) and from that
+    // to what the meter reads off the avatar (the render, and dlib's reading of it).
+    void add(const cv::Mat &performerFrame, const cv::Mat &avatarFrame, const cv::Rect &avatarWithin = {},
+             std::optional<face::FeatureVector> asked = std::nullopt);
 
     // The performer's rest (neutral) frame, an index into the frames added so far or later. The
     // sheet then opens with it and picks the frames furthest from it; without it, from the
@@ -66,7 +70,7 @@ public:
 
 private:
     FaceMeter *performer_, *avatar_;
-    std::vector<std::optional<face::FeatureVector>> p_, a_;
+    std::vector<std::optional<face::FeatureVector>> p_, a_, asked_;
     std::vector<cv::Mat> thumbsP_, thumbsA_;
     std::optional<std::size_t> rest_;
 };
