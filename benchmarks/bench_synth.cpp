@@ -123,11 +123,21 @@ const Fixture &fixture() {
     return f;
 }
 
-void bmSynth(benchmark::State &state, synth::Method method, const std::string &targetName, double oversample) {
+void bmSynth(benchmark::State &state, synth::Method method, const std::string &targetName, double oversample,
+             bool response) {
     const Fixture &f = fixture();
     synth::SynthOptions o;
     o.method = method;
     o.oversample = oversample;
+    if (response) {
+        // The FAPs scaled by the target's response gains before the mesh moves.
+        auto g = synth::measureResponse(f.model, f.targets.at(targetName), o, *f.landmarker);
+        if (!g) {
+            state.SkipWithError(g.error().message.c_str());
+            return;
+        }
+        o.response = *g;
+    }
     auto s = synth::Synthesizer::create(f.model, f.targets.at(targetName), o);
     if (!s) {
         state.SkipWithError(s.error().message.c_str());
@@ -152,11 +162,12 @@ void bmSynth(benchmark::State &state, synth::Method method, const std::string &t
     }
     const cv::Rect reg = s->target().region;
     state.SetLabel(targetName + ", region " + std::to_string(reg.width) + "x" + std::to_string(reg.height) +
-                   ", Btemp " + std::to_string(s->btemp().cols) + "x" + std::to_string(s->btemp().rows));
+                   ", Btemp " + std::to_string(s->btemp().cols) + "x" + std::to_string(s->btemp().rows) +
+                   (response ? (o.response.identity() ? ", gains all 1" : ", with gains") : ""));
 }
 
-// The response gains' measurement at enrolment (21 renders and dlib fits, response.hpp), and FTD
-// per frame with the gains it finds (the FAPs scaled before the mesh moves).
+// The response gains' measurement at enrolment (21 renders and dlib fits, response.hpp); FTD per
+// frame with the gains it finds is BM_Response/ftd_640x480 (bmSynth with `response`).
 void bmResponse(benchmark::State &state) {
     const Fixture &f = fixture();
     std::string gains;
@@ -169,33 +180,6 @@ void bmResponse(benchmark::State &state) {
         gains = g->describe();
     }
     state.SetLabel("640x480: " + gains);
-}
-
-void bmSynthWithResponse(benchmark::State &state) {
-    const Fixture &f = fixture();
-    synth::SynthOptions o;
-    auto g = synth::measureResponse(f.model, f.targets.at("640x480"), o, *f.landmarker);
-    if (!g) {
-        state.SkipWithError(g.error().message.c_str());
-        return;
-    }
-    o.response = *g;
-    auto s = synth::Synthesizer::create(f.model, f.targets.at("640x480"), o);
-    if (!s) {
-        state.SkipWithError(s.error().message.c_str());
-        return;
-    }
-    cv::Mat frame;
-    std::size_t i = 0;
-    for (auto _ : state) {
-        const std::size_t k = i++ % f.faps.size();
-        if (auto r = s->render(f.faps[k], frame, &f.frames[k]); !r) {
-            state.SkipWithError(r.error().message.c_str());
-            return;
-        }
-        benchmark::DoNotOptimize(frame.data);
-    }
-    state.SetLabel(o.response.identity() ? "640x480, gains all 1" : "640x480, with gains");
 }
 
 // FTD per frame with the head still, rolled only (the face's whole warp rebuilt per frame, as
@@ -407,7 +391,7 @@ int main(int argc, char **argv) {
             for (auto [name, m] : {std::pair{"ftd", synth::Method::Ftd}, std::pair{"geometry", synth::Method::Geometry},
                                    std::pair{"liu", synth::Method::Liu}}) {
                 const std::string n = std::string("BM_Synth/") + name + "/" + t + "/oversample:" + (os == 1.0 ? "1" : "2");
-                benchmark::RegisterBenchmark(n.c_str(), bmSynth, m, std::string(t), os)
+                benchmark::RegisterBenchmark(n.c_str(), bmSynth, m, std::string(t), os, false)
                     ->Unit(benchmark::kMillisecond)
                     ->Repetitions(5)
                     ->MinTime(0.2);
@@ -432,7 +416,7 @@ int main(int argc, char **argv) {
         }
     }
     benchmark::RegisterBenchmark("BM_Response/measure", bmResponse)->Unit(benchmark::kMillisecond)->Repetitions(3)->MinTime(0.5);
-    benchmark::RegisterBenchmark("BM_Response/ftd_640x480", bmSynthWithResponse)->Unit(benchmark::kMillisecond)->Repetitions(5)->MinTime(0.2);
+    benchmark::RegisterBenchmark("BM_Response/ftd_640x480", bmSynth, synth::Method::Ftd, std::string("640x480"), 2.0, true)->Unit(benchmark::kMillisecond)->Repetitions(5)->MinTime(0.2);
     benchmark::RegisterBenchmark("BM_SynthRest", bmSynthRest)->Unit(benchmark::kMillisecond)->Repetitions(5)->MinTime(0.2);
     // One core: OpenCV would otherwise spread remaps over the (shared) cores, and per-frame cost
     // on one core is what the device budget is about.

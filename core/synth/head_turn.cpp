@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 
+#include <opencv2/core/matx.hpp>
+
 #include "core/ftd/face_geometry.hpp"
 #include "core/mpeg4/head_pose.hpp"
 #include "core/mpeg4/head_pose_3d.hpp"
@@ -80,53 +82,48 @@ HeadTurn::HeadTurn(const mpeg4::FeaturePoints &fps, const std::vector<Point> &co
     const Point p = 0.5 * (fps.at(9, 15) + fps.at(2, 1));
     pivot_ = {p.x, p.y, 0.0};
     const std::size_t face = std::min(kFaceCount, control.size());
-    if (landmarks) {
-        if (auto pose = mpeg4::fitHeadPose3d(*landmarks); pose && pose->scale > 0) {
-            // Depth away from the camera of a mean-face point turned by the portrait's yaw, in
-            // pixels: the third row of Ry(yaw). Its pitch is left out: with no neutral to refer
-            // it to, the fit's pitch carries the mean face's own bias (5.6-6.9 degrees on the four
-            // frontal portraits of ../shared/data, 21-22 on the Mona Lisa and s10), and the roll
-            // does not change a depth.
-            ownYaw_ = pose->yaw;
-            const double s = std::sin(pose->yaw), c = std::cos(pose->yaw);
-            auto depthOf = [&](const mpeg4::Point3 &m) { return pose->scale * (-s * m.x + c * m.z); };
-            std::array<double, mpeg4::kIbugCount> z{};
-            for (std::size_t i = 0; i < mpeg4::kIbugCount; ++i) z[i] = depthOf(mpeg4::kMeanFace3d[i]);
-            const std::array<Point, mpeg4::kIbugCount> &at = *landmarks;
-            const auto mean3 = mpeg4::featurePoints3d(mpeg4::kMeanFace3d);
-            double rim = 0;
-            for (std::size_t i = 0; i < face; ++i) {
-                depth_[i] = i < mpeg4::kFpCount ? depthOf(mean3[i]) : nearestDepth(control[i], at, z);
-                if (i >= mpeg4::kFpCount) rim += depth_[i];
-            }
-            if (face > mpeg4::kFpCount) pivot_.z = rim / static_cast<double>(face - mpeg4::kFpCount);
-            pitchDepth_ = depth_[*mpeg4::productIndex({2, 1})];
-            for (std::size_t i = face; i < depth_.size(); ++i) depth_[i] = pivot_.z;
-            return;
-        }
-    }
-    mpeg4::FeaturePoints meanXy;
-    std::array<double, mpeg4::kFpCount> meanZ{};
     const auto mean3 = mpeg4::featurePoints3d(mpeg4::kMeanFace3d);
-    for (std::size_t k = 0; k < mpeg4::kFpCount; ++k) {
-        meanXy[k] = {mean3[k].x, mean3[k].y};
-        meanZ[k] = mean3[k].z;
-    }
-    auto toMean = mpeg4::fitPose(fps, meanXy);
-    if (!toMean || !(toMean->scale > 0)) return;
-    const double pxPerUnit = 1.0 / toMean->scale;
-    std::array<Point, mpeg4::kIbugCount> meanAt{};
-    std::array<double, mpeg4::kIbugCount> meanDepth{};
-    for (std::size_t i = 0; i < mpeg4::kIbugCount; ++i) {
-        meanAt[i] = {mpeg4::kMeanFace3d[i].x, mpeg4::kMeanFace3d[i].y};
-        meanDepth[i] = mpeg4::kMeanFace3d[i].z;
-    }
+    // The face points' depths, in px, from the mean face posed by the portrait's own yaw.
+    auto posed = [&] {
+        const auto pose = mpeg4::fitHeadPose3d(*landmarks);
+        if (!pose || !(pose->scale > 0)) return false;
+        // Depth away from the camera of a mean-face point turned by the portrait's yaw: the third
+        // row of Ry(yaw). Its pitch is left out: with no neutral to refer it to, the fit's pitch
+        // carries the mean face's own bias (5.6-6.9 degrees on the four frontal portraits of
+        // ../shared/data, 21-22 on the Mona Lisa and s10), and the roll does not change a depth.
+        ownYaw_ = pose->yaw;
+        const double s = std::sin(pose->yaw), c = std::cos(pose->yaw);
+        auto depthOf = [&](const mpeg4::Point3 &m) { return pose->scale * (-s * m.x + c * m.z); };
+        std::array<double, mpeg4::kIbugCount> z{};
+        for (std::size_t i = 0; i < mpeg4::kIbugCount; ++i) z[i] = depthOf(mpeg4::kMeanFace3d[i]);
+        for (std::size_t i = 0; i < face; ++i) {
+            depth_[i] = i < mpeg4::kFpCount ? depthOf(mean3[i]) : nearestDepth(control[i], *landmarks, z);
+        }
+        return true;
+    };
+    // ... or from the frontal mean face, the portrait's points mapped onto it by the similarity
+    // of the stable FPs.
+    auto frontal = [&] {
+        mpeg4::FeaturePoints meanXy;
+        for (std::size_t k = 0; k < mpeg4::kFpCount; ++k) meanXy[k] = {mean3[k].x, mean3[k].y};
+        auto toMean = mpeg4::fitPose(fps, meanXy);
+        if (!toMean || !(toMean->scale > 0)) return false;
+        const double pxPerUnit = 1.0 / toMean->scale;
+        std::array<Point, mpeg4::kIbugCount> meanAt{};
+        std::array<double, mpeg4::kIbugCount> meanDepth{};
+        for (std::size_t i = 0; i < mpeg4::kIbugCount; ++i) {
+            meanAt[i] = {mpeg4::kMeanFace3d[i].x, mpeg4::kMeanFace3d[i].y};
+            meanDepth[i] = mpeg4::kMeanFace3d[i].z;
+        }
+        for (std::size_t i = 0; i < face; ++i) {
+            const double z = i < mpeg4::kFpCount ? mean3[i].z : nearestDepth(toMean->apply(control[i]), meanAt, meanDepth);
+            depth_[i] = z * pxPerUnit;
+        }
+        return true;
+    };
+    if (!(landmarks && posed()) && !frontal()) return;
     double rim = 0;
-    for (std::size_t i = 0; i < face; ++i) {
-        const double z = i < mpeg4::kFpCount ? meanZ[i] : nearestDepth(toMean->apply(control[i]), meanAt, meanDepth);
-        depth_[i] = z * pxPerUnit;
-        if (i >= mpeg4::kFpCount) rim += depth_[i];
-    }
+    for (std::size_t i = mpeg4::kFpCount; i < face; ++i) rim += depth_[i];
     if (face > mpeg4::kFpCount) pivot_.z = rim / static_cast<double>(face - mpeg4::kFpCount);
     pitchDepth_ = depth_[*mpeg4::productIndex({2, 1})];
     for (std::size_t i = face; i < depth_.size(); ++i) depth_[i] = pivot_.z;
@@ -141,23 +138,16 @@ std::vector<Point> HeadTurn::turned(const std::vector<Point> &points, const Head
     // R = Rz(roll) Ry(yaw) Rx(pitch), about the head's own axes: for a portrait turned by its own
     // yaw t, Ry(t) R Ry(-t) in the camera's (a three-quarter head nods about its own ear-to-ear
     // axis; about the camera's x its far side would rise against its near one, a tilt).
-    double r[3][3] = {{cr * cy, cr * sy * sp - sr * cp, cr * sy * cp + sr * sp},
-                      {sr * cy, sr * sy * sp + cr * cp, sr * sy * cp - cr * sp},
-                      {-sy, cy * sp, cy * cp}};
+    cv::Matx33d r(cr * cy, cr * sy * sp - sr * cp, cr * sy * cp + sr * sp,  //
+                  sr * cy, sr * sy * sp + cr * cp, sr * sy * cp - cr * sp,  //
+                  -sy, cy * sp, cy * cp);
     if (ownYaw_ != 0) {
         const double ct = std::cos(ownYaw_), st = std::sin(ownYaw_);
-        const double a[3][3] = {{ct, 0, st}, {0, 1, 0}, {-st, 0, ct}};  // Ry(t); Ry(-t) is its transpose
-        double ar[3][3], m[3][3];
-        for (int i = 0; i < 3; ++i) {
-            for (int j = 0; j < 3; ++j) ar[i][j] = a[i][0] * r[0][j] + a[i][1] * r[1][j] + a[i][2] * r[2][j];
-        }
-        for (int i = 0; i < 3; ++i) {
-            for (int j = 0; j < 3; ++j) m[i][j] = ar[i][0] * a[j][0] + ar[i][1] * a[j][1] + ar[i][2] * a[j][2];
-        }
-        std::copy(&m[0][0], &m[0][0] + 9, &r[0][0]);
+        const cv::Matx33d own(ct, 0, st, 0, 1, 0, -st, 0, ct);  // Ry(t)
+        r = own * r * own.t();
     }
-    const double r00 = r[0][0], r01 = r[0][1], r02 = r[0][2];
-    const double r10 = r[1][0], r11 = r[1][1], r12 = r[1][2];
+    const double r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2);
+    const double r10 = r(1, 0), r11 = r(1, 1), r12 = r(1, 2);
     const std::size_t face = std::min({kFaceCount, out.size(), depth_.size()});
     for (std::size_t i = 0; i < face; ++i) {
         const double dx = out[i].x - pivot_.x, dy = out[i].y - pivot_.y;

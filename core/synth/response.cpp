@@ -57,34 +57,10 @@ const Probe kProbes[] = {
 };
 constexpr double kScales[] = {0.4, 0.7, 1.0};
 
-// A group's feature change, from the FPs (commanded) or the fit (read), in eye distances: the
-// same definitions as face_features.cpp's on the FPs that are those landmarks (fromIbug68).
-double commanded(ResponseGroup g, const mpeg4::FeaturePoints &rest,
-                 const mpeg4::FeaturePoints &moved, Point down, double eyeDistance) {
-    auto dy = [&](int a, int b) {
-        const Point d = moved.at(a, b) - rest.at(a, b);
-        return (d.x * down.x + d.y * down.y) / eyeDistance;
-    };
-    auto dx = [&](int a, int b) {
-        const Point d = moved.at(a, b) - rest.at(a, b);
-        return (d.x * down.y - d.y * down.x) / eyeDistance;
-    };
-    switch (g) {
-        case ResponseGroup::Brows:
-            return -0.25 * (dy(4, 1) + dy(4, 2) + dy(4, 5) + dy(4, 6));
-        case ResponseGroup::MouthWidth:
-            return dx(8, 3) - dx(8, 4);
-        case ResponseGroup::MouthCorners:
-            return -0.5 * (dy(8, 3) + dy(8, 4));
-        case ResponseGroup::LipsApart:
-            return dy(2, 3) - dy(2, 2);
-        case ResponseGroup::Jaw:
-            return dy(2, 1);
-    }
-    return 0;
-}
-
-double read(ResponseGroup g, const face::FeatureVector &rest, const face::FeatureVector &now) {
+// A group's feature change between two faces' features, in eye distances: the same whether the
+// features are read off a render by the fit (measureFeatures) or off the FPs the FAPs moved
+// (featuresOfFps, the meter's definitions on the FPs that are those landmarks).
+double change(ResponseGroup g, const face::FeatureVector &rest, const face::FeatureVector &now) {
     auto d = [&](face::Feature f) {
         return now[static_cast<std::size_t>(f)] - rest[static_cast<std::size_t>(f)];
     };
@@ -171,11 +147,10 @@ Result<ResponseGains> measureResponse(std::shared_ptr<const texture::FtdModel> m
         return makeError(ErrorCode::Degenerate,
                          "the response probes: the target's fit at rest is degenerate");
 
-    const Point eyeLine = target.fps.at(3, 7) - target.fps.at(3, 8);
-    const double len = std::hypot(eyeLine.x, eyeLine.y);
-    const Point down{-eyeLine.y / len, eyeLine.x / len};
-    const double eyeDistance = std::hypot(target.fps.at(3, 5).x - target.fps.at(3, 6).x,
-                                          target.fps.at(3, 5).y - target.fps.at(3, 6).y);
+    const auto asked0 = face::featuresOfFps(target.fps);
+    if (!asked0)
+        return makeError(ErrorCode::Degenerate,
+                         "the response probes: the target's FPs are degenerate");
 
     // Per group, (commanded, read) pairs over the probes.
     std::array<std::vector<std::pair<double, double>>, kResponseGroupCount> pairs;
@@ -189,11 +164,12 @@ Result<ResponseGains> measureResponse(std::shared_ptr<const texture::FtdModel> m
                     faps[slot(fap)] = sign * value * scale * 1024.0;
                 if (auto r = synth->render(faps, frame); !r) return r.error();
                 const auto now = face::measureFeatures(landmarker.fit(frame, box));
-                if (!now) continue;
-                const mpeg4::FeaturePoints moved = mpeg4::applyFaps(target.fps, target.fapus, faps);
+                const auto asked =
+                    face::featuresOfFps(mpeg4::applyFaps(target.fps, target.fapus, faps));
+                if (!now || !asked) continue;
                 for (const ResponseGroup g : p.groups) {
-                    pairs[static_cast<std::size_t>(g)].emplace_back(
-                        commanded(g, target.fps, moved, down, eyeDistance), read(g, *rest, *now));
+                    pairs[static_cast<std::size_t>(g)].emplace_back(change(g, *asked0, *asked),
+                                                                    change(g, *rest, *now));
                 }
             }
         }

@@ -293,7 +293,7 @@ Result<void> Synthesizer::render(const mpeg4::FapVector &faps, cv::Mat &frame, c
     const bool again = options_.method != Method::Liu && last_ && last_->faps == faps && last_->head.roll == shown.roll &&
                        last_->head.yaw == shown.yaw && last_->head.pitch == shown.pitch;
     if (!again) {
-        control_ = warp_->movedControl(options_.response.identity() ? faps : options_.response.apply(faps), shown);
+        control_ = warp_->movedControl(options_.response.apply(faps), shown);
         warp_->setDestination(control_);
     }
     const cv::Rect &region = warp_->region();

@@ -354,11 +354,11 @@ TEST(SynthData, TheResponseGainsMakeDlibReadTheMonaLisasMouthAsWideAsTheFapsMake
             auto frame = s->render(f);
             EXPECT_TRUE(frame.ok());
             const auto now = face::measureFeatures(landmarker().fit(*frame, box));
-            if (!now) continue;
-            const mpeg4::FeaturePoints asked = mpeg4::applyFaps(t->fps, t->fapus, f);
-            const double c = (asked.at(8, 3).x - t->fps.at(8, 3).x - (asked.at(8, 4).x - t->fps.at(8, 4).x)) / t->eyeDistance;
-            const double r = (*now)[static_cast<std::size_t>(face::Feature::MouthWidth)] -
-                             (*rest)[static_cast<std::size_t>(face::Feature::MouthWidth)];
+            const auto asked = face::featuresOfFps(mpeg4::applyFaps(t->fps, t->fapus, f));
+            const auto asked0 = face::featuresOfFps(t->fps);
+            if (!now || !asked || !asked0) continue;
+            const auto w = static_cast<std::size_t>(face::Feature::MouthWidth);
+            const double c = (*asked)[w] - (*asked0)[w], r = (*now)[w] - (*rest)[w];
             cc += c * c;
             cr += c * r;
         }

@@ -87,10 +87,14 @@ void FollowRecorder::add(const cv::Mat &performerFrame, const cv::Mat &avatarFra
     thumbsA_.push_back(thumbnail(avatarFrame, a_.back() ? std::optional<cv::Rect>(ba) : std::nullopt));
 }
 
+std::optional<FollowRecorder::Split> FollowRecorder::split() const {
+    if (std::none_of(asked_.begin(), asked_.end(), [](const auto &v) { return v.has_value(); })) return std::nullopt;
+    return Split{face::followStats(p_, asked_), face::followStats(asked_, a_)};
+}
+
 std::string FollowRecorder::table() const {
     const auto st = stats();
-    const bool split = std::any_of(asked_.begin(), asked_.end(), [](const auto &v) { return v.has_value(); });
-    const auto toAsked = face::followStats(p_, asked_), fromAsked = face::followStats(asked_, a_);
+    const auto split = this->split();
     std::ostringstream os;
     os << "feature         r      gain   sd perf.  sd avatar  moved" << (split ? "   gain asked  gain read" : "") << "\n";
     for (std::size_t k = 0; k < face::kFeatureCount; ++k) {
@@ -99,7 +103,7 @@ std::string FollowRecorder::table() const {
                       st[k].gain, st[k].sdPerformer, st[k].sdAvatar, st[k].moved ? "yes" : "no");
         os << line;
         if (split) {
-            std::snprintf(line, sizeof line, "  %10.3f  %9.3f", toAsked[k].gain, fromAsked[k].gain);
+            std::snprintf(line, sizeof line, "  %10.3f  %9.3f", split->asked[k].gain, split->read[k].gain);
             os << line;
         }
         os << "\n";
@@ -119,15 +123,14 @@ Result<json> FollowRecorder::write(const std::string &dir, const json &about) co
     json features = json::object();
     double minR = 1, minGain = 1e300, maxGain = 0;
     std::string worst;
-    const bool split = std::any_of(asked_.begin(), asked_.end(), [](const auto &v) { return v.has_value(); });
-    const auto toAsked = face::followStats(p_, asked_), fromAsked = face::followStats(asked_, a_);
+    const auto split = this->split();
     for (std::size_t k = 0; k < face::kFeatureCount; ++k) {
         features[face::featureName(k)] = {{"r", st[k].r}, {"gain", st[k].gain}, {"sd_performer", st[k].sdPerformer},
                                           {"sd_avatar", st[k].sdAvatar}, {"frames", st[k].frames}, {"moved", st[k].moved}};
         if (split) {
             // The gain in two: performer -> asked (the FAPs and their units) and asked -> read.
-            features[face::featureName(k)]["asked"] = {{"gain", toAsked[k].gain}, {"r", toAsked[k].r}};
-            features[face::featureName(k)]["read"] = {{"gain", fromAsked[k].gain}, {"r", fromAsked[k].r}};
+            features[face::featureName(k)]["asked"] = {{"gain", split->asked[k].gain}, {"r", split->asked[k].r}};
+            features[face::featureName(k)]["read"] = {{"gain", split->read[k].gain}, {"r", split->read[k].r}};
         }
         if (!st[k].moved) continue;
         if (st[k].r < minR) minR = st[k].r, worst = face::featureName(k);
@@ -146,7 +149,7 @@ Result<json> FollowRecorder::write(const std::string &dir, const json &about) co
         if (split) {
             json sk = json::array();
             for (std::size_t i = 0; i < n; ++i) {
-                sk.push_back(i < asked_.size() && asked_[i] ? json(std::round((*asked_[i])[k] * 1e5) / 1e5) : json(nullptr));
+                sk.push_back(asked_[i] ? json(std::round((*asked_[i])[k] * 1e5) / 1e5) : json(nullptr));
             }
             series[face::featureName(k)]["asked"] = sk;
         }

@@ -69,6 +69,13 @@ public:
     std::string table() const;
 
 private:
+    // Each gain in two, performer -> asked and asked -> avatar; nullopt when add() was never
+    // given what the synthesis asked.
+    struct Split {
+        std::array<face::FollowStat, face::kFeatureCount> asked, read;
+    };
+    std::optional<Split> split() const;
+
     FaceMeter *performer_, *avatar_;
     std::vector<std::optional<face::FeatureVector>> p_, a_, asked_;
     std::vector<cv::Mat> thumbsP_, thumbsA_;
