@@ -48,13 +48,15 @@ IbugLandmarks turnedFace() {
 static void BM_HeadPose3dAndFrontalFps(benchmark::State &state) {
     const IbugLandmarks lm = turnedFace();
     const FeaturePoints fps = fromIbug68(lm);
+    const double focal = state.range(0) ? focalLengthPx(640, kDefaultHorizontalFovDegrees) : 0.0;
     for (auto _ : state) {
         auto pose = fitHeadPose3d(lm);
-        // As the tracker does it: with the landmarks' turn slide.
-        benchmark::DoNotOptimize(frontalFeaturePoints(fps, *pose, kMeanFace3d, &kTurnSlide));
+        // As the tracker does it: with the landmarks' turn slide and a 640-wide camera's
+        // perspective (range(0) 1; 0 without it).
+        benchmark::DoNotOptimize(frontalFeaturePoints(fps, *pose, kMeanFace3d, &kTurnSlide, focal));
     }
 }
-BENCHMARK(BM_HeadPose3dAndFrontalFps);
+BENCHMARK(BM_HeadPose3dAndFrontalFps)->Arg(0)->Arg(1);
 
 static void BM_FaceHistogram(benchmark::State &state) {
     cv::Mat frame(480, 640, CV_8UC3);

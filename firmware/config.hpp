@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/common/result.hpp"
+#include "core/mpeg4/head_pose_3d.hpp"
 
 namespace ftd::firmware {
 
@@ -29,6 +30,7 @@ struct TrackerSettings {
     double searchWidth = 320.0;
     std::string pick = "largest";    // largest | central
     bool smoothing = true;
+    double fovDegrees = mpeg4::kDefaultHorizontalFovDegrees;  // PoseConfig::horizontalFovDegrees
 };
 
 struct AvatarSettings {

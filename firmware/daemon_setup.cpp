@@ -22,6 +22,7 @@ track::TrackerConfig trackerConfig(const TrackerSettings &s) {
     c.search.searchWidth = s.searchWidth;
     c.search.pick = s.pick == "central" ? track::FacePick::MostCentral : track::FacePick::Largest;
     c.smoothing.enabled = s.smoothing;
+    c.pose.horizontalFovDegrees = s.fovDegrees;
     return c;
 }
 

@@ -246,6 +246,10 @@ add_test(NAME ftd_track.bad_pick
          COMMAND ftd-track --source x.mp4 --out-fap x.fap --pick sideways)
 set_tests_properties(ftd_track.bad_pick PROPERTIES LABELS unit
   PASS_REGULAR_EXPRESSION "--pick: expected largest or central, got 'sideways'")
+add_test(NAME ftd_track.bad_fov
+         COMMAND ftd-track --source x.mp4 --out-fap x.fap --fov 200)
+set_tests_properties(ftd_track.bad_fov PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "--fov: expected a number in \\[0, 179\\], got '200'")
 # ... and a real clip through a replay URI: a .fap that ftd-fap accepts, with FAPs in it.
 add_test(NAME ftd_track.franck_fap
          COMMAND ftd-track --source "replay:${FTD_DATA_DIR}/franck.mp4?realtime=0" --max-frames 72

@@ -198,6 +198,11 @@ static int run(int argc, char **argv) {
                 "with --drive: how the performer's head pose is taken out of the FAPs: the tracker's 3D mean\n"
                 "face with the landmarks' turn slide (as the live tracker), the 3D mean face alone, or the\n"
                 "2D similarity to the neutral (roll only)", "3d");
+    args.option(
+        "fov", "DEG",
+        "with --drive and a 3D --pose: the performer camera's horizontal field of view, for the\n"
+        "perspective correction of a turning head (0: none)",
+        cli::formatDefault(mpeg4::kDefaultHorizontalFovDegrees));
     args.option("neutral-frame", "N", "the performer's neutral frame (default: frame 0, or a better one when 0 is not neutral)");
     args.option("first-frames", "N", "use only the first N frames of the input");
     args.option("stride", "N", "use every N-th frame of the driving video", "1");
@@ -257,6 +262,7 @@ static int run(int argc, char **argv) {
     synth::EnrolOptions enrol;
     int sheetRowCount = 7, firstFrames = 0, stride = 1;
     mpeg4::PoseRemoval poseRemoval = mpeg4::PoseRemoval::MeanFace3dSlide;
+    double fovDegrees = 0.0;
     int poseFallbacks = 0;  // --drive frames a 3D --pose measured in 2D (no landmarks, turned too far)
     std::optional<int> neutralFrame;
     double outFps = 0;
@@ -330,6 +336,7 @@ static int run(int argc, char **argv) {
         auto pose = mpeg4::parsePoseRemoval(args.get("pose"));
         if (!pose) throw std::runtime_error("--pose: " + pose.error().message);
         poseRemoval = *pose;
+        fovDegrees = args.getDouble("fov", 0, 179);
     } catch (const std::exception &e) {
         return fail(e.what(), kExitUsage);
     }
@@ -448,7 +455,9 @@ static int run(int argc, char **argv) {
             const auto it = clip->landmarks.find(index);
             return it == clip->landmarks.end() ? nullptr : &it->second;
         };
-        auto measure = mpeg4::PoseFreeFapMeasure::create(clip->neutral.fps, landmarksOf(clip->neutral.index), poseRemoval);
+        auto measure = mpeg4::PoseFreeFapMeasure::create(
+            clip->neutral.fps, landmarksOf(clip->neutral.index), poseRemoval,
+            mpeg4::focalLengthPx(clip->neutral.image.cols, fovDegrees));
         if (!measure) return fail(args.get("drive") + ": the neutral frame: " + measure.error().message);
         const auto &neutralPose = measure->neutralPose();
         int heldFrame = -1;

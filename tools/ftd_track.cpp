@@ -147,6 +147,10 @@ int run(int argc, char **argv) {
     args.option("pose", "3d|3d-rigid|2d",
                 "head pose removal: the 3D mean face with the landmarks' turn slide, the 3D mean face "
                 "alone, or the 2D similarity (roll only)", "3d");
+    args.option("fov", "DEG",
+                "with a 3D --pose: the camera's horizontal field of view, for the perspective "
+                "correction of a turning head (0: none)",
+                cli::formatDefault(mpeg4::kDefaultHorizontalFovDegrees));
     int code = 0;
     if (!args.parse(argc, argv, code)) return code;
     if (!args.has("source") || !args.has("out-fap")) {
@@ -183,6 +187,7 @@ int run(int argc, char **argv) {
         config.tracking.verifyEvery = static_cast<int>(args.getInt("verify-every", 1, 1000));
         config.quality.lostAfter = static_cast<int>(args.getInt("lost-after", 1, 1000));
         config.search.searchWidth = args.getDouble("search-width", 80, 10000);
+        config.pose.horizontalFovDegrees = args.getDouble("fov", 0, 179);
         if (args.has("max-frames")) maxFrames = args.getInt("max-frames", 1, 100'000'000);
         frameTimeoutMs = args.getInt("frame-timeout-ms", 10, 600'000);
         if (args.has("sheet-every")) sheetEvery = args.getInt("sheet-every", 1, 100'000'000);

@@ -13,6 +13,12 @@
 
 namespace ftd::cli {
 
+std::string formatDefault(double value) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", value);
+    return text;
+}
+
 Parser::Parser(std::string program, std::string synopsis, std::string description)
     : program_(std::move(program)), synopsis_(std::move(synopsis)),
       description_(std::move(description)) {

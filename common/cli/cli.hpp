@@ -13,6 +13,10 @@
 
 namespace ftd::cli {
 
+// `value` as an option's default is written in --help: the shortest form that reads back the
+// same ("%g": 60, 0.5, 1e-05).
+std::string formatDefault(double value);
+
 class Parser {
 public:
     Parser(std::string program, std::string synopsis, std::string description);

@@ -1,6 +1,7 @@
 #include "core/mpeg4/head_pose_3d.hpp"
 
 #include <cmath>
+#include <string>
 
 #include <Eigen/Dense>
 
@@ -160,6 +161,19 @@ Result<HeadPose3d> fitHeadPose3d(const IbugLandmarks &landmarks, const MeanFace3
 
 namespace {
 
+// What a pinhole camera adds to the frontal offset of the face point `x` turned by `pose`,
+// beyond the scaled orthographic camera the pose is fitted with: the point came nearer the
+// camera than in the frontal view by dz = x.z - (R x).z, so it is magnified by about
+// dz * s / f more than the face's origin is (the face is f / s of its own units away, its origin
+// taken to be on the camera's axis), which shifts it by x.xy times that (to first order; see
+// frontalFeaturePoints).
+Point perspectiveShift(const HeadPose3d &pose, const Point3 &x, double focalPx) {
+    if (!(focalPx > 0.0)) return {};
+    const auto &R = pose.rotation;
+    const double nearer = x.z - (R[2][0] * x.x + R[2][1] * x.y + R[2][2] * x.z);
+    return Point{x.x, x.y} * (nearer * pose.scale / focalPx);
+}
+
 // The inverse of a pose's in-plane part: an image offset back to an offset in the face's own x-y
 // plane (see frontalFeaturePoints).
 struct FrontalMap {
@@ -185,8 +199,17 @@ Result<FrontalMap> frontalMap(const HeadPose3d &pose) {
 
 }  // namespace
 
+double focalLengthPx(double imageWidthPx, double horizontalFovDegrees) {
+    if (!(imageWidthPx > 0.0) || !(horizontalFovDegrees > 0.0) || !(horizontalFovDegrees < 180.0)) {
+        return 0.0;
+    }
+    constexpr double kDeg = 3.14159265358979323846 / 180.0;
+    return 0.5 * imageWidthPx / std::tan(0.5 * horizontalFovDegrees * kDeg);
+}
+
 Result<FeaturePoints> frontalFeaturePoints(const FeaturePoints &frame, const HeadPose3d &pose,
-                                           const MeanFace3d &face, const TurnSlide *slide) {
+                                           const MeanFace3d &face, const TurnSlide *slide,
+                                           double focalPx) {
     static const std::array<Point3, kFpCount> meanFps = featurePoints3d(kMeanFace3d);
     static const FeaturePoints meanSlide = fromIbug68(kTurnSlide);
     const std::array<Point3, kFpCount> fps3 = &face == &kMeanFace3d ? meanFps : featurePoints3d(face);
@@ -198,17 +221,25 @@ Result<FeaturePoints> frontalFeaturePoints(const FeaturePoints &frame, const Hea
     FeaturePoints out;
     for (std::size_t k = 0; k < kFpCount; ++k) {
         const Point off = map->apply(frame[k] - pose.project(fps3[k]));
-        out[k] = Point{fps3[k].x + off.x, fps3[k].y + off.y} - turn * slideFps[k];
+        out[k] = Point{fps3[k].x + off.x, fps3[k].y + off.y} - turn * slideFps[k] -
+                 perspectiveShift(pose, fps3[k], focalPx);
     }
     return out;
 }
 
 Result<TurnSlide> learnTurnSlide(const std::vector<std::vector<IbugLandmarks>> &clips,
-                                 const MeanFace3d &face) {
+                                 const MeanFace3d &face, const std::vector<double> &focalPx) {
+    if (!focalPx.empty() && focalPx.size() != clips.size()) {
+        return makeError(ErrorCode::InvalidArgument,
+                         "turn slide: " + std::to_string(focalPx.size()) + " focal lengths for " +
+                             std::to_string(clips.size()) + " clips");
+    }
     constexpr double kMinYawSd = 3.14159265358979323846 / 180.0;
     Eigen::Matrix<double, kIbugCount, 2> sum = Eigen::Matrix<double, kIbugCount, 2>::Zero();
     int used = 0;
-    for (const auto &views : clips) {
+    for (std::size_t c = 0; c < clips.size(); ++c) {
+        const auto &views = clips[c];
+        const double focal = focalPx.empty() ? 0.0 : focalPx[c];
         std::vector<Eigen::Vector3d> rows;
         std::vector<std::array<Point, kIbugCount>> frontal;
         for (const IbugLandmarks &v : views) {
@@ -219,7 +250,8 @@ Result<TurnSlide> learnTurnSlide(const std::vector<std::vector<IbugLandmarks>> &
             std::array<Point, kIbugCount> f{};
             for (std::size_t i = 0; i < kIbugCount; ++i) {
                 const Point off = map->apply(v[i] - pose->project(face[i]));
-                f[i] = {face[i].x + off.x, face[i].y + off.y};
+                f[i] = Point{face[i].x + off.x, face[i].y + off.y} -
+                       perspectiveShift(*pose, face[i], focal);
             }
             rows.emplace_back(1.0, std::tan(pose->yaw), std::tan(pose->pitch));
             frontal.push_back(f);

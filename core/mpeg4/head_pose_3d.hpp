@@ -1,10 +1,12 @@
 #pragma once
 // Head pose in 3D: a 3D mean face of the 68 iBUG landmarks fitted to a frame's landmarks under a
-// scaled orthographic camera (rotation, image translation, scale; a face a metre away spans
-// a few centimetres of depth, so perspective hardly matters), and the frame's feature points
+// scaled orthographic camera (rotation, image translation, scale), and the frame's feature points
 // seen from the front: each point's offset from where the rotated mean face puts it is turned
 // back through the rotation. FAPs measured on frontal points no longer see yaw or pitch as a
-// lip or brow movement (the 2D similarity of head_pose.hpp removes roll only).
+// lip or brow movement (the 2D similarity of head_pose.hpp removes roll only). A face close to
+// the camera (a webcam at arm's length: a few centimetres of depth at 30-60 cm) is not seen
+// orthographically; given the camera's focal length, frontalFeaturePoints takes out the
+// perspective's first-order share of a turn.
 //
 // The mean face (kMeanFace3d, mean_face_3d.cpp) is the project's own: made by rigid
 // factorisation (factoriseMeanFace, Tomasi-Kanade with the metric upgrade) of dlib's landmarks
@@ -55,6 +57,15 @@ struct HeadPose3d {
     double rollFap() const;
 };
 
+// The horizontal field of view the tools and the tracker assume when not told (60 degrees: a
+// common webcam's; a Pi camera module's is 62-66), and the one kTurnSlide was learned with.
+constexpr double kDefaultHorizontalFovDegrees = 60.0;
+
+// The focal length, in image pixels, of a camera whose horizontal field of view spans an image
+// `imageWidthPx` wide; 0 (no perspective correction) unless both are positive and the field of
+// view under 180 degrees.
+double focalLengthPx(double imageWidthPx, double horizontalFovDegrees);
+
 // The pose of `face` (3D points, kMeanFace3d by default) that best explains `landmarks` on the
 // rigid landmarks: an affine start made orthonormal, then Gauss-Newton. Fails (Degenerate) on
 // non-finite or coincident landmarks.
@@ -75,12 +86,22 @@ extern const TurnSlide kTurnSlide;
 // The 32 FPs of `frame` seen from the front, in the mean face's frame and units: the mean face's
 // FP plus the frame's offset from the posed mean face, turned back by the rotation (the offset
 // is taken to lie in the face's own x-y plane, as lip, brow and eyelid movements do), less
-// tan(yaw) times the FP's slide when `slide` is given (it must have been learned with `face`;
-// the tracker passes &kTurnSlide). Fails (Degenerate) past about 70 degrees of yaw or pitch,
-// where that cannot be inverted.
+// tan(yaw) times the FP's slide when `slide` is given (it must have been learned with `face` and
+// the same kind of `focalPx`; the tracker passes &kTurnSlide), less the perspective's share of
+// the turn when `focalPx` (the camera's focal length, pixels) is > 0.
+//
+// The perspective: a face at arm's length from a webcam spans a few centimetres of depth at
+// 30-60 cm, and as it turns its near half is magnified more than its far half, which the scaled
+// orthographic pose cannot explain: on a clip whose face spans a third of the frame a 10-degree
+// turn raised one outer brow against the other by a fifth of its range. The face is f / s of its
+// own units away (s the pose's scale); a point X that the turn R brought nearer by
+// dz = X.z - (R X).z is magnified by about dz * s / f more than the face's origin (taken to be
+// on the camera's axis), so the FP less X.xy * dz * s / f is the orthographic view's, to first
+// order. In the frontal view dz = 0: an unturned face is not changed.
+// Fails (Degenerate) past about 70 degrees of yaw or pitch, where that cannot be inverted.
 Result<FeaturePoints> frontalFeaturePoints(const FeaturePoints &frame, const HeadPose3d &pose,
                                            const MeanFace3d &face = kMeanFace3d,
-                                           const TurnSlide *slide = nullptr);
+                                           const TurnSlide *slide = nullptr, double focalPx = 0.0);
 
 // The turn slide of `face` from clips of faces (each clip one person's views, in order): per
 // clip, each landmark's frontal position (as frontalFeaturePoints makes it, without a slide) is
@@ -88,9 +109,11 @@ Result<FeaturePoints> frontalFeaturePoints(const FeaturePoints &frame, const Hea
 // clips, each clip weighing alike (one long clip would otherwise be the whole model), and made
 // mirror-symmetric. Pitch is a covariate only: nods come with expressions (a laugh lifts the
 // head), turns do not favour one side. Clips with fewer than 20 views or a yaw spread (sd)
-// under 1 degree are skipped; fails (Degenerate) when none is left.
+// under 1 degree are skipped; fails (Degenerate) when none is left. `focalPx`, when not empty,
+// is each clip's camera (as frontalFeaturePoints'; one per clip, else InvalidArgument): the
+// slide is then what the perspective does not explain, to be used with the same correction.
 Result<TurnSlide> learnTurnSlide(const std::vector<std::vector<IbugLandmarks>> &clips,
-                                 const MeanFace3d &face);
+                                 const MeanFace3d &face, const std::vector<double> &focalPx = {});
 
 // Rigid factorisation (Tomasi-Kanade, scaled orthographic, with the metric upgrade) of many
 // views of faces: the 3D shape whose rotations and scalings best explain them all, oriented so

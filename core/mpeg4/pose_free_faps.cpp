@@ -13,9 +13,10 @@ Result<PoseRemoval> parsePoseRemoval(const std::string &name) {
 
 Result<PoseFreeFapMeasure> PoseFreeFapMeasure::create(const FeaturePoints &neutral,
                                                       const IbugLandmarks *neutralLandmarks,
-                                                      PoseRemoval removal) {
+                                                      PoseRemoval removal, double focalPx) {
     PoseFreeFapMeasure m;
     m.removal_ = removal;
+    m.focalPx_ = focalPx;
     m.neutral_ = neutral;
     auto fapus = measureFapus(neutral);
     if (!fapus) return fapus.error();
@@ -25,7 +26,8 @@ Result<PoseFreeFapMeasure> PoseFreeFapMeasure::create(const FeaturePoints &neutr
     }
     if (m.neutralPose_ && removal != PoseRemoval::Similarity2d) {
         const TurnSlide *slide = removal == PoseRemoval::MeanFace3dSlide ? &kTurnSlide : nullptr;
-        if (auto fr = frontalFeaturePoints(neutral, *m.neutralPose_, kMeanFace3d, slide); fr) {
+        if (auto fr = frontalFeaturePoints(neutral, *m.neutralPose_, kMeanFace3d, slide, focalPx);
+            fr) {
             if (auto fu = measureFapus(*fr); fu) {
                 m.frontalNeutral_ = *fr;
                 m.frontalFapus_ = *fu;
@@ -44,7 +46,8 @@ Result<PoseFreeFaps> PoseFreeFapMeasure::measure(const FeaturePoints &frame,
     std::optional<FeaturePoints> frontal;
     if (frontalNeutral_ && out.pose) {
         const TurnSlide *slide = removal_ == PoseRemoval::MeanFace3dSlide ? &kTurnSlide : nullptr;
-        if (auto fr = frontalFeaturePoints(frame, *out.pose, kMeanFace3d, slide); fr) frontal = *fr;
+        if (auto fr = frontalFeaturePoints(frame, *out.pose, kMeanFace3d, slide, focalPx_); fr)
+            frontal = *fr;
     }
     out.frontal = frontal.has_value();
     const FeaturePoints &ref = frontal ? *frontalNeutral_ : neutral_;

@@ -475,10 +475,11 @@ void FaceTracker::updateVisitor(const cv::Mat &frame, TrackResult &out) {
     std::optional<mpeg4::HeadPose3d> head;
     bool calibrationPose = true;
     if (config_.pose.model == PoseModel::MeanFace3d) {
+        const double focal = mpeg4::focalLengthPx(frame.cols, config_.pose.horizontalFovDegrees);
         auto pose = mpeg4::fitHeadPose3d(out.landmarks);
         auto frontal = pose ? mpeg4::frontalFeaturePoints(
                                   out.fps, *pose, mpeg4::kMeanFace3d,
-                                  config_.pose.turnSlide ? &mpeg4::kTurnSlide : nullptr)
+                                  config_.pose.turnSlide ? &mpeg4::kTurnSlide : nullptr, focal)
                             : Result<mpeg4::FeaturePoints>(pose.error());
         if (!frontal) {
             out.calibration = phase_;

@@ -130,6 +130,10 @@ struct PoseConfig {
     // With MeanFace3d, the frontal FPs less the landmarks' learned turn slide (mpeg4::kTurnSlide):
     // off, a head turn alone moves the jaw-shift, brow and mouth-corner FAPs (README, "yaw leak").
     bool turnSlide = true;
+    // With MeanFace3d, the camera's horizontal field of view across the frame, for the frontal
+    // FPs' perspective correction (mpeg4::frontalFeaturePoints; 0: none, an orthographic camera).
+    // A clip cropped around the face has a narrower one than its camera had.
+    double horizontalFovDegrees = mpeg4::kDefaultHorizontalFovDegrees;
 };
 
 struct TrackerConfig {

@@ -45,13 +45,16 @@ TEST_F(ConfigTest, DefaultsAndRelativePaths) {
     EXPECT_DOUBLE_EQ(c->avatar.headRollDegrees, 12);
     EXPECT_DOUBLE_EQ(c->avatar.headYawDegrees, 15);
     EXPECT_DOUBLE_EQ(c->avatar.headPitchDegrees, 10);
-    // ... and so are the response gains.
+    // ... and so are the response gains, and the head pose's perspective for a 60-degree camera.
     EXPECT_TRUE(c->avatar.response);
-    auto off = parse(base(), {"avatar.head_yaw_degrees=0", "avatar.head_pitch_degrees=4.5", "avatar.response=false"});
+    EXPECT_DOUBLE_EQ(c->tracker.fovDegrees, 60);
+    auto off = parse(base(), {"avatar.head_yaw_degrees=0", "avatar.head_pitch_degrees=4.5", "avatar.response=false",
+                              "tracker.fov_degrees=0"});
     ASSERT_TRUE(off) << off.error().message;
     EXPECT_DOUBLE_EQ(off->avatar.headYawDegrees, 0);
     EXPECT_DOUBLE_EQ(off->avatar.headPitchDegrees, 4.5);
     EXPECT_FALSE(off->avatar.response);
+    EXPECT_DOUBLE_EQ(off->tracker.fovDegrees, 0);
 }
 
 TEST_F(ConfigTest, OverridesWinAndAreChecked) {
@@ -115,6 +118,8 @@ TEST_F(ConfigTest, EachBadConfigGivesItsLine) {
          "config: avatar.head_yaw_degrees: expected a number in [0, 30], got 31"},
         {"response not a boolean", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "response": "auto"}, "tracker": {"landmarks": "lm.dat"}})",
          "config: avatar.response: expected true or false, got \"auto\""},
+        {"field of view range", R"({"avatar": {"model": "m.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat", "fov_degrees": 180}})",
+         "config: tracker.fov_degrees: expected a number in [0, 179], got 180"},
         {"head pitch range", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "head_pitch_degrees": -1}, "tracker": {"landmarks": "lm.dat"}})",
          "config: avatar.head_pitch_degrees: expected a number in [0, 30], got -1"},
         {"missing model file", R"({"avatar": {"model": "nope.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat"}})",

@@ -110,6 +110,83 @@ TEST(HeadPose3d, FrontalPointsShowAnExpressionWhateverTheTurn) {
     EXPECT_FALSE(frontalFeaturePoints(fromIbug68(side), *pose, neutral).ok());
 }
 
+// A face three eye-corner spans from the camera (a webcam at ~30 cm): turned 20 degrees, its
+// near half is magnified ~5% more than its far half. The frontal FPs of the turned view, against
+// those of the frontal view, each after the 2D similarity that FAPs are measured after (the
+// scale and centre of the fit absorb the mean magnification): with the camera's focal length
+// the first-order magnification of the turn is undone. An unturned face is not changed.
+// focalLengthPx from a field of view.
+TEST(HeadPose3d, TheFrontalPointsOfACloseFaceLoseThePerspectiveOfItsTurn) {
+    EXPECT_NEAR(focalLengthPx(640, 60), 320 / std::tan(30 * kDeg), 1e-9);
+    EXPECT_EQ(focalLengthPx(640, 0), 0.0);
+    EXPECT_EQ(focalLengthPx(0, 60), 0.0);
+    EXPECT_EQ(focalLengthPx(640, 180), 0.0);
+    const MeanFace3d face = syntheticFace();
+    constexpr double kFocal = 1000, kDistance = 300;
+    auto frontalOf = [&](const Rot &r, double focal) {
+        const auto lm = test::projectPinhole(face, r, kFocal, kDistance, {320, 240});
+        auto pose = fitHeadPose3d(lm, face);
+        EXPECT_TRUE(pose.ok());
+        auto f = frontalFeaturePoints(fromIbug68(lm), *pose, face, nullptr, focal);
+        EXPECT_TRUE(f.ok());
+        return *f;
+    };
+    // RMS distance of `a` from `b` after the similarity that best maps a onto b (FP units).
+    auto aligned = [](const FeaturePoints &a, const FeaturePoints &b) {
+        Point ca, cb;
+        for (std::size_t k = 0; k < kFpCount; ++k) {
+            ca += a[k];
+            cb += b[k];
+        }
+        ca = ca / double(kFpCount);
+        cb = cb / double(kFpCount);
+        double sxx = 0, sxy = 0, saa = 0;
+        for (std::size_t k = 0; k < kFpCount; ++k) {
+            const Point p = a[k] - ca, q = b[k] - cb;
+            sxx += p.x * q.x + p.y * q.y;
+            sxy += p.x * q.y - p.y * q.x;
+            saa += p.x * p.x + p.y * p.y;
+        }
+        const double c = sxx / saa, s = sxy / saa;
+        double ss = 0;
+        for (std::size_t k = 0; k < kFpCount; ++k) {
+            const Point p = a[k] - ca, q = b[k] - cb;
+            ss += std::pow(c * p.x - s * p.y - q.x, 2) + std::pow(s * p.x + c * p.y - q.y, 2);
+        }
+        return std::sqrt(ss / kFpCount);
+    };
+    // A face that is not turned (seen orthographically here, so that the fit is exactly frontal)
+    // is not changed.
+    const Rot front = rotation(0, 0, 0);
+    {
+        const auto lm = test::project(face, front, kFocal / kDistance, {320, 240});
+        auto pose = fitHeadPose3d(lm, face);
+        ASSERT_TRUE(pose.ok());
+        auto plain = frontalFeaturePoints(fromIbug68(lm), *pose, face);
+        auto corrected = frontalFeaturePoints(fromIbug68(lm), *pose, face, nullptr, kFocal);
+        ASSERT_TRUE(plain.ok() && corrected.ok());
+        for (std::size_t k = 0; k < kFpCount; ++k) {
+            EXPECT_NEAR((*corrected)[k].x, (*plain)[k].x, 1e-9);
+            EXPECT_NEAR((*corrected)[k].y, (*plain)[k].y, 1e-9);
+        }
+    }
+    const FeaturePoints orthoFront = frontalOf(front, 0.0), perspFront = frontalOf(front, kFocal);
+    for (const double yaw : {20.0, -20.0, 10.0}) {
+        const Rot turned = rotation(yaw * kDeg, 0, 0);
+        const double without = aligned(frontalOf(turned, 0.0), orthoFront);
+        const double with = aligned(frontalOf(turned, kFocal), perspFront);
+        std::printf(
+            "yaw %+.0f deg, a face %.0f from the camera: frontal FPs off the frontal "
+            "view's by %.3f without the correction, %.3f with it (eye corners 100 apart)\n",
+            yaw, kDistance, without, with);
+        EXPECT_GT(without, 0.5) << yaw;  // the perspective is there to take out
+        // The first-order magnification goes (its sign flipped, the error grows to 3.4 at 20
+        // degrees); what stays is mostly the orthographic fit's own bias on a pinhole's view
+        // (its rotation and scale), which the correction does not touch.
+        EXPECT_LT(with, 0.65 * without) << yaw;
+    }
+}
+
 TEST(HeadPose3d, FactorisationRecoversAShapeFromItsViews) {
     const MeanFace3d truth = syntheticFace();
     std::mt19937 rng(11);
@@ -249,5 +326,9 @@ TEST(HeadPose3d, TheTurnSlideIsLearnedFromTurningClips) {
 
     std::vector<IbugLandmarks> still(30, project(face, rotation(0, 5 * kDeg, 0), 1.0, {0, 0}));
     EXPECT_FALSE(learnTurnSlide({still}, face).ok());
+    // One camera per clip, or none.
+    auto mismatched = learnTurnSlide(clips, face, {1000.0});
+    ASSERT_FALSE(mismatched.ok());
+    EXPECT_EQ(mismatched.error().code, ErrorCode::InvalidArgument);
     EXPECT_FALSE(learnTurnSlide({std::vector<IbugLandmarks>(clips[0].begin(), clips[0].begin() + 10)}, face).ok());
 }

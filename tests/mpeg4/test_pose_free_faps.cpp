@@ -70,10 +70,12 @@ TEST(PoseFreeFaps, PoseRemovalNamesParse) {
 
 // A pure head turn (yaw, with and without a nod) of an unmoving face, seen two ways: rigid (the
 // mean face turned) and slid as dlib's landmarks slide over a turning face (kTurnSlide). The
-// 2D similarity reads either as 360-970 FAP units of expression. The rigid 3D removal takes the
+// 2D similarity reads either as 330-970 FAP units of expression. The rigid 3D removal takes the
 // rigid turn out exactly; the 3D removal with the slide (ftd-synth --drive's default) leaves
-// under 5% on the slid views, which is what it is for, and about a fifth on the rigid ones (the
-// slide it subtracts is not there), a quarter of what the rigid removal leaves on the slid ones.
+// under 9% on the slid views, which is what it is for (the slide moves rigid landmarks too, so
+// the pose fitted to a slid view is a little off), and about a quarter on the rigid ones (the
+// slide it subtracts is not there), under 36% of what the rigid removal leaves on the slid ones.
+// (With the slide learned before the perspective correction: 5%, a fifth and a quarter.)
 TEST(PoseFreeFaps, TheThreeDPoseTakesAPureHeadTurnOutOfTheFaps) {
     const IbugLandmarks neutral = view(kMeanFace3d, 0, 0, 0, nullptr);
     for (const double yaw : {8.0, 15.0, -20.0}) {
@@ -89,11 +91,11 @@ TEST(PoseFreeFaps, TheThreeDPoseTakesAPureHeadTurnOutOfTheFaps) {
                 EXPECT_GT(twoD, 300.0) << yaw << " " << pitch;
                 if (v == &rigid) {
                     EXPECT_NEAR(threeDRigid, 0.0, 1e-6) << yaw << " " << pitch;
-                    EXPECT_LT(threeD, 0.25 * twoD) << yaw << " " << pitch;
+                    EXPECT_LT(threeD, 0.3 * twoD) << yaw << " " << pitch;
                 } else {
-                    EXPECT_LT(threeD, 0.06 * twoD) << yaw << " " << pitch;
-                    EXPECT_LT(threeD, 0.3 * threeDRigid) << yaw << " " << pitch;
-                    EXPECT_LT(threeDRigid, 0.25 * twoD) << yaw << " " << pitch;
+                    EXPECT_LT(threeD, 0.09 * twoD) << yaw << " " << pitch;
+                    EXPECT_LT(threeD, 0.36 * threeDRigid) << yaw << " " << pitch;
+                    EXPECT_LT(threeDRigid, 0.3 * twoD) << yaw << " " << pitch;
                 }
             }
         }

@@ -43,4 +43,20 @@ inline mpeg4::IbugLandmarks project(const mpeg4::MeanFace3d &f, const Rot &r, do
     return out;
 }
 
+// A pinhole camera `focal` pixels from the image, the face's origin `distance` (the face's units)
+// in front of it on its axis, which meets the image at `centre`: a close webcam (`project` is a
+// far camera).
+inline mpeg4::IbugLandmarks projectPinhole(const mpeg4::MeanFace3d &f, const Rot &r, double focal,
+                                           double distance, Point centre) {
+    mpeg4::IbugLandmarks out{};
+    for (std::size_t i = 0; i < mpeg4::kIbugCount; ++i) {
+        const mpeg4::Point3 &p = f[i];
+        const double x = r.m[0][0] * p.x + r.m[0][1] * p.y + r.m[0][2] * p.z;
+        const double y = r.m[1][0] * p.x + r.m[1][1] * p.y + r.m[1][2] * p.z;
+        const double z = r.m[2][0] * p.x + r.m[2][1] * p.y + r.m[2][2] * p.z;
+        out[i] = {centre.x + focal * x / (distance + z), centre.y + focal * y / (distance + z)};
+    }
+    return out;
+}
+
 }  // namespace ftd::test

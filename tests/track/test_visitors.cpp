@@ -51,6 +51,7 @@ std::vector<Clip> clips() {
 
 struct Replayed {
     double fps = 25.0;
+    int width = 0;  // the frames'
     std::vector<track::TrackResult> results;
 };
 
@@ -67,17 +68,22 @@ std::vector<cv::Mat> readFrames(const std::string &path, int from, int to, doubl
 }
 
 // A clip through a fresh tracker, once per process and pose model (several tests read them).
+// `perspective` false: the 3D pose's FPs without the camera's perspective correction (a field
+// of view of 0), as before it was made.
 const Replayed &replayed(const Clip &clip, track::PoseModel model = track::PoseModel::MeanFace3d,
-                         bool turnSlide = true) {
+                         bool turnSlide = true, bool perspective = true) {
     static std::map<std::pair<std::string, int>, Replayed> cache;
-    const auto key = std::make_pair(clip.path, static_cast<int>(model) * 2 + (turnSlide ? 1 : 0));
+    const auto key = std::make_pair(
+        clip.path, static_cast<int>(model) * 4 + (turnSlide ? 1 : 0) + (perspective ? 2 : 0));
     auto it = cache.find(key);
     if (it != cache.end()) return it->second;
     Replayed r;
     const auto frames = readFrames(clip.path, 0, clip.maxFrames, &r.fps);
+    if (!frames.empty()) r.width = frames.front().cols;
     track::TrackerConfig config;
     config.pose.model = model;
     config.pose.turnSlide = turnSlide;
+    if (!perspective) config.pose.horizontalFovDegrees = 0.0;
     track::FaceTracker tracker(test::sharedLandmarker(), config);
     for (std::size_t i = 0; i < frames.size(); ++i) {
         auto res = tracker.process(frames[i], static_cast<double>(i) / r.fps);
@@ -281,11 +287,15 @@ void driveLeak(const Clip &c, const Replayed &tracked) {
     const auto first = std::find_if(tracked.results.begin(), tracked.results.end(),
                                     [](const track::TrackResult &r) { return r.hasFace(); });
     ASSERT_NE(first, tracked.results.end()) << c.name;
-    auto drive = [&](mpeg4::PoseRemoval removal) {
-        auto m = mpeg4::PoseFreeFapMeasure::create(first->fps, &first->landmarks, removal);
+    // ftd-synth's default --fov for the 3D removal with the slide; the rigid one without, as the
+    // tracker's columns.
+    const double focal = mpeg4::focalLengthPx(tracked.width, mpeg4::kDefaultHorizontalFovDegrees);
+    auto drive = [&](mpeg4::PoseRemoval removal, double focalPx) {
+        auto m = mpeg4::PoseFreeFapMeasure::create(first->fps, &first->landmarks, removal, focalPx);
         EXPECT_TRUE(m.ok()) << c.name;
         Replayed out;
         out.fps = tracked.fps;
+        out.width = tracked.width;
         for (const track::TrackResult &r : tracked.results) {
             track::TrackResult d;
             if (m && r.hasFace()) {
@@ -298,14 +308,15 @@ void driveLeak(const Clip &c, const Replayed &tracked) {
         }
         return out;
     };
-    const Leak twoD = yawLeak(tracked, drive(mpeg4::PoseRemoval::Similarity2d));
-    const Leak rigid = yawLeak(tracked, drive(mpeg4::PoseRemoval::MeanFace3d));
-    const Replayed slid = drive(mpeg4::PoseRemoval::MeanFace3dSlide);
+    const Leak twoD = yawLeak(tracked, drive(mpeg4::PoseRemoval::Similarity2d, 0.0));
+    const Leak rigid = yawLeak(tracked, drive(mpeg4::PoseRemoval::MeanFace3d, 0.0));
+    const Replayed slid = drive(mpeg4::PoseRemoval::MeanFace3dSlide, focal);
     const Leak slide = yawLeak(tracked, slid);
-    std::printf("%s, ftd-synth --drive's measure: head-turn frames %d, yaw span %.1f deg: leak "
-                "--pose 2d %.1f%%, 3d-rigid %.1f%%, 3d %.1f%% (chance %.1f%%)\n",
-                c.name.c_str(), slide.segmentFrames, slide.yawSpanDegrees, 100 * twoD.leak,
-                100 * rigid.leak, 100 * slide.leak, 100 * chanceLeak(tracked, slid));
+    std::printf(
+        "%s, ftd-synth --drive's measure: head-turn frames %d, yaw span %.1f deg: leak "
+        "--pose 2d %.1f%%, 3d-rigid --fov 0 %.1f%%, 3d %.1f%% (chance %.1f%%)\n",
+        c.name.c_str(), slide.segmentFrames, slide.yawSpanDegrees, 100 * twoD.leak,
+        100 * rigid.leak, 100 * slide.leak, 100 * chanceLeak(tracked, slid));
     ASSERT_GE(slide.segmentFrames, 20) << c.name;
     EXPECT_LT(slide.leak, twoD.leak) << c.name;
     if (slide.yawSpanDegrees >= 12.0) {
@@ -330,20 +341,25 @@ TEST(Visitors, TheThreeDPoseLeaksLessYawIntoTheFapsThanTheTwoD) {
     ASSERT_FALSE(turning.empty());
     for (const Clip &c : turning) {
         const Replayed &slide = replayed(c, track::PoseModel::MeanFace3d, true);
-        const Replayed &rigid = replayed(c, track::PoseModel::MeanFace3d, false);
+        const Replayed &rigid = replayed(c, track::PoseModel::MeanFace3d, false, false);
         const Replayed &twoD = replayed(c, track::PoseModel::Similarity2d);
         const Leak before = yawLeak(slide, twoD), mid = yawLeak(slide, rigid),
                    after = yawLeak(slide, slide);
         const double chance = chanceLeak(slide, slide);
-        std::printf("%s: head-turn frames %d, yaw span %.1f deg: leak 2D %.1f%%, 3D rigid %.1f%%, "
-                    "3D with the turn slide %.1f%% (chance %.1f%%)\n",
-                    c.name.c_str(), after.segmentFrames, after.yawSpanDegrees, 100 * before.leak,
-                    100 * mid.leak, 100 * after.leak, 100 * chance);
+        std::printf(
+            "%s: head-turn frames %d, yaw span %.1f deg: leak 2D %.1f%%, 3D rigid %.1f%%, "
+            "3D with the perspective and the turn slide %.1f%% (chance %.1f%%)\n",
+            c.name.c_str(), after.segmentFrames, after.yawSpanDegrees, 100 * before.leak,
+            100 * mid.leak, 100 * after.leak, 100 * chance);
         ASSERT_GE(after.segmentFrames, 20) << c.name;
         EXPECT_LT(after.leak, before.leak) << c.name;
         EXPECT_LT(after.leak, 0.30) << c.name;
+        // Issue 14's bar, on the clips that turn over 12 degrees: a turn moves the FAPs by at
+        // most a tenth of the clip's expression range (d13's one 7-degree shake comes with its
+        // lips pushed aside: README, "yaw leak").
         if (after.yawSpanDegrees >= 12.0) {
             EXPECT_LT(after.leak, mid.leak) << c.name;
+            EXPECT_LT(after.leak, 0.10) << c.name;
         }
         driveLeak(c, slide);
     }
