@@ -163,14 +163,14 @@ namespace {
 
 // What a pinhole camera adds to the frontal offset of the face point `x` turned by `pose`,
 // beyond the scaled orthographic camera the pose is fitted with: the point came nearer the
-// camera than in the frontal view by dz = x.z - (R x).z, so it is magnified by about
+// camera than in the frontal view by dz = x.z - (Ry(yaw) x).z, so it is magnified by about
 // dz * s / f more than the face's origin is (the face is f / s of its own units away, its origin
 // taken to be on the camera's axis), which shifts it by x.xy times that (to first order; see
 // frontalFeaturePoints).
 Point perspectiveShift(const HeadPose3d &pose, const Point3 &x, double focalPx) {
     if (!(focalPx > 0.0)) return {};
-    const auto &R = pose.rotation;
-    const double nearer = x.z - (R[2][0] * x.x + R[2][1] * x.y + R[2][2] * x.z);
+    // The turn's share only: see frontalFeaturePoints on why not the nod's.
+    const double nearer = x.z - (std::cos(pose.yaw) * x.z - std::sin(pose.yaw) * x.x);
     return Point{x.x, x.y} * (nearer * pose.scale / focalPx);
 }
 

@@ -94,10 +94,12 @@ extern const TurnSlide kTurnSlide;
 // 30-60 cm, and as it turns its near half is magnified more than its far half, which the scaled
 // orthographic pose cannot explain: on a clip whose face spans a third of the frame a 10-degree
 // turn raised one outer brow against the other by a fifth of its range. The face is f / s of its
-// own units away (s the pose's scale); a point X that the turn R brought nearer by
-// dz = X.z - (R X).z is magnified by about dz * s / f more than the face's origin (taken to be
-// on the camera's axis), so the FP less X.xy * dz * s / f is the orthographic view's, to first
-// order. In the frontal view dz = 0: an unturned face is not changed.
+// own units away (s the pose's scale); a point X that the turn (the yaw) brought nearer by
+// dz = X.z - (Ry(yaw) X).z is magnified by about dz * s / f more than the face's origin (taken to
+// be on the camera's axis), so the FP less X.xy * dz * s / f is the orthographic view's, to first
+// order. In the frontal view dz = 0: an unturned face is not changed. The nod's share is left
+// out: the chin's lever is long (dz ~ its height times the pitch) and the fitted pitch moves
+// with a wide-open mouth, so taking it out took part of the jaw's opening with it (README).
 // Fails (Degenerate) past about 70 degrees of yaw or pitch, where that cannot be inverted.
 Result<FeaturePoints> frontalFeaturePoints(const FeaturePoints &frame, const HeadPose3d &pose,
                                            const MeanFace3d &face = kMeanFace3d,
