@@ -38,23 +38,23 @@ struct PoseFreeFaps {
 
 class PoseFreeFapMeasure {
 public:
-  // The neutral's FPs and, for the 3D removals, its 68 landmarks (null: annotations, no
-  // landmarks; then every frame is measured in 2D), and the camera's focal length in pixels
-  // for the 3D removals' perspective correction (frontalFeaturePoints; 0: none). Fails when
-  // the neutral's FAPUs cannot be measured (coincident FPs). When the neutral's 3D pose or
-  // frontal FPs cannot be had, the measure falls back to 2D for every frame.
-  static Result<PoseFreeFapMeasure> create(const FeaturePoints &neutral,
-                                           const IbugLandmarks *neutralLandmarks,
-                                           PoseRemoval removal, double focalPx = 0.0);
+    // The neutral's FPs and, for the 3D removals, its 68 landmarks (null: annotations, no
+    // landmarks; then every frame is measured in 2D), and the camera's focal length in pixels
+    // for the 3D removals' perspective correction (frontalFeaturePoints; 0: none). Fails when
+    // the neutral's FAPUs cannot be measured (coincident FPs). When the neutral's 3D pose or
+    // frontal FPs cannot be had, the measure falls back to 2D for every frame.
+    static Result<PoseFreeFapMeasure> create(const FeaturePoints &neutral,
+                                             const IbugLandmarks *neutralLandmarks,
+                                             PoseRemoval removal, double focalPx = 0.0);
 
-  // The FAPs of one frame (its FPs and, when known, its landmarks). A 3D removal applies when
-  // both the neutral and this frame have a frontal view; otherwise the frame is measured in 2D
-  // against the neutral as seen. Fails (Degenerate) when the 2D similarity cannot be fitted.
-  Result<PoseFreeFaps> measure(const FeaturePoints &frame, const IbugLandmarks *landmarks) const;
+    // The FAPs of one frame (its FPs and, when known, its landmarks). A 3D removal applies when
+    // both the neutral and this frame have a frontal view; otherwise the frame is measured in 2D
+    // against the neutral as seen. Fails (Degenerate) when the 2D similarity cannot be fitted.
+    Result<PoseFreeFaps> measure(const FeaturePoints &frame, const IbugLandmarks *landmarks) const;
 
-  // The neutral's 3D pose (null without landmarks or when the fit failed).
-  const std::optional<HeadPose3d> &neutralPose() const { return neutralPose_; }
-  bool threeD() const { return frontalNeutral_.has_value(); }
+    // The neutral's 3D pose (null without landmarks or when the fit failed).
+    const std::optional<HeadPose3d> &neutralPose() const { return neutralPose_; }
+    bool threeD() const { return frontalNeutral_.has_value(); }
 
 private:
     PoseRemoval removal_ = PoseRemoval::Similarity2d;
