@@ -49,7 +49,7 @@ int run(int argc, char **argv) {
     double fov = 0.0;
     try {
         every = args.getInt("every", 1, 1000);
-        fov = args.getDouble("fov", 0.0, 179.0);
+        fov = args.getDouble("fov", 0.0, mpeg4::kMaxHorizontalFovDegrees);
     } catch (const std::exception &e) {
         std::cerr << "ftd-mean-face: " << e.what() << "\n";
         return 2;

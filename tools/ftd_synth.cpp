@@ -336,7 +336,7 @@ static int run(int argc, char **argv) {
         auto pose = mpeg4::parsePoseRemoval(args.get("pose"));
         if (!pose) throw std::runtime_error("--pose: " + pose.error().message);
         poseRemoval = *pose;
-        fovDegrees = args.getDouble("fov", 0, 179);
+        fovDegrees = args.getDouble("fov", 0, mpeg4::kMaxHorizontalFovDegrees);
     } catch (const std::exception &e) {
         return fail(e.what(), kExitUsage);
     }

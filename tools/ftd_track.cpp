@@ -187,7 +187,8 @@ int run(int argc, char **argv) {
         config.tracking.verifyEvery = static_cast<int>(args.getInt("verify-every", 1, 1000));
         config.quality.lostAfter = static_cast<int>(args.getInt("lost-after", 1, 1000));
         config.search.searchWidth = args.getDouble("search-width", 80, 10000);
-        config.pose.horizontalFovDegrees = args.getDouble("fov", 0, 179);
+        config.pose.horizontalFovDegrees =
+            args.getDouble("fov", 0, mpeg4::kMaxHorizontalFovDegrees);
         if (args.has("max-frames")) maxFrames = args.getInt("max-frames", 1, 100'000'000);
         frameTimeoutMs = args.getInt("frame-timeout-ms", 10, 600'000);
         if (args.has("sheet-every")) sheetEvery = args.getInt("sheet-every", 1, 100'000'000);

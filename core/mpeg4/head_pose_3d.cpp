@@ -200,7 +200,8 @@ Result<FrontalMap> frontalMap(const HeadPose3d &pose) {
 }  // namespace
 
 double focalLengthPx(double imageWidthPx, double horizontalFovDegrees) {
-    if (!(imageWidthPx > 0.0) || !(horizontalFovDegrees > 0.0) || !(horizontalFovDegrees < 180.0)) {
+    if (!(imageWidthPx > 0.0) || !(horizontalFovDegrees > 0.0) ||
+        !(horizontalFovDegrees <= kMaxHorizontalFovDegrees)) {
         return 0.0;
     }
     constexpr double kDeg = 3.14159265358979323846 / 180.0;

@@ -60,10 +60,12 @@ struct HeadPose3d {
 // The horizontal field of view the tools and the tracker assume when not told (60 degrees: a
 // common webcam's; a Pi camera module's is 62-66), and the one kTurnSlide was learned with.
 constexpr double kDefaultHorizontalFovDegrees = 60.0;
+// The widest field of view a setting may give (the config's and the tools' range is 0 to it).
+constexpr double kMaxHorizontalFovDegrees = 179.0;
 
 // The focal length, in image pixels, of a camera whose horizontal field of view spans an image
 // `imageWidthPx` wide; 0 (no perspective correction) unless both are positive and the field of
-// view under 180 degrees.
+// view at most kMaxHorizontalFovDegrees.
 double focalLengthPx(double imageWidthPx, double horizontalFovDegrees);
 
 // The pose of `face` (3D points, kMeanFace3d by default) that best explains `landmarks` on the

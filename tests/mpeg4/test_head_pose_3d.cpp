@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "core/mpeg4/head_pose.hpp"
 #include "core/mpeg4/head_pose_3d.hpp"
 #include "tests/support/posed_face.hpp"
 
@@ -131,27 +132,15 @@ TEST(HeadPose3d, TheFrontalPointsOfACloseFaceLoseThePerspectiveOfItsTurn) {
         EXPECT_TRUE(f.ok());
         return *f;
     };
-    // RMS distance of `a` from `b` after the similarity that best maps a onto b (FP units).
+    // RMS distance of `a` from `b` after the 2D similarity FAPs are measured after
+    // (head_pose.hpp: fitted on the stable points), in FP units.
     auto aligned = [](const FeaturePoints &a, const FeaturePoints &b) {
-        Point ca, cb;
-        for (std::size_t k = 0; k < kFpCount; ++k) {
-            ca += a[k];
-            cb += b[k];
-        }
-        ca = ca / double(kFpCount);
-        cb = cb / double(kFpCount);
-        double sxx = 0, sxy = 0, saa = 0;
-        for (std::size_t k = 0; k < kFpCount; ++k) {
-            const Point p = a[k] - ca, q = b[k] - cb;
-            sxx += p.x * q.x + p.y * q.y;
-            sxy += p.x * q.y - p.y * q.x;
-            saa += p.x * p.x + p.y * p.y;
-        }
-        const double c = sxx / saa, s = sxy / saa;
+        auto posed = removePose(a, b);
+        EXPECT_TRUE(posed.ok());
         double ss = 0;
         for (std::size_t k = 0; k < kFpCount; ++k) {
-            const Point p = a[k] - ca, q = b[k] - cb;
-            ss += std::pow(c * p.x - s * p.y - q.x, 2) + std::pow(s * p.x + c * p.y - q.y, 2);
+            const Point d = posed->points[k] - b[k];
+            ss += d.x * d.x + d.y * d.y;
         }
         return std::sqrt(ss / kFpCount);
     };
@@ -180,7 +169,7 @@ TEST(HeadPose3d, TheFrontalPointsOfACloseFaceLoseThePerspectiveOfItsTurn) {
             "view's by %.3f without the correction, %.3f with it (eye corners 100 apart)\n",
             yaw, kDistance, without, with);
         EXPECT_GT(without, 0.5) << yaw;  // the perspective is there to take out
-        // The first-order magnification goes (its sign flipped, the error grows to 3.4 at 20
+        // The first-order magnification goes (its sign flipped, the error grows to 3.7 at 20
         // degrees); what stays is mostly the orthographic fit's own bias on a pinhole's view
         // (its rotation and scale), which the correction does not touch.
         EXPECT_LT(with, 0.65 * without) << yaw;
