@@ -248,6 +248,30 @@ void bmSynthRegions(benchmark::State &state, bool local, bool ratioOnly) {
     state.SetLabel(std::string(local ? "localised" : "global") + ", " + std::to_string(model->pca.components()) + " eigenERIs");
 }
 
+// The conditioned ratio of a frame with the texture's gate for the whole face or per region
+// (TransferOptions::gatePerRegion): the gates' energies and the blend of four strengths per pixel.
+void bmTextureGate(benchmark::State &state, bool perRegion) {
+    const Fixture &f = fixture();
+    synth::TransferOptions o;
+    o.gatePerRegion = perRegion;
+    auto t = synth::RatioTransfer::create(*f.model, o);
+    const auto fapus = f.targets.at("640x480").fapus;
+    if (!t) {
+        state.SkipWithError(t.error().message.c_str());
+        return;
+    }
+    cv::Mat ratio;
+    std::vector<float> c(static_cast<std::size_t>(f.model->pca.components()));
+    std::size_t i = 0;
+    for (auto _ : state) {
+        const std::size_t k = i++ % f.faps.size();
+        f.model->predictCoefficients(f.faps[k], c.data());
+        t->ratio(c.data(), ratio, synth::textureStrengths(o, f.faps[k], fapus));
+        benchmark::DoNotOptimize(ratio.data);
+    }
+    state.SetLabel(perRegion ? "gate per region" : "one gate");
+}
+
 // The avatar at rest with nobody there: the same (zero) FAPs and head every frame, so the last
 // warped face is reused (only the composite is redone), against a face that changes per frame.
 void bmSynthRest(benchmark::State &state) {
@@ -415,6 +439,8 @@ int main(int argc, char **argv) {
                 ->Unit(benchmark::kMillisecond)->Repetitions(5)->MinTime(0.2);
         }
     }
+    benchmark::RegisterBenchmark("BM_TextureGate/face", bmTextureGate, false)->Unit(benchmark::kMicrosecond)->Repetitions(5)->MinTime(0.2);
+    benchmark::RegisterBenchmark("BM_TextureGate/region", bmTextureGate, true)->Unit(benchmark::kMicrosecond)->Repetitions(5)->MinTime(0.2);
     benchmark::RegisterBenchmark("BM_Response/measure", bmResponse)->Unit(benchmark::kMillisecond)->Repetitions(3)->MinTime(0.5);
     benchmark::RegisterBenchmark("BM_Response/ftd_640x480", bmSynth, synth::Method::Ftd, std::string("640x480"), 2.0, true)->Unit(benchmark::kMillisecond)->Repetitions(5)->MinTime(0.2);
     benchmark::RegisterBenchmark("BM_SynthRest", bmSynthRest)->Unit(benchmark::kMillisecond)->Repetitions(5)->MinTime(0.2);

@@ -224,6 +224,8 @@ static int run(int argc, char **argv) {
     args.option("texture-gain", "G", "the texture's strength: the ratio's deviation from 1 times G", "2");
     args.option("texture-gate", "LO,HI", "the texture fades in with the expression's energy between LO and HI\n"
                 "(sum of squared FAP displacements in eye distances; 0,0: no gate)", "0.02,0.1");
+    args.option("texture-gate-by", "region|face", "the gate per region of the face (forehead, eyes, cheeks, mouth), each on\n"
+                "the energy of the FAP groups that wrinkle it, or one for the whole face", "region");
     args.flag("no-rest", "do not divide the ratio by the model's prediction at rest (zero FAPs): the\n"
               "model's bias then shows on a calm face");
     args.option("eye-margin", "F", "ratio-free margin around the eyes, in eye distances", "0.1");
@@ -301,6 +303,11 @@ static int run(int argc, char **argv) {
             }
             opts.transfer.gateLow = glo;
             opts.transfer.gateHigh = ghi;
+            const std::string by = args.get("texture-gate-by");
+            if (by != "region" && by != "face") {
+                throw std::runtime_error("--texture-gate-by: expected 'region' or 'face', got '" + by + "'");
+            }
+            opts.transfer.gatePerRegion = by == "region";
         }
         opts.transfer.eyeMargin = args.getDouble("eye-margin", 0, 0.9);
         opts.transfer.mouthMargin = args.getDouble("mouth-margin", 0, 0.9);

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/ftd/face_geometry.hpp"
+#include "core/ftd/regions.hpp"
 #include "core/mpeg4/fap_table.hpp"
 
 namespace ftd::synth {
@@ -238,6 +239,16 @@ Result<RatioTransfer> RatioTransfer::create(const texture::FtdModel &model, cons
         }
     }
     if (t.pixels_.empty()) return makeError(ErrorCode::Degenerate, "the transfer mask is empty (margins too wide?)");
+    // The gate's regions, feathered as the localised model's are (ftd-train --region-feather).
+    const std::vector<cv::Mat> regions =
+        texture::regionMasks(model.neutralControl, model.layout.size, t.size_,
+                             0.1 * texture::controlEyeDistance(model.neutralControl));
+    t.regionWeight_.resize(t.pixels_.size());
+    for (std::size_t i = 0; i < t.pixels_.size(); ++i) {
+        for (std::size_t r = 0; r < kTextureRegions; ++r) {
+            t.regionWeight_[i][r] = regions[r].ptr<float>()[t.pixels_[i]];
+        }
+    }
     const cv::Mat neutral = layout.prepare(model.neutralCrop);
     const cv::Mat weights = (ch == 1 && modelCh == 3) ? lumaWeights(neutral, model.eri.epsilon) : cv::Mat();
     const int k = model.pca.components();
@@ -321,7 +332,56 @@ double textureStrength(const TransferOptions &o, double e) {
     return o.textureGain * g;
 }
 
+namespace {
+
+// The energy of MPEG-4 group `group` on expressionEnergy()'s scale: its FAPs' mean squared
+// displacement in eye distances times the number of FAPs.
+double groupEnergy(const mpeg4::FapVector &f, const mpeg4::Fapus &u, int group) {
+    double sum = 0;
+    int count = 0;
+    for (std::size_t i = 0; i < mpeg4::kProductFapCount; ++i) {
+        if (mpeg4::kProductFps[mpeg4::kProductFapGeometry[i].fpIndex].group != group) continue;
+        const double d = f[i] * u.of(mpeg4::kProductFapGeometry[i].unit) / (u.es * 1024);
+        sum += d * d;
+        ++count;
+    }
+    return count ? sum * static_cast<double>(mpeg4::kProductFapCount) / count : 0.0;
+}
+
+}  // namespace
+
+std::array<double, kTextureRegions> regionExpressionEnergy(const mpeg4::FapVector &f,
+                                                           const mpeg4::Fapus &u) {
+    const double face = expressionEnergy(f, u);
+    const double brows = groupEnergy(f, u, 4), lids = groupEnergy(f, u, 3);
+    // forehead, eyes, cheeks, mouth (see the header)
+    return {std::max(face, brows), std::max({face, brows, lids}), face, face};
+}
+
+RegionStrengths textureStrengths(const TransferOptions &o, const mpeg4::FapVector &faps,
+                                 const mpeg4::Fapus &fapus) {
+    RegionStrengths s{};
+    if (!o.gatePerRegion) {
+        s.fill(static_cast<float>(textureStrength(o, expressionEnergy(faps, fapus))));
+        return s;
+    }
+    const auto e = regionExpressionEnergy(faps, fapus);
+    for (std::size_t r = 0; r < kTextureRegions; ++r)
+        s[r] = static_cast<float>(textureStrength(o, e[r]));
+    return s;
+}
+
 void RatioTransfer::ratio(const float *coefficients, cv::Mat &out, float strength) const {
+    fill(coefficients, out, strength, nullptr);
+}
+
+void RatioTransfer::ratio(const float *coefficients, cv::Mat &out,
+                          const RegionStrengths &strengths) const {
+    fill(coefficients, out, 0.0f, &strengths);
+}
+
+void RatioTransfer::fill(const float *coefficients, cv::Mat &out, float uniform,
+                         const RegionStrengths *regions) const {
     out.create(size_, CV_32FC(channels_));
     out.setTo(cv::Scalar::all(1.0));
     const int k = components();
@@ -333,6 +393,12 @@ void RatioTransfer::ratio(const float *coefficients, cv::Mat &out, float strengt
     float *o = out.ptr<float>();
     for (std::size_t i = 0; i < pixels_.size(); ++i) {
         const float m = weight_[i];
+        float strength = uniform;
+        if (regions) {
+            strength = 0;
+            for (std::size_t r = 0; r < kTextureRegions; ++r)
+                strength += regionWeight_[i][r] * (*regions)[r];
+        }
         for (int ch = 0; ch < channels_; ++ch) {
             const auto row = static_cast<Eigen::Index>(i * channels_ + ch);
             const float v = mean_[row] + basis_.row(row).dot(c);

@@ -28,6 +28,7 @@
 // Thread-safety: a built RatioTransfer is immutable; ratio() may run concurrently with distinct
 // outputs.
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -109,6 +110,19 @@ struct TransferOptions {
     // strongly lit painted cheek (s4) into a pale patch.
     double textureGain = 2.0;
     double gateLow = 0.02, gateHigh = 0.10;
+    // The gate per region of the face (forehead, eyes, cheeks, mouth: texture::localRegions(),
+    // blended by their feathered masks): the forehead's gate opens with the brows' own energy
+    // and the eyes' (the glabella and the skin around the eyes) with the brows' or the lids',
+    // when it is larger than the face's (regionExpressionEnergy()); false: one gate for the
+    // whole face on expressionEnergy(). Why: a frown, the expression richest in wrinkles (the
+    // glabella's folds), moves only the brows and the lids, so the whole face's energy stays
+    // low (d3's frowns: 0.025-0.067) and the one gate let 1-63% of their texture through (22% at
+    // their median), while a yawn's jaw opened it fully. Measured and not kept: gates on each
+    // region's own groups alone (they took the forehead's lines off surprises whose brows dlib
+    // reads as hardly raised) and gates for the cheeks and the mouth on the lips' and the nose's
+    // groups (a child talking printed grey smudges on a cartoon's cheeks). A blink opens the
+    // eyes' gate, as a squint does: the eyes themselves are out of the transfer mask.
+    bool gatePerRegion = true;
 
     // The model's ratio untouched (the same face it was learnt on): no smoothing, no gain
     // normalisation, the model's mask and its training clamp.
@@ -122,6 +136,24 @@ double expressionEnergy(const mpeg4::FapVector &faps, const mpeg4::Fapus &fapus)
 
 // The strength of the texture for a frame of energy `e` (TransferOptions::textureGain, gate).
 double textureStrength(const TransferOptions &options, double e);
+
+// The regions the texture is gated in: texture::localRegions()'s, in its order.
+constexpr std::size_t kTextureRegions = 4;
+using RegionStrengths = std::array<float, kTextureRegions>;
+
+// The expression's energy per region (forehead, eyes, cheeks, mouth), on the scale of
+// expressionEnergy(). A group's energy is its FAPs' mean squared displacement in eye distances
+// times the number of FAPs: what the face's would be if every FAP moved as the group's do. The
+// forehead gets the larger of the face's and the brows' (MPEG-4 group 4, FAPs 31-38); the eyes
+// the largest of those and the lids' (group 3, FAPs 19-22); the cheeks and the mouth the face's,
+// which their FAPs (jaw, lips, nose: 19 of the 31) dominate.
+std::array<double, kTextureRegions> regionExpressionEnergy(const mpeg4::FapVector &faps,
+                                                           const mpeg4::Fapus &fapus);
+
+// The texture's strength per region for a frame: textureStrength() of each region's energy when
+// options.gatePerRegion, else of expressionEnergy() for all four.
+RegionStrengths textureStrengths(const TransferOptions &options, const mpeg4::FapVector &faps,
+                                 const mpeg4::Fapus &fapus);
 
 // The transfer mask at crop resolution (CV_32FC1 in [0,1]): the model's mask times the feathered
 // eye and mouth holes of the options, the fade from the face outline and the skin weight (Raw:
@@ -141,6 +173,9 @@ public:
     // mask are exactly 1.
     // `strength` scales the deviation from 1 (TransferOptions::textureGain and the gate).
     void ratio(const float *coefficients, cv::Mat &out, float strength = 1.0f) const;
+    // The same with a strength per region (textureStrengths()), blended at each pixel by the
+    // regions' feathered masks (which sum to 1, so equal strengths give the call above).
+    void ratio(const float *coefficients, cv::Mat &out, const RegionStrengths &strengths) const;
     int components() const { return static_cast<int>(basis_.cols()); }
 
     const cv::Mat &mask() const { return mask_; }  // transfer mask at ERI resolution
@@ -153,6 +188,7 @@ private:
     cv::Mat mask_;
     std::vector<int> pixels_;  // offsets of the transfer mask's support
     std::vector<float> weight_;  // its mask value per support pixel
+    std::vector<RegionStrengths> regionWeight_;  // per support pixel, the regions' mask values
     // Deviation from 1 on the support, after luminance and smoothing: mean_ + basis_ * c,
     // rows = pixel * channels + channel.
     Eigen::VectorXf mean_;
@@ -162,6 +198,9 @@ private:
     Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> gainBasis_;
     // Per row: 1 / the gain-normalised ratio at zero FAPs (restIsOne), else empty.
     Eigen::VectorXf restInverse_;
+    // ratio() with the strength `uniform`, or per region when `regions` is given.
+    void fill(const float *coefficients, cv::Mat &out, float uniform,
+              const RegionStrengths *regions) const;
     // The ratio before the mask and the limits, per support row: (1 + v) * gain.
     void unmasked(const Eigen::Ref<const Eigen::VectorXf> &c, Eigen::VectorXf &out) const;
 };

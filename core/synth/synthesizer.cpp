@@ -208,8 +208,8 @@ Result<void> Synthesizer::setPerformerNeutral(const PerformerFrame &neutral) {
 
 void Synthesizer::renderFtd(const mpeg4::FapVector &faps) {
     model_->predictCoefficients(faps, coefficients_.data());
-    const double strength = textureStrength(options_.transfer, expressionEnergy(faps, target_.fapus));
-    transfer_->ratio(coefficients_.data(), ratio_, static_cast<float>(strength));
+    transfer_->ratio(coefficients_.data(), ratio_,
+                     textureStrengths(options_.transfer, faps, target_.fapus));
     ratio_.convertTo(ratioEri16_, CV_16U, 256.0);
     cv::resize(ratioEri16_, ratio16_, btemp_.size(), 0, 0, cv::INTER_LINEAR);
     multiplyRatio(btemp_, ratio16_, ratioSpans_, frame4_);

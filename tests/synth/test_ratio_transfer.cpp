@@ -6,6 +6,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "core/ftd/face_geometry.hpp"
+#include "core/ftd/regions.hpp"
 #include "core/mpeg4/faps.hpp"
 #include "core/synth/ratio_transfer.hpp"
 #include "tests/support/synthetic_portrait.hpp"
@@ -120,6 +122,100 @@ TEST(RatioTransfer, TextureStrengthIsTheGainTimesTheGate) {
         tried = true;
     }
     EXPECT_TRUE(tried) << "no product FAP is in ES";
+}
+
+// The gate per region: each region's energy is expressionEnergy()'s scale for the FAP groups
+// that wrinkle it. Hand values: ES 60 px, ENS 30 px, so 102.4 ENS units are 3 px = 0.05 ES.
+// (FAPU sizes as Fapus holds them: per 1024.)
+TEST(RatioTransfer, AFrownOpensTheForeheadsGateAndNotTheMouths) {
+    mpeg4::Fapus u;
+    u.es = 60;
+    u.ens = u.mns = u.mw = u.irisd = 30;
+    mpeg4::FapVector frown{};
+    // The brows down and squeezed (31-38, MPEG-4 group 4) by 0.05 ES each.
+    for (int fap = 31; fap <= 38; ++fap) {
+        const std::size_t i = *mpeg4::productFapIndex(fap);
+        frown[i] =
+            -0.05 * u.es * 1024 / u.of(mpeg4::kProductFapGeometry[i].unit);  // ENS; 37, 38 in ES
+    }
+    // The whole face: eight FAPs of 0.05 ES, 8 x 0.0025 = 0.02, the gate's lower end: no texture.
+    EXPECT_NEAR(synth::expressionEnergy(frown, u), 0.02, 1e-12);
+    const auto e = synth::regionExpressionEnergy(frown, u);
+    // Forehead and eyes: the brows' energy, 31 x 0.0025; cheeks and mouth: the face's.
+    EXPECT_NEAR(e[0], 31 * 0.0025, 1e-12);
+    EXPECT_NEAR(e[1], 31 * 0.0025, 1e-12);
+    EXPECT_NEAR(e[2], 0.02, 1e-12);
+    EXPECT_NEAR(e[3], 0.02, 1e-12);
+    // A squint (the lids alone, 19-22, 0.05 ES each) opens the eyes' gate and no other.
+    mpeg4::FapVector squint{};
+    for (int fap = 19; fap <= 22; ++fap) {
+        const std::size_t i = *mpeg4::productFapIndex(fap);
+        squint[i] = 0.05 * u.es * 1024 / u.of(mpeg4::kProductFapGeometry[i].unit);
+    }
+    const auto q = synth::regionExpressionEnergy(squint, u);
+    EXPECT_NEAR(q[1], 31 * 0.0025, 1e-12);
+    for (std::size_t r : {0u, 2u, 3u}) EXPECT_NEAR(q[r], 4 * 0.0025, 1e-12) << "region " << r;
+    synth::TransferOptions o;  // gain 2, gate 0.02..0.10, per region
+    const synth::RegionStrengths s = synth::textureStrengths(o, frown, u);
+    const float open = static_cast<float>(synth::textureStrength(o, 31 * 0.0025));
+    EXPECT_GT(open, 0.8f * static_cast<float>(o.textureGain));  // smoothstep(0.72) = 0.81
+    EXPECT_EQ(s[0], open);
+    EXPECT_EQ(s[1], open);
+    EXPECT_LT(s[2], 1e-6f);  // cheeks and mouth: the face's gate, closed
+    EXPECT_LT(s[3], 1e-6f);
+    // The face's energy is a floor: a yawn's jaw opens the forehead's gate as it did.
+    mpeg4::FapVector yawn{};
+    yawn[*mpeg4::productFapIndex(3)] = 0.4 * u.es * 1024 / u.mns;  // open_jaw, 0.4 ES: energy 0.16
+    const synth::RegionStrengths y = synth::textureStrengths(o, yawn, u);
+    for (float v : y) EXPECT_EQ(v, static_cast<float>(o.textureGain));
+    o.gatePerRegion = false;  // one gate: closed for all four (0.02 up to rounding)
+    for (float v : synth::textureStrengths(o, frown, u)) EXPECT_LT(v, 1e-6f);
+
+    // Every FAP moved alike (0.05 ES each, whatever its unit): every region's energy is the face's.
+    mpeg4::FapVector alike{};
+    for (std::size_t i = 0; i < mpeg4::kProductFapCount; ++i) {
+        alike[i] = 0.05 * u.es * 1024 / u.of(mpeg4::kProductFapGeometry[i].unit);
+    }
+    const double whole = synth::expressionEnergy(alike, u);
+    EXPECT_NEAR(whole, 31 * 0.0025, 1e-9);
+    for (double v : synth::regionExpressionEnergy(alike, u)) EXPECT_NEAR(v, whole, 1e-9);
+}
+
+// Strengths per region are blended by the regions' masks: the forehead's texture alone leaves the
+// mouth's pixels exactly 1 and the forehead's as a uniform strength gives them; four equal
+// strengths are the uniform call.
+TEST(RatioTransfer, RegionStrengthsBlendByTheRegionsMasks) {
+    const auto model = test::syntheticLinearModel();
+    auto t = synth::RatioTransfer::create(*model, synth::TransferOptions{});
+    ASSERT_TRUE(t.ok());
+    const float c[3] = {3.0f, -2.0f, 1.0f};
+    cv::Mat uniform, equal, forehead, full;
+    t->ratio(c, uniform, 0.7f);
+    t->ratio(c, equal, synth::RegionStrengths{0.7f, 0.7f, 0.7f, 0.7f});
+    EXPECT_LT(cv::norm(uniform, equal, cv::NORM_INF), 1e-5);
+    t->ratio(c, forehead, synth::RegionStrengths{1.0f, 0.0f, 0.0f, 0.0f});
+    t->ratio(c, full, 1.0f);
+    const auto masks =
+        texture::regionMasks(model->neutralControl, model->layout.size, t->size(),
+                             0.1 * texture::controlEyeDistance(model->neutralControl));
+    int mouthPixels = 0, foreheadPixels = 0, foreheadShows = 0;
+    const int ch = forehead.channels();
+    for (int i = 0; i < forehead.rows * forehead.cols; ++i) {
+        for (int k = 0; k < ch; ++k) {
+            const float v = forehead.ptr<float>()[i * ch + k], w = full.ptr<float>()[i * ch + k];
+            if (masks[0].ptr<float>()[i] == 0.0f) {
+                ASSERT_EQ(v, 1.0f) << "pixel " << i << " is not the forehead's";
+                mouthPixels += masks[3].ptr<float>()[i] == 1.0f;
+            } else if (masks[0].ptr<float>()[i] == 1.0f) {
+                EXPECT_NEAR(v, w, 1e-6);
+                ++foreheadPixels;
+                foreheadShows += std::abs(w - 1.0f) > 1e-3f;
+            }
+        }
+    }
+    EXPECT_GT(mouthPixels, 50);
+    EXPECT_GT(foreheadPixels, 50);
+    EXPECT_GT(foreheadShows, 10);
 }
 
 TEST(RatioTransfer, StrengthScalesTheDeviation) {
