@@ -224,8 +224,8 @@ static int run(int argc, char **argv) {
     args.option("texture-gain", "G", "the texture's strength: the ratio's deviation from 1 times G", "2");
     args.option("texture-gate", "LO,HI", "the texture fades in with the expression's energy between LO and HI\n"
                 "(sum of squared FAP displacements in eye distances; 0,0: no gate)", "0.02,0.1");
-    args.option("texture-gate-by", "region|face", "the gate per region of the face (forehead, eyes, cheeks, mouth), each on\n"
-                "the energy of the FAP groups that wrinkle it, or one for the whole face", "region");
+    args.option("texture-gate-by", "region|face", "region: the forehead's gate also opens with the brows' own energy, the\n"
+                "eyes' with the brows' or the lids' (frowns, squints); face: one gate for the whole face", "region");
     args.flag("no-rest", "do not divide the ratio by the model's prediction at rest (zero FAPs): the\n"
               "model's bias then shows on a calm face");
     args.option("eye-margin", "F", "ratio-free margin around the eyes, in eye distances", "0.1");

@@ -205,8 +205,13 @@ double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, const cv
                 for (auto &p : skin) p -= sb.tl();
                 cv::Mat sm(sb.size(), CV_8UC1, cv::Scalar(0));
                 cv::fillConvexPoly(sm, skin, cv::Scalar(255));
+                // One gain for the three channels, the two skins' luminance ratio: per channel the
+                // skins' ratio is mostly their albedo (a ruddy performer, a pale portrait), not
+                // the light, and it turned the performer's white teeth mint-green on s42.
                 const cv::Scalar ps = cv::mean((*performer)(sb), sm);
-                for (int c = 0; c < 3; ++c) gain[c] = static_cast<float>(std::clamp(skin_[c] / std::max(1.0, ps[c]), 0.25, 4.0));
+                const double lt = 0.114 * skin_[0] + 0.587 * skin_[1] + 0.299 * skin_[2];
+                const double lp = 0.114 * ps[0] + 0.587 * ps[1] + 0.299 * ps[2];
+                gain = cv::Vec3f::all(static_cast<float>(std::clamp(lt / std::max(1.0, lp), 0.25, 4.0)));
             }
         }
     }

@@ -16,9 +16,10 @@
 // instead: the performer's mouth, from corner to corner and inner lip to inner lip, mapped onto
 // the target's moved mouth in the mouth's own coordinates (the share of the way from corner to
 // corner, and from the upper inner-lip curve to the lower one there), so a smile whose corners
-// rise to the upper lip maps as well as an open jaw; its colour scaled
-// per channel by the target's skin over the performer's (so a webcam's cast and light become the
-// portrait's), inside the same feathered inner-lip outline. A performer whose mouth is barely
+// rise to the upper lip maps as well as an open jaw; its brightness scaled by the target's skin
+// luminance over the performer's (one gain for the three channels: a gain per channel carried
+// the two skins' albedo, and a ruddy performer's white teeth came out mint-green on a pale
+// portrait), inside the same feathered inner-lip outline. A performer whose mouth is barely
 // open gives no interior to copy: the drawn one is used.
 //
 // Thread-safety: immutable after create(); draw() touches only its output.

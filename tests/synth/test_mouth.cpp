@@ -55,6 +55,34 @@ TEST(MouthCavity, LiveDrivingShowsThePerformersOwnMouth) {
     EXPECT_EQ(cv::norm(*s->render(FapVector{}, &performer), *s->render(FapVector{}), cv::NORM_INF), 0.0);
 }
 
+// The copied interior keeps its own hue: a ruddy performer's (red up, blue down) white teeth
+// stay white on the portrait, only their brightness follows the two skins' luminance. A gain
+// per channel (the skins' ratio) made them blue here, as it made them mint-green on s42.
+TEST(MouthCavity, TheCopiedInteriorKeepsItsOwnHue) {
+    const synth::TargetFace t = portraitTarget();
+    auto s = synth::Synthesizer::create(test::syntheticLinearModel(), t);
+    ASSERT_TRUE(s.ok());
+    FapVector open{};
+    open[*mpeg4::productFapIndex(3)] = 800;   // open_jaw
+    open[*mpeg4::productFapIndex(5)] = -800;  // the lower inner lip down
+    synth::PerformerFrame performer{test::syntheticPortrait(), mpeg4::applyFaps(t.fps, t.fapus, open)};
+    cv::Mat ruddy;
+    performer.image.convertTo(ruddy, CV_32FC3);
+    cv::multiply(ruddy, cv::Scalar(0.7, 1.0, 1.3), ruddy);
+    ruddy.convertTo(performer.image, CV_8UC3);
+    const mpeg4::FeaturePoints &pf = performer.fps;
+    std::vector<cv::Point> inner;
+    for (auto id : {mpeg4::FeaturePointId{8, 4}, {2, 2}, {8, 3}, {2, 3}}) inner.emplace_back(cvRound(pf.at(id).x), cvRound(pf.at(id).y));
+    cv::fillConvexPoly(performer.image, inner, cv::Scalar(200, 200, 200));  // white teeth
+    const cv::Mat live = *s->render(open, &performer);
+    const Point top = s->lastControl()[*mpeg4::productIndex({2, 2})], bottom = s->lastControl()[*mpeg4::productIndex({2, 3})];
+    const cv::Rect middle(cvRound(top.x) - 4, cvRound(0.5 * (top.y + bottom.y)) - 2, 9, 5);
+    const cv::Scalar l = cv::mean(live(middle));
+    EXPECT_LT(std::abs(l[0] - l[2]), 12) << l;  // blue and red alike: still white
+    EXPECT_LT(std::abs(l[0] - l[1]), 12) << l;
+    EXPECT_GT(l[1], 120) << l;  // and bright: the performer's teeth, not the drawn dark cavity
+}
+
 // A smile lifts the performer's mouth corners to the height of their upper inner lip, so the
 // four points (corners, inner-lip mid-points) no longer make a quadrilateral, and the target's
 // corners above its upper lip's middle (a concave outline; d0 x s1 on the real clips). The whole
