@@ -67,6 +67,9 @@ const std::vector<RegionSpec> &localRegions();
 
 // Weights below this share of a pixel are dropped (and the rest renormalised).
 constexpr float kRegionMinWeight = 0.01f;
+// The masks' default feather, in eye distances (TrainerOptions::regionFeather, the texture's
+// gate per region).
+constexpr double kRegionFeather = 0.1;
 
 // The feathered masks of localRegions() at `eriSize` (CV_32FC1 each, in [0,1], summing to 1 at
 // every pixel). `cropControl`: the neutral control points in crop coordinates (cropSize);

@@ -38,7 +38,7 @@ struct TrainerOptions {
     // eye distances.
     RegionLayout regions = RegionLayout::Global;
     int regionMaxComponents = 40;
-    double regionFeather = 0.1;
+    double regionFeather = kRegionFeather;
     // Each region's banks see all 31 FAPs instead of its own groups': a diagnostic, to tell what
     // the split into regions costs from what leaving out the other regions' FAPs costs.
     bool regionAllFaps = false;

@@ -13,6 +13,12 @@ namespace ftd::synth {
 
 namespace {
 
+// The luminance of a BGR colour (ITU-R BT.601, as OpenCV's BGR2GRAY).
+template <typename Bgr>
+double luma(const Bgr &c) {
+    return 0.114 * c[0] + 0.587 * c[1] + 0.299 * c[2];
+}
+
 double opening(const mpeg4::FeaturePoints &f, Point down) {
     const Point d = f.at(2, 3) - f.at(2, 2);
     return d.x * down.x + d.y * down.y;
@@ -95,9 +101,9 @@ MouthCavity MouthCavity::create(const TargetFace &t) {
     cv::fillConvexPoly(sm, skin, cv::Scalar(255));
     const cv::Scalar face = cv::countNonZero(sm) > 0 ? cv::mean(t.image, sm) : cv::Scalar(150, 160, 190);
     m.skin_ = cv::Vec3f(static_cast<float>(face[0]), static_cast<float>(face[1]), static_cast<float>(face[2]));
-    const double luma = std::max(1.0, 0.114 * face[0] + 0.587 * face[1] + 0.299 * face[2]);
+    const double faceLuma = std::max(1.0, luma(face));
     double teeth[3];
-    for (int c = 0; c < 3; ++c) teeth[c] = 1.4 * luma * (0.6 * face[c] / luma + 0.4);
+    for (int c = 0; c < 3; ++c) teeth[c] = 1.4 * faceLuma * (0.6 * face[c] / faceLuma + 0.4);
     const double top = std::max({teeth[0], teeth[1], teeth[2]});
     const double k = top > 235 ? 235 / top : 1.0;
     for (int c = 0; c < 3; ++c) m.teeth_[c] = static_cast<float>(teeth[c] * k);
@@ -209,9 +215,8 @@ double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, const cv
                 // skins' ratio is mostly their albedo (a ruddy performer, a pale portrait), not
                 // the light, and it turned the performer's white teeth mint-green on s42.
                 const cv::Scalar ps = cv::mean((*performer)(sb), sm);
-                const double lt = 0.114 * skin_[0] + 0.587 * skin_[1] + 0.299 * skin_[2];
-                const double lp = 0.114 * ps[0] + 0.587 * ps[1] + 0.299 * ps[2];
-                gain = cv::Vec3f::all(static_cast<float>(std::clamp(lt / std::max(1.0, lp), 0.25, 4.0)));
+                gain = cv::Vec3f::all(static_cast<float>(
+                    std::clamp(luma(skin_) / std::max(1.0, luma(ps)), 0.25, 4.0)));
             }
         }
     }

@@ -239,10 +239,10 @@ Result<RatioTransfer> RatioTransfer::create(const texture::FtdModel &model, cons
         }
     }
     if (t.pixels_.empty()) return makeError(ErrorCode::Degenerate, "the transfer mask is empty (margins too wide?)");
-    // The gate's regions, feathered as the localised model's are (ftd-train --region-feather).
-    const std::vector<cv::Mat> regions =
-        texture::regionMasks(model.neutralControl, model.layout.size, t.size_,
-                             0.1 * texture::controlEyeDistance(model.neutralControl));
+    // The gate's regions, feathered as the localised model's are by default.
+    const std::vector<cv::Mat> regions = texture::regionMasks(
+        model.neutralControl, model.layout.size, t.size_,
+        texture::kRegionFeather * texture::controlEyeDistance(model.neutralControl));
     t.regionWeight_.resize(t.pixels_.size());
     for (std::size_t i = 0; i < t.pixels_.size(); ++i) {
         for (std::size_t r = 0; r < kTextureRegions; ++r) {
@@ -314,10 +314,33 @@ void RatioTransfer::unmasked(const Eigen::Ref<const Eigen::VectorXf> &c, Eigen::
     }
 }
 
+namespace {
+
+// FAP i's displacement in eye distances (its FAPU over the eye separation).
+double eyeDistances(const mpeg4::FapVector &f, const mpeg4::Fapus &u, std::size_t i) {
+    return f[i] * u.of(mpeg4::kProductFapGeometry[i].unit) / (u.es * 1024);
+}
+
+// The energy of MPEG-4 group `group` on expressionEnergy()'s scale: its FAPs' mean squared
+// displacement in eye distances times the number of FAPs.
+double groupEnergy(const mpeg4::FapVector &f, const mpeg4::Fapus &u, int group) {
+    double sum = 0;
+    int count = 0;
+    for (std::size_t i = 0; i < mpeg4::kProductFapCount; ++i) {
+        if (mpeg4::kProductFps[mpeg4::kProductFapGeometry[i].fpIndex].group != group) continue;
+        const double d = eyeDistances(f, u, i);
+        sum += d * d;
+        ++count;
+    }
+    return count ? sum * static_cast<double>(mpeg4::kProductFapCount) / count : 0.0;
+}
+
+}  // namespace
+
 double expressionEnergy(const mpeg4::FapVector &f, const mpeg4::Fapus &u) {
     double s = 0;
     for (std::size_t i = 0; i < mpeg4::kProductFapCount; ++i) {
-        const double d = f[i] * u.of(mpeg4::kProductFapGeometry[i].unit) / (u.es * 1024);
+        const double d = eyeDistances(f, u, i);
         s += d * d;
     }
     return s;
@@ -331,24 +354,6 @@ double textureStrength(const TransferOptions &o, double e) {
     }
     return o.textureGain * g;
 }
-
-namespace {
-
-// The energy of MPEG-4 group `group` on expressionEnergy()'s scale: its FAPs' mean squared
-// displacement in eye distances times the number of FAPs.
-double groupEnergy(const mpeg4::FapVector &f, const mpeg4::Fapus &u, int group) {
-    double sum = 0;
-    int count = 0;
-    for (std::size_t i = 0; i < mpeg4::kProductFapCount; ++i) {
-        if (mpeg4::kProductFps[mpeg4::kProductFapGeometry[i].fpIndex].group != group) continue;
-        const double d = f[i] * u.of(mpeg4::kProductFapGeometry[i].unit) / (u.es * 1024);
-        sum += d * d;
-        ++count;
-    }
-    return count ? sum * static_cast<double>(mpeg4::kProductFapCount) / count : 0.0;
-}
-
-}  // namespace
 
 std::array<double, kTextureRegions> regionExpressionEnergy(const mpeg4::FapVector &f,
                                                            const mpeg4::Fapus &u) {
@@ -372,16 +377,13 @@ RegionStrengths textureStrengths(const TransferOptions &o, const mpeg4::FapVecto
 }
 
 void RatioTransfer::ratio(const float *coefficients, cv::Mat &out, float strength) const {
-    fill(coefficients, out, strength, nullptr);
+    RegionStrengths all;
+    all.fill(strength);
+    ratio(coefficients, out, all);
 }
 
 void RatioTransfer::ratio(const float *coefficients, cv::Mat &out,
                           const RegionStrengths &strengths) const {
-    fill(coefficients, out, 0.0f, &strengths);
-}
-
-void RatioTransfer::fill(const float *coefficients, cv::Mat &out, float uniform,
-                         const RegionStrengths *regions) const {
     out.create(size_, CV_32FC(channels_));
     out.setTo(cv::Scalar::all(1.0));
     const int k = components();
@@ -393,12 +395,9 @@ void RatioTransfer::fill(const float *coefficients, cv::Mat &out, float uniform,
     float *o = out.ptr<float>();
     for (std::size_t i = 0; i < pixels_.size(); ++i) {
         const float m = weight_[i];
-        float strength = uniform;
-        if (regions) {
-            strength = 0;
-            for (std::size_t r = 0; r < kTextureRegions; ++r)
-                strength += regionWeight_[i][r] * (*regions)[r];
-        }
+        float strength = 0;
+        for (std::size_t r = 0; r < kTextureRegions; ++r)
+            strength += regionWeight_[i][r] * strengths[r];
         for (int ch = 0; ch < channels_; ++ch) {
             const auto row = static_cast<Eigen::Index>(i * channels_ + ch);
             const float v = mean_[row] + basis_.row(row).dot(c);

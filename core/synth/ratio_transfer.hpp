@@ -171,10 +171,11 @@ public:
     // The conditioned ratio (CV_32FC(channels()), size()) from eigenERI coefficients
     // (components() of them). `out` is (re)allocated when needed; pixels outside the transfer
     // mask are exactly 1.
-    // `strength` scales the deviation from 1 (TransferOptions::textureGain and the gate).
+    // `strength` scales the deviation from 1 (TransferOptions::textureGain and the gate), the
+    // same in every region.
     void ratio(const float *coefficients, cv::Mat &out, float strength = 1.0f) const;
     // The same with a strength per region (textureStrengths()), blended at each pixel by the
-    // regions' feathered masks (which sum to 1, so equal strengths give the call above).
+    // regions' feathered masks (which sum to 1).
     void ratio(const float *coefficients, cv::Mat &out, const RegionStrengths &strengths) const;
     int components() const { return static_cast<int>(basis_.cols()); }
 
@@ -188,7 +189,8 @@ private:
     cv::Mat mask_;
     std::vector<int> pixels_;  // offsets of the transfer mask's support
     std::vector<float> weight_;  // its mask value per support pixel
-    std::vector<RegionStrengths> regionWeight_;  // per support pixel, the regions' mask values
+    std::vector<std::array<float, kTextureRegions>>
+        regionWeight_;  // per support pixel, the regions' masks
     // Deviation from 1 on the support, after luminance and smoothing: mean_ + basis_ * c,
     // rows = pixel * channels + channel.
     Eigen::VectorXf mean_;
@@ -198,9 +200,6 @@ private:
     Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> gainBasis_;
     // Per row: 1 / the gain-normalised ratio at zero FAPs (restIsOne), else empty.
     Eigen::VectorXf restInverse_;
-    // ratio() with the strength `uniform`, or per region when `regions` is given.
-    void fill(const float *coefficients, cv::Mat &out, float uniform,
-              const RegionStrengths *regions) const;
     // The ratio before the mask and the limits, per support row: (1 + v) * gain.
     void unmasked(const Eigen::Ref<const Eigen::VectorXf> &c, Eigen::VectorXf &out) const;
 };

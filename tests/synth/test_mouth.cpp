@@ -26,6 +26,29 @@ std::vector<cv::Point> innerOutline(At at) {
     return o;
 }
 
+// The jaw and the lower inner lip opened by 800 MNS units.
+FapVector openMouth() {
+    FapVector open{};
+    open[*mpeg4::productFapIndex(3)] = 800;   // open_jaw
+    open[*mpeg4::productFapIndex(5)] = -800;  // the lower inner lip down
+    return open;
+}
+
+// Fills the four-point inner outline (corners, inner-lip middles) of `fps` in `image`.
+void paintInterior(cv::Mat &image, const mpeg4::FeaturePoints &fps, const cv::Scalar &colour) {
+    std::vector<cv::Point> inner;
+    for (auto id : {mpeg4::FeaturePointId{8, 4}, {2, 2}, {8, 3}, {2, 3}})
+        inner.emplace_back(cvRound(fps.at(id).x), cvRound(fps.at(id).y));
+    cv::fillConvexPoly(image, inner, colour);
+}
+
+// A small box at the middle of the last rendered frame's opening (between 2.2 and 2.3).
+cv::Rect openingMiddle(const synth::Synthesizer &s) {
+    const Point top = s.lastControl()[*mpeg4::productIndex({2, 2})],
+                bottom = s.lastControl()[*mpeg4::productIndex({2, 3})];
+    return {cvRound(top.x) - 4, cvRound(0.5 * (top.y + bottom.y)) - 2, 9, 5};
+}
+
 }  // namespace
 
 // Live driving: an opened mouth shows the performer's own mouth interior (here painted pure
@@ -34,19 +57,13 @@ TEST(MouthCavity, LiveDrivingShowsThePerformersOwnMouth) {
     const synth::TargetFace t = portraitTarget();
     auto s = synth::Synthesizer::create(test::syntheticLinearModel(), t);
     ASSERT_TRUE(s.ok());
-    FapVector open{};
-    open[*mpeg4::productFapIndex(3)] = 800;   // open_jaw
-    open[*mpeg4::productFapIndex(5)] = -800;  // the lower inner lip down
+    const FapVector open = openMouth();
     // The performer: the same face with the mouth opened by the same FAPs, its interior green.
     synth::PerformerFrame performer{test::syntheticPortrait(), mpeg4::applyFaps(t.fps, t.fapus, open)};
-    const mpeg4::FeaturePoints &pf = performer.fps;
-    std::vector<cv::Point> inner;
-    for (auto id : {mpeg4::FeaturePointId{8, 4}, {2, 2}, {8, 3}, {2, 3}}) inner.emplace_back(cvRound(pf.at(id).x), cvRound(pf.at(id).y));
-    cv::fillConvexPoly(performer.image, inner, cv::Scalar(0, 255, 0));
+    paintInterior(performer.image, performer.fps, cv::Scalar(0, 255, 0));
     const cv::Mat live = *s->render(open, &performer);
     const cv::Mat drawn = *s->render(open);
-    const Point top = s->lastControl()[*mpeg4::productIndex({2, 2})], bottom = s->lastControl()[*mpeg4::productIndex({2, 3})];
-    const cv::Rect middle(cvRound(top.x) - 4, cvRound(0.5 * (top.y + bottom.y)) - 2, 9, 5);
+    const cv::Rect middle = openingMiddle(*s);
     const cv::Scalar l = cv::mean(live(middle)), d = cv::mean(drawn(middle));
     EXPECT_GT(l[1], l[0] + 60) << l;  // green dominates
     EXPECT_GT(l[1], l[2] + 60) << l;
@@ -62,22 +79,15 @@ TEST(MouthCavity, TheCopiedInteriorKeepsItsOwnHue) {
     const synth::TargetFace t = portraitTarget();
     auto s = synth::Synthesizer::create(test::syntheticLinearModel(), t);
     ASSERT_TRUE(s.ok());
-    FapVector open{};
-    open[*mpeg4::productFapIndex(3)] = 800;   // open_jaw
-    open[*mpeg4::productFapIndex(5)] = -800;  // the lower inner lip down
+    const FapVector open = openMouth();
     synth::PerformerFrame performer{test::syntheticPortrait(), mpeg4::applyFaps(t.fps, t.fapus, open)};
     cv::Mat ruddy;
     performer.image.convertTo(ruddy, CV_32FC3);
     cv::multiply(ruddy, cv::Scalar(0.7, 1.0, 1.3), ruddy);
     ruddy.convertTo(performer.image, CV_8UC3);
-    const mpeg4::FeaturePoints &pf = performer.fps;
-    std::vector<cv::Point> inner;
-    for (auto id : {mpeg4::FeaturePointId{8, 4}, {2, 2}, {8, 3}, {2, 3}}) inner.emplace_back(cvRound(pf.at(id).x), cvRound(pf.at(id).y));
-    cv::fillConvexPoly(performer.image, inner, cv::Scalar(200, 200, 200));  // white teeth
+    paintInterior(performer.image, performer.fps, cv::Scalar(200, 200, 200));  // white teeth
     const cv::Mat live = *s->render(open, &performer);
-    const Point top = s->lastControl()[*mpeg4::productIndex({2, 2})], bottom = s->lastControl()[*mpeg4::productIndex({2, 3})];
-    const cv::Rect middle(cvRound(top.x) - 4, cvRound(0.5 * (top.y + bottom.y)) - 2, 9, 5);
-    const cv::Scalar l = cv::mean(live(middle));
+    const cv::Scalar l = cv::mean(live(openingMiddle(*s)));
     EXPECT_LT(std::abs(l[0] - l[2]), 12) << l;  // blue and red alike: still white
     EXPECT_LT(std::abs(l[0] - l[1]), 12) << l;
     EXPECT_GT(l[1], 120) << l;  // and bright: the performer's teeth, not the drawn dark cavity
