@@ -301,6 +301,10 @@ class Daemon {
     double headTime_ = 0;
     synth::HeadRest headRest_;  // the visitor's rest pose: the avatar shows turns from it
     std::uint64_t headVisitors_ = 0;  // RenderJob::visitors when headRest_ was last reset
+    // The visitor's FAPUs from their last tracked frame, kept while the avatar eases to rest
+    // after losing them (the mouth keeps their proportion: SynthOptions::mouthByEyeSeparation);
+    // reset with headRest_.
+    std::optional<mpeg4::Fapus> visitorUnits_;
     cv::Size avatarSize_;
     std::uint64_t outputSequence_ = 0;  // render thread
     double lastTrackTime_ = -1.0;       // processing thread

@@ -240,6 +240,12 @@ static int run(int argc, char **argv) {
                 "(brows, mouth width, corners, lips, jaw) dlib reads back off this portrait's\n"
                 "renders, and move its mesh by the inverse (1-1.5x), so the avatar's features\n"
                 "move as far as the performer's; off: the FAPs as given", "auto");
+    args.option(
+        "mouth-units", "face|mns",
+        "with --drive: face: the jaw and the lips move the portrait by the\n"
+        "performer's movement times the ratio of the two faces' eye separations (its size);\n"
+        "mns: in the portrait's own mouth-nose separation, as MPEG-4 (--faps always does)",
+        "face");
     args.option("feather", "F", "composite feather, in eye distances", "0.05");
     args.option("head-roll", "DEG", "the avatar's head tilts with the performer's, up to DEG degrees (0: never)", "12");
     args.option("head-yaw", "DEG", "the avatar's head turns left and right with the performer's (FAP 49, the\n"
@@ -328,6 +334,11 @@ static int run(int argc, char **argv) {
         if (args.get("response") != "auto" && args.get("response") != "off") {
             return fail("--response: '" + args.get("response") + "' is not auto or off", kExitUsage);
         }
+        if (args.get("mouth-units") != "face" && args.get("mouth-units") != "mns") {
+            return fail("--mouth-units: '" + args.get("mouth-units") + "' is not face or mns",
+                        kExitUsage);
+        }
+        opts.mouthByEyeSeparation = args.get("mouth-units") == "face";
         opts.featherSigma = args.getDouble("feather", 0, 0.5);
         opts.maxRollDegrees = args.getDouble("head-roll", 0, 30);
         opts.maxYawDegrees = args.getDouble("head-yaw", 0, 30);
@@ -484,7 +495,7 @@ static int run(int argc, char **argv) {
                         heldHead = {m->pose->roll - neutralPose->roll, m->pose->yaw - neutralPose->yaw,
                                     m->pose->pitch - neutralPose->pitch};
                     }
-                    performer.push_back({f.image, f.fps});
+                    performer.push_back({f.image, f.fps, performerFapus});
                     heldFrame = static_cast<int>(performer.size()) - 1;
                     found = true;
                 }
@@ -701,8 +712,13 @@ static int run(int argc, char **argv) {
     }
     json followSummary = nullptr;
     if (follow) {
-        json about = {{"tool", "ftd-synth"}, {"performer", args.get("drive")}, {"target", targetPath},
-                      {"model", args.get("model")}, {"method", synth::toString(opts.method)}, {"pose", args.get("pose")},
+        json about = {{"tool", "ftd-synth"},
+                      {"performer", args.get("drive")},
+                      {"target", targetPath},
+                      {"model", args.get("model")},
+                      {"method", synth::toString(opts.method)},
+                      {"pose", args.get("pose")},
+                      {"mouth_units", args.get("mouth-units")},
                       {"response", responseJson(opts.response)}};
         auto rep = follow->write(args.get("report"), about);
         if (!rep) return fail("--report: " + rep.error().message);

@@ -1,5 +1,7 @@
 #include "core/mpeg4/faps.hpp"
 
+#include <algorithm>
+
 #include "core/mpeg4/head_pose.hpp"
 
 namespace ftd::mpeg4 {
@@ -27,6 +29,17 @@ FeaturePoints applyFaps(const FeaturePoints &neutral, const Fapus &fapus, const 
     for (std::size_t i = 0; i < kProductFapCount; ++i) {
         const ProductFapGeometry &g = kProductFapGeometry[i];
         out[g.fpIndex] += (faps[i] * fapus.of(g.unit)) * g.axis;
+    }
+    return out;
+}
+
+FapVector mnsByEyeSeparation(const FapVector &faps, const Fapus &from, const Fapus &to) {
+    FapVector out = faps;
+    if (!(from.mns > 0 && from.es > 0 && to.mns > 0 && to.es > 0))
+        return out;  // units not measured
+    const double k = std::clamp((from.mns / from.es) / (to.mns / to.es), 0.5, 2.0);
+    for (std::size_t i = 0; i < kProductFapCount; ++i) {
+        if (kProductFapGeometry[i].unit == Fapu::MNS) out[i] *= k;
     }
     return out;
 }

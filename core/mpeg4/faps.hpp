@@ -31,4 +31,17 @@ Result<FapVector> extractFapsFromFrame(const FeaturePoints &frame, const Feature
 // eye corners, 9.15) stay where they are.
 FeaturePoints applyFaps(const FeaturePoints &neutral, const Fapus &fapus, const FapVector &faps);
 
+// Retargeting the mouth by the face's size. MPEG-4 moves the jaw, the lips' heights and the
+// corners' rise (the FAPs in MNS) in each face's own mouth-nose separation, which varies from
+// face to face far more than the face's size does: 0.24-0.41 of the eye separation over the
+// eight performers and seven portraits of ../shared/data, so a visitor with a long upper lip
+// opened a short-lipped portrait's mouth about half as far, for its size, as their own. These
+// are the FAPs `faps`, measured in the units `from` (the performer's neutral), rescaled so that
+// applied in `to`'s units (applyFaps) they move the face `to` by the performer's movement times
+// to.es / from.es: the MNS FAPs times (from.mns / from.es) / (to.mns / to.es), that factor held
+// to 0.5-2 (a landmark fit gone wrong on one neutral must not double a mouth twice over). The
+// other FAPs are returned unchanged: the lids keep IRISD (a blink shuts any eye), the brows
+// ENS, the mouth's width MW. Units not all positive (not measured) leave the FAPs unchanged.
+FapVector mnsByEyeSeparation(const FapVector &faps, const Fapus &from, const Fapus &to);
+
 }  // namespace ftd::mpeg4

@@ -290,10 +290,15 @@ Result<void> Synthesizer::render(const mpeg4::FapVector &faps, cv::Mat &frame, c
     // The warped face depends on the FAPs and the head alone (FTD, Geometry): the same as at the
     // last render (the avatar at rest with nobody there, once the easing has reached exactly 0)
     // is that picture again, so only the composite and the lids and mouth are redone.
-    const bool again = options_.method != Method::Liu && last_ && last_->faps == faps && last_->head.roll == shown.roll &&
+    mpeg4::FapVector geometry = options_.response.apply(faps);
+    if (options_.mouthByEyeSeparation && current && current->fapus) {
+        geometry = mpeg4::mnsByEyeSeparation(geometry, *current->fapus, target_.fapus);
+    }
+    const bool again = options_.method != Method::Liu && last_ && last_->faps == faps &&
+                       last_->geometry == geometry && last_->head.roll == shown.roll &&
                        last_->head.yaw == shown.yaw && last_->head.pitch == shown.pitch;
     if (!again) {
-        control_ = warp_->movedControl(options_.response.apply(faps), shown);
+        control_ = warp_->movedControl(geometry, shown);
         warp_->setDestination(control_);
     }
     const cv::Rect &region = warp_->region();
@@ -305,7 +310,7 @@ Result<void> Synthesizer::render(const mpeg4::FapVector &faps, cv::Mat &frame, c
         warp_->maps(source_, mapX_, mapY_);
         cv::remap(options_.method == Method::Ftd ? frame4_ : btemp4_, warped_, mapX_, mapY_, cv::INTER_LINEAR,
                   cv::BORDER_CONSTANT, cv::Scalar::all(0));
-        last_ = Last{faps, shown};
+        last_ = Last{faps, geometry, shown};
     }
     cv::Mat out = frame(region);
     compositeRegion(warped_, target_.image(region), out);

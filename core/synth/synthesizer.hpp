@@ -10,8 +10,9 @@
 //   Step 2: FAPs -> SVR bank -> eigenERI coefficients -> R' (conditioned for another face; see
 //     ratio_transfer.hpp).
 //   Step 3: B' = R' * Btemp, highlights rolled off rather than clipped (hue kept).
-//   Step 4: B's new FPs from the FAPs in B's own FAPUs; B' is warped once, from the model's shape
-//     straight into B's face region at the new FPs.
+//   Step 4: B's new FPs from the FAPs in B's own FAPUs (the jaw and lips of a performer's FAPs
+//     by the faces' sizes instead: SynthOptions::mouthByEyeSeparation); B' is warped once, from the
+//     model's shape straight into B's face region at the new FPs.
 //   Step 5: B' is composited into the full portrait with the feathered face hull, rounded along
 //     the jaw (hair, neck and background keep their pixels), and an opened mouth gets its cavity
 //     (mouth.hpp).
@@ -73,12 +74,24 @@ struct SynthOptions {
     // the avatar's features moving as far as the performer's (measureResponse, response.hpp);
     // the texture model always sees the FAPs as given. Identity by default.
     ResponseGains response;
+    // With the performer's units (PerformerFrame::fapus), the FAPs in MNS (jaw, the lips'
+    // heights, the corners' rise) move the mesh by the performer's movement in proportion to the
+    // two faces' eye separation, not in the portrait's own mouth-nose separation
+    // (mpeg4::mnsByEyeSeparation): over the follow matrix, MNS's ratio between performer and
+    // portrait alone put the mouth's opening at 0.58-1.56 of the visitor's for the face's size.
+    // FAPs without a performer (a .fap file, a FAP packet) move it in MPEG-4's units as given.
+    // Geometry only, as the response: the texture model sees the FAPs as measured.
+    bool mouthByEyeSeparation = true;
 };
 
-// A performer's video frame with its FPs (Liu's method).
+// A performer's video frame with its FPs (Liu's method; the mouth's interior), and the units
+// the FAPs rendered with it were measured in.
 struct PerformerFrame {
     cv::Mat image;  // CV_8UC3
     mpeg4::FeaturePoints fps;
+    // The performer's FAPUs (their neutral's) when known: with SynthOptions::mouthByEyeSeparation
+    // the jaw and the lips then move the portrait in proportion to its size (mnsByEyeSeparation).
+    std::optional<mpeg4::Fapus> fapus = std::nullopt;
 };
 
 class Synthesizer {
@@ -152,7 +165,7 @@ private:
     cv::Rect touched_;
     // The FAPs and (clamped) head of the last warped face, which warped_ holds (FTD, Geometry).
     struct Last {
-        mpeg4::FapVector faps;
+        mpeg4::FapVector faps, geometry;  // as given (the texture's), and the mesh's
         HeadPose head;
     };
     std::optional<Last> last_;

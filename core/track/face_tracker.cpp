@@ -512,6 +512,7 @@ void FaceTracker::updateVisitor(const cv::Mat &frame, TrackResult &out) {
     auto posed = mpeg4::removePose(fps, drivenNeutral_);
     if (!posed) return;
     out.rawFaps = mpeg4::extractFaps(posed->points, drivenNeutral_, drivenFapus_);
+    out.fapus = drivenFapus_;
     out.clampedFaps = mpeg4::clampFaps(out.rawFaps);
     clampedTotal_ += out.clampedFaps;
     out.rawHeadRoll = posed->headRollFap;

@@ -204,6 +204,7 @@ struct TrackResult {
     bool hasFaps = false;
     mpeg4::FapVector faps{};     // smoothed (raw when smoothing is disabled)
     mpeg4::FapVector rawFaps{};  // before smoothing, after clamping
+    mpeg4::Fapus fapus{};  // the units the FAPs are in: the visitor's neutral (as it is blended in)
     int clampedFaps = 0;         // raw FAPs that were outside their plausible range (clamped)
     double headRoll = 0.0;       // FAP 50 (AU), smoothed
     double rawHeadRoll = 0.0;

@@ -127,6 +127,41 @@ TEST(Faps, ApplyMovesExactlyOneFpByFapTimesFapu) {
     }
 }
 
+TEST(Faps, MnsByEyeSeparationRescalesTheMouthsVerticalsAlone) {
+    // The performer's mouth sits 0.4 of their eye separation under the nose, the portrait's 0.25:
+    // their MNS FAPs are worth 1.6 of the portrait's.
+    Fapus from, to;
+    from.irisd = 3, from.es = 10, from.ens = 7, from.mns = 4, from.mw = 8;
+    to.irisd = 1, to.es = 20, to.ens = 16, to.mns = 5, to.mw = 12;
+    FapVector f;
+    for (std::size_t i = 0; i < f.size(); ++i) f[i] = 10.0 * static_cast<double>(i) - 100;
+    const FapVector out = mnsByEyeSeparation(f, from, to);
+    for (std::size_t i = 0; i < f.size(); ++i) {
+        const bool mns = kProductFapGeometry[i].unit == Fapu::MNS;
+        EXPECT_DOUBLE_EQ(out[i], mns ? 1.6 * f[i] : f[i]) << "FAP " << kProductFaps[i];
+    }
+    // The 12 of them: the jaw (3), the inner lips' middles (4, 5), the chin (18), the outer lip
+    // (51, 52, 55-58) and the corners' rise (59, 60).
+    int n = 0;
+    for (int id : {3, 4, 5, 18, 51, 52, 55, 56, 57, 58, 59, 60})
+        n += kProductFapGeometry[*productFapIndex(id)].unit == Fapu::MNS;
+    EXPECT_EQ(n, 12);
+    // Applied in the portrait's units, a FAP of 100 in the performer's (4 px a unit: 400 px of
+    // jaw drop) moves its chin 400 px times the eye separations' ratio 20 / 10.
+    FapVector jaw{};
+    jaw[*productFapIndex(3)] = 100;
+    const FeaturePoints neutral = test::syntheticNeutralFace();
+    const FeaturePoints moved = applyFaps(neutral, to, mnsByEyeSeparation(jaw, from, to));
+    EXPECT_NEAR(moved.at(2, 1).y - neutral.at(2, 1).y, 100 * 4 * 20.0 / 10, 1e-9);
+    // The factor is held to 0.5-2, and units not measured leave the FAPs as they are.
+    from.mns = 40;
+    EXPECT_DOUBLE_EQ(mnsByEyeSeparation(jaw, from, to)[*productFapIndex(3)], 200);
+    from.mns = 0.1;
+    EXPECT_DOUBLE_EQ(mnsByEyeSeparation(jaw, from, to)[*productFapIndex(3)], 50);
+    EXPECT_EQ(mnsByEyeSeparation(f, Fapus{}, to), f);
+    EXPECT_EQ(mnsByEyeSeparation(f, from, Fapus{}), f);
+}
+
 TEST(HeadPose, RemovedExactlyFromARotatedScaledShiftedCopy) {
     const auto n = test::syntheticNeutralFace();
     const auto u = *measureFapus(n);

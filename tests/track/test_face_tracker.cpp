@@ -308,6 +308,23 @@ TEST(FaceTracker, CalibratesFranckToHisNeutralNotHisArrivalSmile) {
     // And the FAPUs agree with that neutral.
     const auto &fapus = tracker.calibrator().fapus();
     EXPECT_NEAR(fapus.mw / fapus.es, final, 0.05);
+    // The FAPs carry the units they are in (the synthesis retargets the mouth by them): the
+    // final neutral's, blended in over half a second, so two seconds on they are its own.
+    int withFaps = 0;
+    track::TrackResult last;
+    for (std::size_t i = static_cast<std::size_t>(finalAt) + 1;
+         i < frames.size() && i <= static_cast<std::size_t>(finalAt) + 48; ++i) {
+        auto r = tracker.process(frames[i], i / 24.0);
+        ASSERT_TRUE(r.ok());
+        if (!r->hasFaps) continue;
+        ++withFaps;
+        EXPECT_GT(r->fapus.mns, 0);
+        EXPECT_GT(r->fapus.es, 0);
+        last = *r;
+    }
+    ASSERT_GT(withFaps, 24);
+    EXPECT_NEAR(last.fapus.mns / fapus.mns, 1, 0.02);
+    EXPECT_NEAR(last.fapus.es / fapus.es, 1, 0.02);
 }
 
 // franck, then nobody (grey frames), then cap13's man: lost, re-acquired, told apart, and
