@@ -26,6 +26,26 @@ std::vector<bool> movingPoints() {
 // chin's movement, so the lower face turns down about the ear instead of the chin alone dropping
 // into a V.
 constexpr double kJawSideShare = 0.5;
+// The chin and the lower lip sit on one bone: as the jaw opens they go down together, and the
+// lower lip's own drop on the jaw is a small part of the distance between them. dlib's chin
+// lags the lip on wide openings (0.75-0.85 of its drop on d18's yawns), and with the FAPs as
+// measured the portrait's chin came 0.4-0.6 of the way, the skin between lip and chin squeezed
+// to half its height and the lip pressed into a V over it. So the chin (2.1) and the point above
+// it (2.10) go down at least as far as the lower lip's middle (8.2) less this share of their
+// rest distance below it: the lip's own drop on the jaw. Talking stays under it (the lower lip
+// drops up to 0.15 eye distances, about a third of that distance), so only a wide opening moves the
+// chin further than the FAPs.
+constexpr double kLipOnJawShare = 0.2;
+
+void chinWithTheLowerLip(mpeg4::FeaturePoints &moved, const mpeg4::FeaturePoints &neutral) {
+    const double drop = moved.at(8, 2).y - neutral.at(8, 2).y;
+    for (const mpeg4::FeaturePointId id :
+         {mpeg4::FeaturePointId{2, 1}, mpeg4::FeaturePointId{2, 10}}) {
+        const double below = neutral.at(id).y - neutral.at(8, 2).y;
+        if (!(below > 0)) continue;
+        moved.at(id).y = std::max(moved.at(id).y, neutral.at(id).y + drop - kLipOnJawShare * below);
+    }
+}
 
 void followLids(std::vector<Point> &out, const mpeg4::FeaturePoints &neutral, mpeg4::FeaturePointId upper,
                 mpeg4::FeaturePointId lower, mpeg4::FeaturePointId pupil) {
@@ -196,7 +216,8 @@ void TargetWarp::placeLidPoint(Point p, LidPoint l, std::vector<geometry::Triang
 }
 
 std::vector<Point> TargetWarp::movedControl(const mpeg4::FapVector &faps) const {
-    const mpeg4::FeaturePoints moved = mpeg4::applyFaps(fps_, fapus_, faps);
+    mpeg4::FeaturePoints moved = mpeg4::applyFaps(fps_, fapus_, faps);
+    chinWithTheLowerLip(moved, fps_);
     std::vector<Point> out(neutral_.begin(), neutral_.begin() + texture::kControlCount);
     const double x0 = region_.x + inner_.x, y0 = region_.y + inner_.y;
     const double x1 = x0 + inner_.width - 1, y1 = y0 + inner_.height - 1;

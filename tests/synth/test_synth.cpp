@@ -82,9 +82,10 @@ TEST(Enrolment, RejectsATooSmallFaceAFaceOffTheImageAndDegenerateFps) {
     EXPECT_EQ(synth::enrolTarget(cv::Mat(), test::syntheticPortraitFps()).error().code, ErrorCode::InvalidArgument);
 }
 
-// FAP k moves exactly its FP by FAP x FAPU along its axis, and nothing else moves but the two
-// kinds of points the FAPs carry along (target_warp.hpp): the pupil of a closing eye keeps its
-// fraction of the way between the lids, and the jaw-side cheek points take half of the chin's move.
+// FAP k moves exactly its FP by FAP x FAPU along its axis, and nothing else moves but the
+// points the FAPs carry along (target_warp.hpp): the pupil of a closing eye keeps its fraction
+// of the way between the lids, and the jaw-side cheek points take half of the chin's move (the
+// chin's coming down with a wide-open lower lip is beyond these FAPs' size: the next test).
 TEST(TargetWarp, OneFapMovesExactlyItsFpByFapTimesFapu) {
     const synth::TargetFace t = portraitTarget();
     const synth::TargetWarp warp(t, test::syntheticLinearModel()->triangles, 10);
@@ -115,6 +116,42 @@ TEST(TargetWarp, OneFapMovesExactlyItsFpByFapTimesFapu) {
             }
         }
     }
+}
+
+// The chin and the lower lip are on one jaw: the lower lip's middle (8.2) may drop on its own by
+// a fifth of its rest distance to the chin (2.1) and to 2.10; beyond that they come down with it,
+// and what the FAPs ask of the chin itself, if more, stands.
+TEST(TargetWarp, TheChinGoesDownWithAWideOpenLowerLip) {
+    const synth::TargetFace t = portraitTarget();
+    const synth::TargetWarp warp(t, test::syntheticLinearModel()->triangles, 10);
+    const std::size_t lip = *mpeg4::productIndex({8, 2}), chin = *mpeg4::productIndex({2, 1}),
+                      above = *mpeg4::productIndex({2, 10});
+    const double toChin = t.control[chin].y - t.control[lip].y,
+                 toAbove = t.control[above].y - t.control[lip].y;
+    ASSERT_GT(toAbove, 0);
+    const double mns = t.fapus.mns;
+    auto lipDown = [&](double px) {  // raise_b_midlip_o (52) lowering 8.2 by px
+        return oneFap(52, -px / mns);
+    };
+    // Within its own share: nothing else moves.
+    std::vector<Point> m = warp.movedControl(lipDown(0.19 * toAbove));
+    EXPECT_NEAR(m[lip].y - t.control[lip].y, 0.19 * toAbove, 1e-9);
+    EXPECT_DOUBLE_EQ(m[chin].y, t.control[chin].y);
+    EXPECT_DOUBLE_EQ(m[above].y, t.control[above].y);
+    // A yawn's lip: both come down, each keeping four fifths of its distance below the lip.
+    const double d = 0.6 * toChin;
+    m = warp.movedControl(lipDown(d));
+    EXPECT_NEAR(m[chin].y - m[lip].y, 0.8 * toChin, 1e-9);
+    EXPECT_NEAR(m[above].y - m[lip].y, 0.8 * toAbove, 1e-9);
+    EXPECT_DOUBLE_EQ(m[chin].x, t.control[chin].x);
+    // The jaw-side cheek points follow the chin as it moved.
+    const std::size_t side = mpeg4::kFpCount + texture::kForeheadCount + 2;
+    EXPECT_NEAR(m[side].y - t.control[side].y, 0.5 * (m[chin].y - t.control[chin].y), 1e-9);
+    // The chin's own FAP, where it asks more, is kept.
+    mpeg4::FapVector both = lipDown(d);
+    both[*mpeg4::productFapIndex(3)] = 2 * d / mns;  // open_jaw: the chin down by 2 d
+    m = warp.movedControl(both);
+    EXPECT_NEAR(m[chin].y - t.control[chin].y, 2 * d, 1e-9);
 }
 
 // A closing lid never folds over the pupil: shut (the upper lid on the lower one) the pupil lies
