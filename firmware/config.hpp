@@ -47,6 +47,9 @@ struct AvatarSettings {
     // Measure at enrolment how much of each FAP group's movement dlib reads back off the
     // portrait, and move its mesh by the inverse (synth::measureResponse).
     bool response = true;
+    // "face": a visitor's jaw and lips move the portrait by the two faces' sizes
+    // (synth::SynthOptions::mouthByEyeSeparation); "mns": in the portrait's own MPEG-4 units.
+    std::string mouthUnits = "face";
     // The portraits an operator may switch among (POST /control/target): image files directly
     // in this folder. "" = the folder of avatar.target.
     std::string targetsDir;
