@@ -82,7 +82,7 @@ const Fixture &fixture() {
         for (const auto &fr : clip->frames) {
             auto v = mpeg4::extractFapsFromFrame(fr.fps, clip->neutral.fps, fapus);
             if (!v) continue;
-            x.frames.push_back({fr.image, fr.fps});
+            x.frames.push_back({fr.image, fr.fps, fapus});  // with their units, as driven
             x.faps.push_back(*v);
         }
 
