@@ -4,13 +4,17 @@
 // the avatar showed, frame by frame: the state sequence, the FAPs while driving, and the ease
 // back to neutral when the face is lost.
 #include <filesystem>
+#include <mutex>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
 #include "core/mpeg4/faps.hpp"
+#include "core/synth/synthesizer.hpp"
 #include "drivers/sinks/jpeg_encoder.hpp"
 #include "firmware/daemon.hpp"
 #include "firmware/renderer.hpp"
@@ -26,6 +30,26 @@ namespace {
 // Frames at 25 fps: an empty camera first (cap13's face is there from its first frame), then
 // the visitor, covered, and back.
 constexpr int kLead = 25, kBefore = 175, kCovered = 40, kAfter = 125;
+
+// An MJPEG clip at 25 fps of cap13's frames in order (400x300) with runs of black frames (the
+// camera covered or the visitor gone): each step is (black, n), n black frames or n of cap13's
+// next ones. False when a file cannot be opened.
+bool writeCap13(const std::string &path, const std::vector<std::pair<bool, int>> &plan) {
+    cv::VideoCapture in(FTD_DATA_DIR "/cap13_edit2.mp4");
+    cv::VideoWriter out(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25.0,
+                        cv::Size(400, 300));
+    if (!in.isOpened() || !out.isOpened()) return false;
+    cv::Mat f;
+    for (const auto &[black, n] : plan) {
+        for (int k = 0; k < n; ++k) {
+            if (black)
+                out.write(cv::Mat::zeros(cv::Size(400, 300), CV_8UC3));
+            else if (in.read(f))
+                out.write(f);
+        }
+    }
+    return true;
+}
 
 double norm(const mpeg4::FapVector &f) {
     double s = 0;
@@ -84,21 +108,8 @@ TEST(DaemonClip, TheRenderersPicturesDoNotDependOnTheFrameDrawnInto) {
 TEST(DaemonClip, WaitingCalibratingDrivingLostDrivingOnCap13) {
     ftd::test::TempDir dir;
     const std::string clip = dir / "cap13_covered.avi";
-    {
-        cv::VideoCapture in(FTD_DATA_DIR "/cap13_edit2.mp4");
-        ASSERT_TRUE(in.isOpened());
-        cv::VideoWriter out(clip, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25.0,
-                            cv::Size(400, 300));
-        ASSERT_TRUE(out.isOpened());
-        cv::Mat f;
-        for (int j = 0; j < kLead; ++j) out.write(cv::Mat::zeros(cv::Size(400, 300), CV_8UC3));
-        for (int k = 0; k < kBefore + kAfter && in.read(f); ++k) {
-            if (k == kBefore) {
-                for (int j = 0; j < kCovered; ++j) out.write(cv::Mat::zeros(f.size(), f.type()));
-            }
-            out.write(f);
-        }
-    }
+    ASSERT_TRUE(
+        writeCap13(clip, {{true, kLead}, {false, kBefore}, {true, kCovered}, {false, kAfter}}));
     auto rx = UdpFapReceiver::open(0);
     ASSERT_TRUE(rx) << rx.error().message;
     Config c;
@@ -184,6 +195,77 @@ TEST(DaemonClip, WaitingCalibratingDrivingLostDrivingOnCap13) {
     cv::VideoCapture v(dir / "avatar.mp4");
     ASSERT_TRUE(v.isOpened());
     EXPECT_NEAR(v.get(cv::CAP_PROP_FRAME_COUNT), static_cast<double>(m.framesOutput.load()), 1.0);
+}
+
+// The visitor's units reach the renderer with their FAPs (the mouth is retargeted by them:
+// SynthOptions::mouthByEyeSeparation), and stay while the avatar eases to rest once the face is
+// gone: cap13's first 150 frames, then 40 black ones.
+struct Given {
+    std::mutex mutex;
+    int withPicture = 0, unitsOnly = 0, none = 0;
+    double firstMns = 0, lastMns = 0;  // of the renders with a picture
+    bool sameUnitsWhileLost = true;
+};
+
+class UnitsRecorder final : public Renderer {
+  public:
+    explicit UnitsRecorder(std::shared_ptr<Given> g) : g_(std::move(g)) {}
+    Result<void> render(const mpeg4::FapVector &, const synth::HeadPose &,
+                        const synth::PerformerFrame *performer, cv::Mat &frame) override {
+        std::lock_guard<std::mutex> lock(g_->mutex);
+        if (!performer) {
+            ++g_->none;
+        } else if (!performer->image.empty()) {
+            ++g_->withPicture;
+            EXPECT_TRUE(performer->fapus.has_value());
+            if (performer->fapus) {
+                if (g_->firstMns == 0) g_->firstMns = performer->fapus->mns;
+                g_->lastMns = performer->fapus->mns;
+            }
+        } else {
+            ++g_->unitsOnly;
+            if (!performer->fapus || performer->fapus->mns != g_->lastMns)
+                g_->sameUnitsWhileLost = false;
+        }
+        frame.create(size(), CV_8UC3);
+        frame.setTo(cv::Scalar::all(128));
+        return {};
+    }
+    cv::Size size() const override { return {96, 128}; }
+
+  private:
+    std::shared_ptr<Given> g_;
+};
+
+TEST(DaemonClip, TheVisitorsUnitsReachTheRendererAndStayWhileTheAvatarEases) {
+    ftd::test::TempDir dir;
+    const std::string clip = dir / "cap13_then_gone.avi";
+    ASSERT_TRUE(writeCap13(clip, {{false, 150}, {true, 40}}));
+    Config c;
+    c.source.uri = "replay:" + clip + "?realtime=1";
+    c.tracker.landmarks = FTD_DLIB_LANDMARKS;
+    c.http.port = 0;
+    auto given = std::make_shared<Given>();
+    auto d = Daemon::create(c,
+                            [given](const AvatarSettings &,
+                                    face::FaceLandmarker &) -> Result<std::unique_ptr<Renderer>> {
+                                return std::unique_ptr<Renderer>(new UnitsRecorder(given));
+                            });
+    ASSERT_TRUE(d) << d.error().message;
+    (*d)->start();
+    const auto end = std::chrono::steady_clock::now() + 60s;
+    while (!(*d)->finished() && std::chrono::steady_clock::now() < end)
+        std::this_thread::sleep_for(50ms);
+    ASSERT_TRUE((*d)->finished());
+    ASSERT_TRUE((*d)->stop());
+    std::lock_guard<std::mutex> lock(given->mutex);
+    EXPECT_GT(given->withPicture, 50) << "driven frames";
+    EXPECT_GT(given->none, 0) << "frames before the visitor was calibrated";
+    EXPECT_GT(given->unitsOnly, 10) << "frames after the face went";
+    EXPECT_TRUE(given->sameUnitsWhileLost);
+    // The visitor's mouth-nose separation, in px / 1024: his face is about 110 px wide here.
+    EXPECT_GT(given->lastMns, 5.0 / 1024);
+    EXPECT_LT(given->lastMns, 60.0 / 1024);
 }
 
 }  // namespace
