@@ -32,9 +32,10 @@ constexpr double kJawSideShare = 0.5;
 // measured the portrait's chin came 0.4-0.6 of the way, the skin between lip and chin squeezed
 // to half its height and the lip pressed into a V over it. So the chin (2.1) and the point above
 // it (2.10) go down at least as far as the lower lip's middle (8.2) less this share of their
-// rest distance below it: the lip's own drop on the jaw. Talking stays under it (the lower lip
-// drops up to 0.15 eye distances, about a third of that distance), so only a wide opening moves the
-// chin further than the FAPs.
+// rest distance below it: the lip's own drop on the jaw. That distance is about half an eye
+// distance, so the share is about 0.1; talking's lower lip drops 0.13-0.15 at its 99th percentile
+// (d9, d13), which asks at most a few hundredths more of the chin than its FAPs did (less where the
+// jaw opened too): only a wide opening moves the chin much further.
 constexpr double kLipOnJawShare = 0.2;
 
 void chinWithTheLowerLip(mpeg4::FeaturePoints &moved, const mpeg4::FeaturePoints &neutral) {
