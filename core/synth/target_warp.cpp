@@ -48,6 +48,34 @@ void chinWithTheLowerLip(mpeg4::FeaturePoints &moved, const mpeg4::FeaturePoints
     }
 }
 
+// The lower lip hangs from its corners as a band, round at the bottom. On d18's yawns the
+// performer's lip sides (8.7, 8.8) dropped 0.87 of its middle (8.2), but on a portrait whose mouth
+// is wider than the performer's for its size they sit nearer the corners, and the lip came out a
+// V with its point at 8.2 over a chevron of shading. So once the middle has dropped past talking's
+// range (kRoundLipFrom to kRoundLipFull eye distances, eased in), each side hangs above the middle
+// by no more than a circle's sag there, R - sqrt(R^2 - x^2) for a side at a horizontal distance x
+// from the middle, R the half-width of the moved mouth, or than it did at rest if that was more.
+// A smile, whose middle stays, keeps its own lower lip.
+constexpr double kRoundLipFrom = 0.1, kRoundLipFull = 0.2;
+
+void roundLowerLip(mpeg4::FeaturePoints &moved, const mpeg4::FeaturePoints &neutral,
+                   double eyeDistance) {
+    const double drop = moved.at(8, 2).y - neutral.at(8, 2).y;
+    const double w = std::clamp(
+        (drop / eyeDistance - kRoundLipFrom) / (kRoundLipFull - kRoundLipFrom), 0.0, 1.0);
+    if (!(w > 0)) return;
+    const double half = 0.5 * std::abs(moved.at(8, 3).x - moved.at(8, 4).x);
+    for (const mpeg4::FeaturePointId id :
+         {mpeg4::FeaturePointId{8, 7}, mpeg4::FeaturePointId{8, 8}}) {
+        const double x = std::abs(moved.at(id).x - moved.at(8, 2).x);
+        if (!(x < half)) continue;
+        const double hang =
+            std::max(half - std::sqrt(half * half - x * x), neutral.at(8, 2).y - neutral.at(id).y);
+        const double highest = moved.at(8, 2).y - hang;
+        if (moved.at(id).y < highest) moved.at(id).y += w * (highest - moved.at(id).y);
+    }
+}
+
 void followLids(std::vector<Point> &out, const mpeg4::FeaturePoints &neutral, mpeg4::FeaturePointId upper,
                 mpeg4::FeaturePointId lower, mpeg4::FeaturePointId pupil) {
     const std::size_t iu = *mpeg4::productIndex(upper), il = *mpeg4::productIndex(lower), ic = *mpeg4::productIndex(pupil);
@@ -96,10 +124,12 @@ std::vector<Point> shifted(const std::vector<Point> &p, cv::Point by) {
 
 }  // namespace
 
-TargetWarp::TargetWarp(const TargetFace &target, std::vector<geometry::Triangle> triangles, double border)
+TargetWarp::TargetWarp(const TargetFace &target, std::vector<geometry::Triangle> triangles,
+                       double border)
     : region_(target.region),
       fps_(target.fps),
       fapus_(target.fapus),
+      eyeDistance_(target.eyeDistance),
       neutral_(shifted(target.control, target.region.tl())),
       base_(neutral_, std::move(triangles), target.region.size()),
       frame_(neutral_, {}, target.region.size()),
@@ -218,6 +248,7 @@ void TargetWarp::placeLidPoint(Point p, LidPoint l, std::vector<geometry::Triang
 
 std::vector<Point> TargetWarp::movedControl(const mpeg4::FapVector &faps) const {
     mpeg4::FeaturePoints moved = mpeg4::applyFaps(fps_, fapus_, faps);
+    roundLowerLip(moved, fps_, eyeDistance_);
     chinWithTheLowerLip(moved, fps_);
     std::vector<Point> out(neutral_.begin(), neutral_.begin() + texture::kControlCount);
     const double x0 = region_.x + inner_.x, y0 = region_.y + inner_.y;

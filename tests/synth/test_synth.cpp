@@ -85,7 +85,8 @@ TEST(Enrolment, RejectsATooSmallFaceAFaceOffTheImageAndDegenerateFps) {
 // FAP k moves exactly its FP by FAP x FAPU along its axis, and nothing else moves but the
 // points the FAPs carry along (target_warp.hpp): the pupil of a closing eye keeps its fraction
 // of the way between the lids, and the jaw-side cheek points take half of the chin's move (the
-// chin's coming down with a wide-open lower lip is beyond these FAPs' size: the next test).
+// chin's coming down with a wide-open lower lip, and the lip's rounding, are beyond these FAPs'
+// size: the next tests).
 TEST(TargetWarp, OneFapMovesExactlyItsFpByFapTimesFapu) {
     const synth::TargetFace t = portraitTarget();
     const synth::TargetWarp warp(t, test::syntheticLinearModel()->triangles, 10);
@@ -152,6 +153,57 @@ TEST(TargetWarp, TheChinGoesDownWithAWideOpenLowerLip) {
     both[*mpeg4::productFapIndex(3)] = 2 * d / mns;  // open_jaw: the chin down by 2 d
     m = warp.movedControl(both);
     EXPECT_NEAR(m[chin].y - t.control[chin].y, 2 * d, 1e-9);
+}
+
+// A lower lip dropped past talking's range hangs round from its corners: its sides (8.7, 8.8)
+// stay within a circle's sag of its middle (8.2), or their own hang at rest if more; eased in
+// from 0.1 to 0.2 eye distances of the middle's drop, and a smile (the middle where it was) keeps
+// the sides where its FAPs put them.
+TEST(TargetWarp, AWideOpenLowerLipHangsRoundNotInAV) {
+    const synth::TargetFace t = portraitTarget();
+    const synth::TargetWarp warp(t, test::syntheticLinearModel()->triangles, 10);
+    const std::size_t mid = *mpeg4::productIndex({8, 2});
+    const std::size_t sides[2] = {*mpeg4::productIndex({8, 7}), *mpeg4::productIndex({8, 8})};
+    const double ed = t.eyeDistance, mns = t.fapus.mns;
+    const double half = 0.5 * std::abs(t.control[*mpeg4::productIndex({8, 3})].x -
+                                       t.control[*mpeg4::productIndex({8, 4})].x);
+    auto lowered = [&](double middle,
+                       double side) {  // px down: 8.2 by `middle`, 8.7 and 8.8 by `side`
+        mpeg4::FapVector f{};
+        f[*mpeg4::productFapIndex(52)] = -middle / mns;
+        f[*mpeg4::productFapIndex(57)] = f[*mpeg4::productFapIndex(58)] = -side / mns;
+        return warp.movedControl(f);
+    };
+    auto highest = [&](const std::vector<Point> &m, std::size_t s) {  // where a side may hang to
+        const double x = std::abs(m[s].x - m[mid].x);
+        const double sag = half - std::sqrt(half * half - x * x);
+        return m[mid].y - std::max(sag, t.control[mid].y - t.control[s].y);
+    };
+    // A yawn's lip: the sides come down to the circle.
+    std::vector<Point> m = lowered(0.3 * ed, 0.05 * ed);
+    for (std::size_t s : sides) {
+        ASSERT_LT(std::abs(m[s].x - m[mid].x), half);
+        EXPECT_NEAR(m[s].y, highest(m, s), 1e-9);
+        EXPECT_GT(m[s].y, t.control[s].y + 0.05 * ed + 1);
+    }
+    // Within talking's range: as the FAPs put them.
+    m = lowered(0.09 * ed, 0.02 * ed);
+    for (std::size_t s : sides) EXPECT_NEAR(m[s].y, t.control[s].y + 0.02 * ed, 1e-9);
+    // Halfway in: half of the way.
+    m = lowered(0.15 * ed, 0.02 * ed);
+    for (std::size_t s : sides) {
+        const double asked = t.control[s].y + 0.02 * ed;
+        EXPECT_NEAR(m[s].y, asked + 0.5 * (highest(m, s) - asked), 1e-9);
+    }
+    // Sides already low enough are left alone.
+    m = lowered(0.3 * ed, 0.3 * ed);
+    for (std::size_t s : sides) EXPECT_NEAR(m[s].y, t.control[s].y + 0.3 * ed, 1e-9);
+    // A smile: the corners and the sides up, the middle where it was.
+    mpeg4::FapVector smile{};
+    smile[*mpeg4::productFapIndex(59)] = smile[*mpeg4::productFapIndex(60)] = 0.1 * ed / mns;
+    smile[*mpeg4::productFapIndex(57)] = smile[*mpeg4::productFapIndex(58)] = 0.06 * ed / mns;
+    m = warp.movedControl(smile);
+    for (std::size_t s : sides) EXPECT_NEAR(m[s].y, t.control[s].y - 0.06 * ed, 1e-9);
 }
 
 // A closing lid never folds over the pupil: shut (the upper lid on the lower one) the pupil lies
