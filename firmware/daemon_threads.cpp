@@ -255,13 +255,14 @@ void Daemon::render(RenderJob &job) {
     }
     headTime_ = tn;
     std::optional<synth::PerformerFrame> performer;
-    if (result && result->hasFaps) visitorUnits_ = result->fapus;
-    if (camera && result && result->hasFaps)
-        performer = synth::PerformerFrame{*camera, result->fps, visitorUnits_};
-    // While the face is lost or the source gone, the easing to rest keeps the visitor's units (a
-    // drawn mouth: no picture); a remote FAP packet is in its sender's units, MPEG-4's as given.
-    else if (visitorUnits_ && (result || !job.fromFrame))
+    if (result && result->hasFaps) {
+        visitorUnits_ = result->fapus;
+        if (camera) performer = synth::PerformerFrame{*camera, result->fps, visitorUnits_};
+    } else if (visitorUnits_ && (result || !job.fromFrame)) {
+        // While the face is lost or the source gone, the easing to rest keeps the visitor's units
+        // (a drawn mouth: no picture); a remote FAP packet is in its sender's units, MPEG-4's.
         performer = synth::PerformerFrame{cv::Mat(), {}, visitorUnits_};
+    }
     cv::Mat &frame = freeFrame();
     if (auto r = renderSetup_.renderer->render(job.faps, headShown_, performer ? &*performer : nullptr, frame); !r) {
         log::warn("render: " + r.error().message);

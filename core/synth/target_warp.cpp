@@ -33,9 +33,10 @@ constexpr double kJawSideShare = 0.5;
 // to half its height and the lip pressed into a V over it. So the chin (2.1) and the point above
 // it (2.10) go down at least as far as the lower lip's middle (8.2) less this share of their
 // rest distance below it: the lip's own drop on the jaw. That distance is about half an eye
-// distance, so the share is about 0.1; talking's lower lip drops 0.13-0.15 at its 99th percentile
-// (d9, d13), which asks at most a few hundredths more of the chin than its FAPs did (less where the
-// jaw opened too): only a wide opening moves the chin much further.
+// distance, so the lip drops about 0.1 eye distances on its own; talking's lower lip drops
+// 0.13-0.15 at its 99th percentile (d9, d13), which asks at most a few hundredths more of the
+// chin than its FAPs did (less where the jaw opened too): only a wide opening moves the chin much
+// further.
 constexpr double kLipOnJawShare = 0.2;
 
 void chinWithTheLowerLip(mpeg4::FeaturePoints &moved, const mpeg4::FeaturePoints &neutral) {
@@ -124,8 +125,7 @@ std::vector<Point> shifted(const std::vector<Point> &p, cv::Point by) {
 
 }  // namespace
 
-TargetWarp::TargetWarp(const TargetFace &target, std::vector<geometry::Triangle> triangles,
-                       double border)
+TargetWarp::TargetWarp(const TargetFace &target, std::vector<geometry::Triangle> triangles, double border)
     : region_(target.region),
       fps_(target.fps),
       fapus_(target.fapus),

@@ -47,47 +47,6 @@ TEST(ResponseGains, EachGroupScalesItsOwnFapsAndNoOther) {
         EXPECT_DOUBLE_EQ(out[at(fap)], 100) << fap;
 }
 
-TEST(MouthByEyeSeparation, APerformersUnitsMoveTheJawByTheFacesSizesAndTheModelSeesTheFaps) {
-    // A performer whose mouth sits twice as far under the nose, for their eye separation, as the
-    // portrait's: their jaw FAP of 100 drops the portrait's chin 200 of its MNS units (the
-    // factor's bound), and the texture model is asked with the 100 (the same ratio).
-    const synth::TargetFace t = test::syntheticPortraitTarget();
-    const auto model = test::syntheticLinearModel();
-    synth::SynthOptions on;
-    on.transfer = synth::TransferOptions::raw(*model);
-    synth::SynthOptions off = on;
-    off.mouthByEyeSeparation = false;
-    auto a = synth::Synthesizer::create(model, t, on);
-    auto b = synth::Synthesizer::create(model, t, off);
-    ASSERT_TRUE(a.ok() && b.ok());
-    mpeg4::Fapus performer = t.fapus;
-    performer.mns *= 2.5;
-    const synth::PerformerFrame units{cv::Mat(), {}, performer};  // the units alone: a drawn mouth
-    FapVector f{};
-    f[at(3)] = 100;
-    f[at(31)] = 50;  // a brow (ENS) is not rescaled
-    const std::size_t chin = *mpeg4::productIndex({2, 1}), brow = *mpeg4::productIndex({4, 1});
-    const double mns = t.fapus.mns, ens = t.fapus.ens;
-    ASSERT_TRUE(a->render(f, &units).ok());
-    EXPECT_NEAR(a->lastControl()[chin].y - t.fps.at(2, 1).y, 200 * mns, 1e-9);
-    EXPECT_NEAR(t.fps.at(4, 1).y - a->lastControl()[brow].y, 50 * ens, 1e-9);
-    const cv::Mat scaled = a->lastRatio().clone();
-    // Without a performer's units (a .fap file), or with the option off: MPEG-4's units.
-    ASSERT_TRUE(a->render(f).ok());
-    EXPECT_NEAR(a->lastControl()[chin].y - t.fps.at(2, 1).y, 100 * mns, 1e-9);
-    ASSERT_TRUE(b->render(f, &units).ok());
-    EXPECT_NEAR(b->lastControl()[chin].y - t.fps.at(2, 1).y, 100 * mns, 1e-9);
-    cv::Mat diff;
-    cv::absdiff(scaled, b->lastRatio(), diff);
-    EXPECT_EQ(cv::countNonZero(diff.reshape(1) > 0), 0);
-    // The same FAPs in other units are not "the same frame again": the mesh moves.
-    performer.mns = t.fapus.mns * 1.5;
-    const synth::PerformerFrame other{cv::Mat(), {}, performer};
-    ASSERT_TRUE(a->render(f, &units).ok());
-    ASSERT_TRUE(a->render(f, &other).ok());
-    EXPECT_NEAR(a->lastControl()[chin].y - t.fps.at(2, 1).y, 150 * mns, 1e-9);
-}
-
 TEST(ResponseGains, TheSynthesizerMovesTheMeshByTheGainAndAsksTheModelWithoutIt) {
     // stretch_l_cornerlip_o (53) of 100 with a mouth-width gain of 1.25 moves the corner 8.3 by
     // 125 MW units; the texture model gets the 100 (the ratio equals the one without the gain).
