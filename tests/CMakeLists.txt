@@ -79,6 +79,7 @@ add_executable(ftd_unit_tests
   track/test_face_shape.cpp
   track/test_neutral_calibrator.cpp
   synth/test_synth.cpp
+  synth/test_jaw.cpp
   synth/test_mouth.cpp
   synth/test_ratio_transfer.cpp
   synth/test_head_turn.cpp

@@ -57,28 +57,53 @@ inline void store(uchar *o, unsigned v0, unsigned v1, unsigned v2) {
     o[2] = static_cast<uchar>(std::min(255u, (v2 + 128) >> 8));
 }
 
-// B' = Btemp * R along the spans (the rest of `out` already holds Btemp), alpha kept. The ratio
+// B' = Btemp * R along the spans (the rest of `out` already holds Btemp), alpha kept; the ratio
+// covers the model's crop, which starts at `at` in Btemp. The ratio
 // is in 8.8 fixed point (R <= 16 fits in 16 bits), so a pixel costs integer work only.
-void multiplyRatio(const cv::Mat &btemp, const cv::Mat &ratio16, const std::vector<cv::Vec3i> &spans, cv::Mat &out) {
+void multiplyRatio(const cv::Mat &btemp, const cv::Mat &ratio16, cv::Point at,
+                   const std::vector<cv::Vec3i> &spans, cv::Mat &out) {
     const bool luma = ratio16.channels() == 1;
     for (const cv::Vec3i &sp : spans) {
         const int y = sp[0];
         const uchar *b = btemp.ptr<uchar>(y);
-        const std::uint16_t *r = ratio16.ptr<std::uint16_t>(y);
+        const std::uint16_t *r = ratio16.ptr<std::uint16_t>(y - at.y);
         uchar *o = out.ptr<uchar>(y);
         for (int x = sp[1]; x <= sp[2]; ++x) {
             const unsigned b0 = b[3 * x], b1 = b[3 * x + 1], b2 = b[3 * x + 2];
+            const int xr = x - at.x;
             unsigned v0, v1, v2;  // 1/256 grey levels
             if (luma) {
-                const unsigned k = r[x];
+                const unsigned k = r[xr];
                 v0 = b0 * k, v1 = b1 * k, v2 = b2 * k;
             } else {
-                v0 = b0 * r[3 * x], v1 = b1 * r[3 * x + 1], v2 = b2 * r[3 * x + 2];
+                v0 = b0 * r[3 * xr], v1 = b1 * r[3 * xr + 1], v2 = b2 * r[3 * xr + 2];
             }
             rollOff(v0, v1, v2, std::max({b0, b1, b2}));
             store(o + 4 * x, v0, v1, v2);
         }
     }
+}
+
+// How far Btemp reaches around the face hull (FPs, forehead, cheeks), in eye distances: a yawn
+// drops the chin by up to about a third of an eye distance, and the warp samples the skin and
+// the composite's fade below it from under the neutral chin.
+constexpr double kBtempMargin = 0.6;
+
+struct Margins {
+    int left = 0, top = 0, right = 0, bottom = 0;  // Btemp pixels, >= 0
+};
+
+// Btemp's margins beyond the model's crop.
+Margins btempMargins(const std::vector<Point> &control, cv::Size crop, double sx, double sy) {
+    const double m = kBtempMargin * texture::controlEyeDistance(control);
+    double x0 = 0, y0 = 0, x1 = crop.width, y1 = crop.height;
+    const std::size_t hull = mpeg4::kFpCount + texture::kForeheadCount + texture::kCheekCount;
+    for (std::size_t i = 0; i < hull; ++i) {
+        x0 = std::min(x0, control[i].x - m), x1 = std::max(x1, control[i].x + m);
+        y0 = std::min(y0, control[i].y - m), y1 = std::max(y1, control[i].y + m);
+    }
+    auto px = [](double v, double s) { return static_cast<int>(std::ceil(v * s)); };
+    return {px(-x0, sx), px(-y0, sy), px(x1 - crop.width, sx), px(y1 - crop.height, sy)};
 }
 
 }  // namespace
@@ -117,12 +142,24 @@ Result<Synthesizer> Synthesizer::create(std::shared_ptr<const texture::FtdModel>
     // is scaled with resize()'s pixel-centre convention so the ratio image, resized to Btemp,
     // lands on the same pixels.
     const double scale = o.oversample * s.target_.eyeDistance / texture::controlEyeDistance(m.neutralControl);
-    const cv::Size size(std::max(8, static_cast<int>(std::lround(crop.width * scale))),
-                        std::max(8, static_cast<int>(std::lround(crop.height * scale))));
-    const double sx = static_cast<double>(size.width) / crop.width, sy = static_cast<double>(size.height) / crop.height;
+    const cv::Size cropSize(std::max(8, static_cast<int>(std::lround(crop.width * scale))),
+                            std::max(8, static_cast<int>(std::lround(crop.height * scale))));
+    const double sx = static_cast<double>(cropSize.width) / crop.width,
+                 sy = static_cast<double>(cropSize.height) / crop.height;
     s.scale_ = 0.5 * (sx + sy);
+    // Btemp reaches beyond the model's crop where the face comes near its edge: the demo model's
+    // chin is on the crop's last row, and the neck below a dropped chin, with the chin's shadow
+    // on it, sampled outside Btemp and was cut off in a straight line under the chin.
+    const Margins pad = btempMargins(m.neutralControl, crop, sx, sy);
+    const cv::Size size(pad.left + cropSize.width + pad.right,
+                        pad.top + cropSize.height + pad.bottom);
+    s.cropAt_ = {pad.left, pad.top};
+    s.cropPad_ = size - cropSize;
     std::vector<Point> shape;
-    for (const Point &p : m.neutralControl) shape.push_back({sx * (p.x + 0.5) - 0.5, sy * (p.y + 0.5) - 0.5});
+    for (const Point &p : m.neutralControl) {
+        shape.push_back(
+            {sx * (p.x + 0.5) - 0.5 + s.cropAt_.x, sy * (p.y + 0.5) - 0.5 + s.cropAt_.y});
+    }
     {
         const geometry::PiecewiseAffineWarp toShape(shape, m.triangles, size);
         cv::Mat mx, my;
@@ -161,17 +198,18 @@ Result<Synthesizer> Synthesizer::create(std::shared_ptr<const texture::FtdModel>
         // Per row of Btemp, the span where the ratio may differ from 1 (its support, resized,
         // grown by a pixel for the interpolation).
         cv::Mat support = s.transfer_->mask() > 1e-4f, big;
-        cv::resize(support, big, size, 0, 0, cv::INTER_LINEAR);
+        cv::resize(support, big, cropSize, 0, 0, cv::INTER_LINEAR);
         cv::dilate(big, big, cv::Mat::ones(3, 3, CV_8UC1));
-        for (int y = 0; y < size.height; ++y) {
+        for (int y = 0; y < cropSize.height; ++y) {
             const uchar *row = big.ptr<uchar>(y);
             int x0 = -1, x1 = -1;
-            for (int x = 0; x < size.width; ++x) {
+            for (int x = 0; x < cropSize.width; ++x) {
                 if (!row[x]) continue;
                 if (x0 < 0) x0 = x;
                 x1 = x;
             }
-            if (x0 >= 0) s.ratioSpans_.push_back({y, x0, x1});
+            if (x0 >= 0)
+                s.ratioSpans_.push_back({y + s.cropAt_.y, x0 + s.cropAt_.x, x1 + s.cropAt_.x});
         }
         s.coefficients_.resize(static_cast<std::size_t>(m.pca.components()));
     }
@@ -179,10 +217,14 @@ Result<Synthesizer> Synthesizer::create(std::shared_ptr<const texture::FtdModel>
         // The ERI support, the transfer mask and the composite alpha in Btemp's geometry.
         cv::Mat support, mask;
         cv::Mat sup8 = m.mask > 0.02f;
-        cv::resize(sup8, support, size, 0, 0, cv::INTER_LINEAR);
+        cv::resize(sup8, support, cropSize, 0, 0, cv::INTER_LINEAR);
         cv::Mat tm;
         transferMask(m, o.transfer).convertTo(tm, CV_8U, 255);
-        cv::resize(tm, mask, size, 0, 0, cv::INTER_LINEAR);
+        cv::resize(tm, mask, cropSize, 0, 0, cv::INTER_LINEAR);
+        for (cv::Mat *c : {&support, &mask}) {
+            cv::copyMakeBorder(*c, *c, pad.top, pad.bottom, pad.left, pad.right,
+                               cv::BORDER_CONSTANT, 0);
+        }
         cv::Mat ch3[3] = {support, mask, alpha};
         cv::merge(ch3, 3, s.masks_);
         s.targetSelf_ = s.warp_->cache(s.target_.control);
@@ -211,8 +253,9 @@ void Synthesizer::renderFtd(const mpeg4::FapVector &faps) {
     transfer_->ratio(coefficients_.data(), ratio_,
                      textureStrengths(options_.transfer, faps, target_.fapus));
     ratio_.convertTo(ratioEri16_, CV_16U, 256.0);
-    cv::resize(ratioEri16_, ratio16_, btemp_.size(), 0, 0, cv::INTER_LINEAR);
-    multiplyRatio(btemp_, ratio16_, ratioSpans_, frame4_);
+    const cv::Size crop(btemp_.cols - cropPad_.width, btemp_.rows - cropPad_.height);
+    cv::resize(ratioEri16_, ratio16_, crop, 0, 0, cv::INTER_LINEAR);
+    multiplyRatio(btemp_, ratio16_, cropAt_, ratioSpans_, frame4_);
 }
 
 Result<void> Synthesizer::renderLiu(const PerformerFrame &current) {

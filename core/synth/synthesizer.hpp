@@ -6,7 +6,9 @@
 //     built at the target's scale (the model's shape scaled so its pupils are as far apart as
 //     B's) times options.oversample (2 by default, against the blur of resampling twice), so a
 //     large portrait keeps its detail; at oversample 1 with a target the size of the model crop
-//     this is the paper's Btemp exactly.
+//     this is the paper's Btemp exactly, but for margins beyond the crop where the face comes
+//     within 0.6 eye distances of its edge (the demo model's chin is on its last row), so a
+//     dropped chin has the portrait's neck to bring down under it.
 //   Step 2: FAPs -> SVR bank -> eigenERI coefficients -> R' (conditioned for another face; see
 //     ratio_transfer.hpp).
 //   Step 3: B' = R' * Btemp, highlights rolled off rather than clipped (hue kept).
@@ -120,7 +122,9 @@ public:
     const TargetFace &target() const { return target_; }
     const SynthOptions &options() const { return options_; }
     const texture::FtdModel &model() const { return *model_; }
-    const cv::Mat &btemp() const { return btemp_; }  // step 1's result, CV_8UC3
+    // Step 1's result, CV_8UC3: the model's crop at btempScale(), with margins where the face
+    // comes near the crop's edge (so a dropped chin has the neck below it to bring down).
+    const cv::Mat &btemp() const { return btemp_; }
     double btempScale() const { return scale_; }      // Btemp pixels per model-crop pixel
     // The ratio applied at the last FTD or Liu frame: CV_32FC1 or C3, at ERI resolution (FTD)
     // or the target region's (Liu).
@@ -145,6 +149,8 @@ private:
     SynthOptions options_;
     double scale_ = 1;
     cv::Mat btemp_, btemp4_;   // Btemp, and with the composite alpha as 4th channel
+    cv::Point cropAt_;         // where the model's crop (the ratio's extent) starts in Btemp
+    cv::Size cropPad_;         // Btemp's size less the crop's (the margins around it)
     cv::Mat masks_;            // Liu: ERI support, transfer mask, alpha in Btemp geometry (8UC3)
     std::unique_ptr<TargetWarp> warp_;  // heap: keeps the synthesizer movable and cheap to move
     CachedMaps source_;        // the model's shape in Btemp -> the target region

@@ -26,6 +26,10 @@ std::vector<bool> movingPoints() {
 // chin's movement, so the lower face turns down about the ear instead of the chin alone dropping
 // into a V.
 constexpr double kJawSideShare = 0.5;
+// The jaw-side cheek points (control indices: face_geometry.hpp's cheek points, per side the
+// third).
+constexpr std::size_t kJawSides[2] = {mpeg4::kFpCount + texture::kForeheadCount + 2,
+                                      mpeg4::kFpCount + texture::kForeheadCount + 5};
 // The chin and the lower lip sit on one bone: as the jaw opens they go down together, and the
 // lower lip's own drop on the jaw is a small part of the distance between them. dlib's chin
 // lags the lip on wide openings (0.75-0.85 of its drop on d18's yawns), and with the FAPs as
@@ -159,12 +163,13 @@ TargetWarp::TargetWarp(const TargetFace &target, std::vector<geometry::Triangle>
                 // dlib's two).
                 const Point p = ownLids ? target.lids[4 * ei + 2 * li + side] - origin
                                         : A + (side == 0 ? 1.0 / 3 : 2.0 / 3) * (B - A) + h;
-                LidPoint l;
+                MeshPoint l;
                 l.lid = lid, l.cornerA = a, l.cornerB = b, l.eye = {up, lo, pu};
-                placeLidPoint(p, l, refined);
+                placePoint(p, l, refined);
             }
         }
     }
+    placeJawPoints(target, refined);
     base_ = geometry::PiecewiseAffineWarp(neutral_, std::move(refined), region_.size());
     const std::vector<bool> &moving = movingPoint_;
     const auto &tris = base_.triangles();
@@ -179,7 +184,47 @@ TargetWarp::TargetWarp(const TargetFace &target, std::vector<geometry::Triangle>
     frame_ = geometry::PiecewiseAffineWarp(neutral_, movingTris_, region_.size());
 }
 
-void TargetWarp::placeLidPoint(Point p, LidPoint l, std::vector<geometry::Triangle> &refined) {
+void TargetWarp::placeJawPoints(const TargetFace &target,
+                                std::vector<geometry::Triangle> &refined) {
+    const std::size_t chin = *mpeg4::productIndex({2, 1});
+    const std::size_t sides[2] = {kJawSides[0], kJawSides[1]};
+    const Point c = neutral_[chin], axis = neutral_[sides[1]] - neutral_[sides[0]];
+    const double len = norm(axis);
+    if (!(len > 0)) return;
+    const Point u = axis / len, down{-u.y, u.x};
+    auto dot = [](Point a, Point b) { return a.x * b.x + a.y * b.y; };
+    std::vector<Point> line;
+    if (target.jaw.size() == 17) {
+        const Point origin{double(region_.x), double(region_.y)};
+        for (std::size_t k = 4; k <= 12; ++k) {
+            if (k != 8) line.push_back(target.jaw[k] - origin);
+        }
+    } else {
+        // compositeAlpha's rounded jaw: a quadratic from each jaw-side point to the chin, halfway
+        // between the straight edge and the corner below the jaw-side point.
+        for (const std::size_t j : sides) {
+            const Point jp = neutral_[j], corner = jp + dot(c - jp, down) * down;
+            const Point q = 0.5 * corner + 0.25 * (jp + c);
+            for (const double t : {1.0 / 3, 2.0 / 3})
+                line.push_back((1 - t) * (1 - t) * jp + 2 * t * (1 - t) * q + t * t * c);
+        }
+    }
+    for (const Point &p : line) {
+        const double x = dot(p - c, u);
+        const std::size_t side = x < 0 ? sides[0] : sides[1];
+        const double f = x / dot(neutral_[side] - c, u);
+        // Between the chin and the jaw-side point, and below it (above, the jaw line is the
+        // cheek's).
+        if (!(f > 0 && f < 1) || !(dot(p - neutral_[side], down) > 0)) continue;
+        const Point edge = c - neutral_[side];
+        MeshPoint l;
+        l.jaw = true, l.side = side;
+        l.alpha = std::clamp(dot(p - neutral_[side], edge) / dot(edge, edge), 0.0, 1.0);
+        placePoint(p, l, refined);
+    }
+}
+
+void TargetWarp::placePoint(Point p, MeshPoint l, std::vector<geometry::Triangle> &refined) {
     auto at = [&](int v) { return neutral_[static_cast<std::size_t>(v)]; };
     // The triangle the point lies deepest in (its least barycentric weight the largest).
     std::size_t k = refined.size();
@@ -201,7 +246,7 @@ void TargetWarp::placeLidPoint(Point p, LidPoint l, std::vector<geometry::Triang
             // Well inside: the triangle is split at the point.
             l.triangle = tri;
             l.bary = w;
-            lids_.push_back(l);
+            points_.push_back(l);
             neutral_.push_back(p);
             movingPoint_.push_back(true);
             refined[k] = {tri[0], tri[1], v};
@@ -228,7 +273,7 @@ void TargetWarp::placeLidPoint(Point p, LidPoint l, std::vector<geometry::Triang
         // has its weights.
         l.triangle = {i, j, tri[least]};
         l.bary = {1 - s, s, 0};
-        lids_.push_back(l);
+        points_.push_back(l);
         neutral_.push_back(q);
         movingPoint_.push_back(true);
         for (std::size_t m : sharing) {
@@ -266,7 +311,7 @@ std::vector<Point> TargetWarp::movedControl(const mpeg4::FapVector &faps) const 
     for (std::size_t i = mpeg4::kFpCount; i < out.size(); ++i) out[i] = {out[i].x + region_.x, out[i].y + region_.y};
     const std::size_t chin = *mpeg4::productIndex({2, 1});
     const Point jaw = kJawSideShare * (out[chin] - fps_[chin]);
-    for (std::size_t j : {mpeg4::kFpCount + texture::kForeheadCount + 2, mpeg4::kFpCount + texture::kForeheadCount + 5}) {
+    for (const std::size_t j : kJawSides) {
         out[j] += jaw;
     }
     return out;
@@ -322,35 +367,61 @@ std::vector<Point> TargetWarp::movedControl(const mpeg4::FapVector &faps, const 
     return turn_.turned(out, {head.roll, lo * head.yaw, lo * head.pitch});
 }
 
-std::vector<Point> TargetWarp::extended(const std::vector<Point> &control, bool lidMotion) const {
+std::vector<Point> TargetWarp::extended(const std::vector<Point> &control, bool own) const {
     std::vector<Point> out = control;
     out.reserve(neutral_.size());
     // Where the mesh alone carries each point, with the lids at rest (destinations), to place
-    // the later lid points from.
+    // the later mesh points from.
     std::vector<Point> carried = control;
-    for (const LidPoint &l : lids_) {
+    const std::size_t chin = *mpeg4::productIndex({2, 1});
+    const std::size_t eyeA = *mpeg4::productIndex({3, 7}), eyeB = *mpeg4::productIndex({3, 8});
+    for (const MeshPoint &l : points_) {
         const Point a = control[l.cornerA], b = control[l.cornerB];
         const Point a0 = neutral_[l.cornerA], b0 = neutral_[l.cornerB];
         auto atRest = [&](std::size_t v) {
-            if (!lidMotion) return out[v];
-            if (v == l.eye[0] || v == l.eye[1] || v == l.eye[2]) return alongCorners(neutral_[v], a0, b0, a, b);
+            if (!own) return out[v];
+            if (!l.jaw && (v == l.eye[0] || v == l.eye[1] || v == l.eye[2]))
+                return alongCorners(neutral_[v], a0, b0, a, b);
             return carried[v];
         };
         Point p;
         for (int i = 0; i < 3; ++i) p += l.bary[static_cast<std::size_t>(i)] * atRest(static_cast<std::size_t>(l.triangle[static_cast<std::size_t>(i)]));
         carried.push_back(p);
-        if (lidMotion) p += kLidSideShare * (control[l.lid] - alongCorners(neutral_[l.lid], a0, b0, a, b));
+        if (own && l.jaw) {
+            // Carried along the edge from its jaw-side point to the chin (rigid with a tilted or
+            // scaled face, nearly so with a turned one), and rounded by the jaw's own opening:
+            // that edge's change beyond the face's similarity (taken from the eyes' outer corners,
+            // which no FAP moves), most at the edge's middle.
+            const Point s0 = neutral_[l.side], c0 = neutral_[chin];
+            const Point e0 = neutral_[eyeA], f0 = neutral_[eyeB], e = control[eyeA],
+                        f = control[eyeB];
+            const Point opened = (control[chin] - control[l.side]) -
+                                 (alongCorners(c0, e0, f0, e, f) - alongCorners(s0, e0, f0, e, f));
+            p = alongCorners(neutral_[out.size()], s0, c0, control[l.side], control[chin]) +
+                l.alpha * (1 - l.alpha) * opened;
+        } else if (own) {
+            p += kLidSideShare * (control[l.lid] - alongCorners(neutral_[l.lid], a0, b0, a, b));
+        }
         out.push_back(p);
     }
-    if (!lidMotion || lids_.empty()) return out;
-    // A lid point whose triangles would fold (a lid shut past its corners' line) stays where
-    // the mesh carries it.
+    if (!own || points_.empty()) return out;
+    // A lid point whose triangles would fold (a lid shut past its corners' line) stays where the
+    // mesh carries it. A jaw point gives up its own movement by halves until nothing folds (the
+    // jaw line near the chin against 2.10 on a short chin), then the rest of it.
     const auto &tris = base_.triangles();
-    for (int pass = 0; pass < 2; ++pass) {
-        for (const int k : geometry::flippedTriangles(tris, neutral_, out, 0.1)) {
+    const std::vector<Point> wanted = out;
+    std::vector<double> share(out.size(), 1.0);
+    for (int pass = 0; pass < 8; ++pass) {
+        const std::vector<int> flipped = geometry::flippedTriangles(tris, neutral_, out, 0.1);
+        if (flipped.empty()) break;
+        std::vector<bool> seen(out.size(), false);
+        for (const int k : flipped) {
             for (const int v : tris[static_cast<std::size_t>(k)]) {
                 const auto i = static_cast<std::size_t>(v);
-                if (i >= control.size()) out[i] = carried[i];
+                if (i < control.size() || seen[i]) continue;
+                seen[i] = true;
+                share[i] = points_[i - control.size()].jaw && pass < 6 ? 0.5 * share[i] : 0.0;
+                out[i] = carried[i] + share[i] * (wanted[i] - carried[i]);
             }
         }
     }

@@ -30,6 +30,20 @@
 // (FAP 19 = -400) moved the lid's edge at dlib's points by 0.70-0.87 of the command (s42, s1,
 // the Mona Lisa, measured on the pixels), and a lower lid moved as a tent.
 //
+// The jaw: between the chin (2.1) and each jaw-side cheek point the model's mesh has one straight
+// edge, and below it the triangles reach the far anchors. An opened jaw then moved the jaw line
+// by the straight edge's share, less where it bulges out below the edge towards the anchors, and
+// the chin came to a V (d18's yawns on s42, s4 and the Mona Lisa). So the jaw line gets points of
+// its own, placed as the lid points are: the portrait's iBUG 4-12 but the chin (those below the
+// jaw-side points and between them), or, for a target given by its FPs, two a side on the rounded
+// jaw of compositeAlpha. Each is carried by the similarity that takes its jaw-side point and the
+// chin at rest to where they are, so the jaw line keeps its shape along the edge and turns and
+// scales with the face, and comes down further by a(1 - a) times the edge's opening beyond the
+// face's similarity, a its place along the edge (0 at the side, 1 at the chin): a jaw line
+// through the straight edge's middle comes down by 7/8 of the chin's drop where the edge brings
+// 3/4 (the sides taking half the chin's). A jaw point whose triangles would fold gives up its own
+// movement by halves until none does.
+//
 // Thread-safety: not thread-safe (setDestination() changes the per-frame warp); use one per thread.
 
 #include <array>
@@ -102,29 +116,40 @@ public:
     const std::vector<int> &movingTriangles() const { return moving_; }
 
 private:
-    // A lid point (see the header comment): where it splits the mesh, and which lid carries it.
-    struct LidPoint {
+    // A point the warp adds to the model's mesh (see the header comment): where it splits the
+    // mesh, and what moves it: a lid, or the jaw.
+    struct MeshPoint {
         geometry::Triangle triangle;   // the triangle it split (indices of the extended points)
         std::array<double, 3> bary{};  // its barycentric position there, at the neutral
-        std::size_t lid = 0;           // product index of its lid's FP (3.1 .. 3.4)
+        bool jaw = false;
+        // A lid point:
+        std::size_t lid = 0;                   // product index of its lid's FP (3.1 .. 3.4)
         std::size_t cornerA = 0, cornerB = 0;  // product indices of its eye's corners
         std::array<std::size_t, 3> eye{};      // its eye's lid FPs and pupil (upper, lower, pupil)
+        // A jaw point: its jaw-side cheek point (a control index), and how far along the edge
+        // from there to the chin it lies (0..1, its projection).
+        std::size_t side = 0;
+        double alpha = 0;
     };
-    // kControlCount points extended with the lid points: carried by the mesh (and, with
-    // `lidMotion`, by their lid's own movement). `control` may be in any frame (image or region
-    // coordinates): the lid's own movement is measured against its eye corners there.
-    std::vector<Point> extended(const std::vector<Point> &control, bool lidMotion) const;
-    // Adds a lid point at p (region coordinates) to the mesh `refined`: splits the triangle it
+    // kControlCount points extended with the mesh points: carried by the mesh (and, with
+    // `own`, by their lid's or the jaw's own movement). `control` may be in any frame (image or
+    // region coordinates): a lid's own movement is measured against its eye corners there, the
+    // jaw's against the chin, its jaw-side point and the eyes' outer corners.
+    std::vector<Point> extended(const std::vector<Point> &control, bool own) const;
+    // Adds a mesh point at p (region coordinates) to the mesh `refined`: splits the triangle it
     // lies in, or, near an edge, that edge; not placed where either would make a sliver.
-    void placeLidPoint(Point p, LidPoint l, std::vector<geometry::Triangle> &refined);
+    void placePoint(Point p, MeshPoint l, std::vector<geometry::Triangle> &refined);
+    // The jaw points: on the portrait's jaw line (or a rounded one) between the chin and the
+    // jaw-side cheek points.
+    void placeJawPoints(const TargetFace &target, std::vector<geometry::Triangle> &refined);
 
     cv::Rect region_;
     cv::Rect inner_;                      // region less the border, region coordinates
     mpeg4::FeaturePoints fps_;
     mpeg4::Fapus fapus_;
     double eyeDistance_ = 1;  // the target's, px
-    std::vector<LidPoint> lids_;
-    std::vector<Point> neutral_;          // control points and lid points, region coordinates
+    std::vector<MeshPoint> points_;
+    std::vector<Point> neutral_;          // control points and mesh points, region coordinates
     geometry::PiecewiseAffineWarp base_;  // all triangles at the neutral geometry
     std::vector<int> moving_;
     std::vector<geometry::Triangle> movingTris_;

@@ -74,11 +74,13 @@ TEST(LidWarp, ALidFapMovesItsWholeContourAndNothingElse) {
         if (own) t.lids = landmarkLids(t);
         synth::TargetWarp warp(t, model->triangles, 10);
         const std::string kind = own ? "own lids" : "from FPs";
-        // 8 lid points, each split adding two triangles.
-        EXPECT_EQ(warp.triangles().size(), model->triangles.size() + 16) << kind;
+        // 8 lid points and the jaw's (test_synth.cpp), each split adding two triangles.
         const Point origin{double(t.region.x), double(t.region.y)};
         const std::vector<Point> rest = warp.restPoints();
-        ASSERT_EQ(rest.size(), texture::kControlCount + 8) << kind;
+        ASSERT_GE(rest.size(), texture::kControlCount + 8) << kind;
+        EXPECT_EQ(warp.triangles().size(),
+                  model->triangles.size() + 2 * (rest.size() - texture::kControlCount))
+            << kind;
 
         // At rest, exactly the unsplit mesh.
         std::vector<Point> region;

@@ -7,7 +7,6 @@
 
 #include "core/ftd/face_geometry.hpp"
 #include "core/mpeg4/faps.hpp"
-#include "core/synth/composite_alpha.hpp"
 #include "core/synth/curve.hpp"
 #include "core/synth/synthesizer.hpp"
 #include "core/synth/target.hpp"
@@ -119,93 +118,6 @@ TEST(TargetWarp, OneFapMovesExactlyItsFpByFapTimesFapu) {
     }
 }
 
-// The chin and the lower lip are on one jaw: the lower lip's middle (8.2) may drop on its own by
-// a fifth of its rest distance to the chin (2.1) and to 2.10; beyond that they come down with it,
-// and what the FAPs ask of the chin itself, if more, stands.
-TEST(TargetWarp, TheChinGoesDownWithAWideOpenLowerLip) {
-    const synth::TargetFace t = portraitTarget();
-    const synth::TargetWarp warp(t, test::syntheticLinearModel()->triangles, 10);
-    const std::size_t lip = *mpeg4::productIndex({8, 2}), chin = *mpeg4::productIndex({2, 1}),
-                      above = *mpeg4::productIndex({2, 10});
-    const double toChin = t.control[chin].y - t.control[lip].y,
-                 toAbove = t.control[above].y - t.control[lip].y;
-    ASSERT_GT(toAbove, 0);
-    const double mns = t.fapus.mns;
-    auto lipDown = [&](double px) {  // raise_b_midlip_o (52) lowering 8.2 by px
-        return oneFap(52, -px / mns);
-    };
-    // Within its own share: nothing else moves.
-    std::vector<Point> m = warp.movedControl(lipDown(0.19 * toAbove));
-    EXPECT_NEAR(m[lip].y - t.control[lip].y, 0.19 * toAbove, 1e-9);
-    EXPECT_DOUBLE_EQ(m[chin].y, t.control[chin].y);
-    EXPECT_DOUBLE_EQ(m[above].y, t.control[above].y);
-    // A yawn's lip: both come down, each keeping four fifths of its distance below the lip.
-    const double d = 0.6 * toChin;
-    m = warp.movedControl(lipDown(d));
-    EXPECT_NEAR(m[chin].y - m[lip].y, 0.8 * toChin, 1e-9);
-    EXPECT_NEAR(m[above].y - m[lip].y, 0.8 * toAbove, 1e-9);
-    EXPECT_DOUBLE_EQ(m[chin].x, t.control[chin].x);
-    // The jaw-side cheek points follow the chin as it moved.
-    const std::size_t side = mpeg4::kFpCount + texture::kForeheadCount + 2;
-    EXPECT_NEAR(m[side].y - t.control[side].y, 0.5 * (m[chin].y - t.control[chin].y), 1e-9);
-    // The chin's own FAP, where it asks more, is kept.
-    mpeg4::FapVector both = lipDown(d);
-    both[*mpeg4::productFapIndex(3)] = 2 * d / mns;  // open_jaw: the chin down by 2 d
-    m = warp.movedControl(both);
-    EXPECT_NEAR(m[chin].y - t.control[chin].y, 2 * d, 1e-9);
-}
-
-// A lower lip dropped past talking's range hangs round from its corners: its sides (8.7, 8.8)
-// stay within a circle's sag of its middle (8.2), or their own hang at rest if more; eased in
-// from 0.1 to 0.2 eye distances of the middle's drop, and a smile (the middle where it was) keeps
-// the sides where its FAPs put them.
-TEST(TargetWarp, AWideOpenLowerLipHangsRoundNotInAV) {
-    const synth::TargetFace t = portraitTarget();
-    const synth::TargetWarp warp(t, test::syntheticLinearModel()->triangles, 10);
-    const std::size_t mid = *mpeg4::productIndex({8, 2});
-    const std::size_t sides[2] = {*mpeg4::productIndex({8, 7}), *mpeg4::productIndex({8, 8})};
-    const double ed = t.eyeDistance, mns = t.fapus.mns;
-    const double half = 0.5 * std::abs(t.control[*mpeg4::productIndex({8, 3})].x -
-                                       t.control[*mpeg4::productIndex({8, 4})].x);
-    auto lowered = [&](double middle,
-                       double side) {  // px down: 8.2 by `middle`, 8.7 and 8.8 by `side`
-        mpeg4::FapVector f{};
-        f[*mpeg4::productFapIndex(52)] = -middle / mns;
-        f[*mpeg4::productFapIndex(57)] = f[*mpeg4::productFapIndex(58)] = -side / mns;
-        return warp.movedControl(f);
-    };
-    auto highest = [&](const std::vector<Point> &m, std::size_t s) {  // where a side may hang to
-        const double x = std::abs(m[s].x - m[mid].x);
-        const double sag = half - std::sqrt(half * half - x * x);
-        return m[mid].y - std::max(sag, t.control[mid].y - t.control[s].y);
-    };
-    // A yawn's lip: the sides come down to the circle.
-    std::vector<Point> m = lowered(0.3 * ed, 0.05 * ed);
-    for (std::size_t s : sides) {
-        ASSERT_LT(std::abs(m[s].x - m[mid].x), half);
-        EXPECT_NEAR(m[s].y, highest(m, s), 1e-9);
-        EXPECT_GT(m[s].y, t.control[s].y + 0.05 * ed + 1);
-    }
-    // Within talking's range: as the FAPs put them.
-    m = lowered(0.09 * ed, 0.02 * ed);
-    for (std::size_t s : sides) EXPECT_NEAR(m[s].y, t.control[s].y + 0.02 * ed, 1e-9);
-    // Halfway in: half of the way.
-    m = lowered(0.15 * ed, 0.02 * ed);
-    for (std::size_t s : sides) {
-        const double asked = t.control[s].y + 0.02 * ed;
-        EXPECT_NEAR(m[s].y, asked + 0.5 * (highest(m, s) - asked), 1e-9);
-    }
-    // Sides already low enough are left alone.
-    m = lowered(0.3 * ed, 0.3 * ed);
-    for (std::size_t s : sides) EXPECT_NEAR(m[s].y, t.control[s].y + 0.3 * ed, 1e-9);
-    // A smile: the corners and the sides up, the middle where it was.
-    mpeg4::FapVector smile{};
-    smile[*mpeg4::productFapIndex(59)] = smile[*mpeg4::productFapIndex(60)] = 0.1 * ed / mns;
-    smile[*mpeg4::productFapIndex(57)] = smile[*mpeg4::productFapIndex(58)] = 0.06 * ed / mns;
-    m = warp.movedControl(smile);
-    for (std::size_t s : sides) EXPECT_NEAR(m[s].y, t.control[s].y - 0.06 * ed, 1e-9);
-}
-
 // A closing lid never folds over the pupil: shut (the upper lid on the lower one) the pupil lies
 // between them, and opened wide it stays where it was.
 TEST(TargetWarp, ThePupilStaysBetweenTheLids) {
@@ -235,16 +147,15 @@ TEST(TargetWarp, FixedAndMovingPartsGiveTheFullWarpsMaps) {
     for (const Point &p : model->neutralControl) source.push_back(1.7 * p);
     cv::Mat mx, my, cx, cy;
     warp.maps(source, mx, my);
-    warp.maps(warp.cache(source), cx, cy);
-    std::vector<Point> dst;
-    for (const Point &p : moved) dst.push_back({p.x - t.region.x, p.y - t.region.y});
-    const geometry::PiecewiseAffineWarp full(dst, model->triangles, t.region.size());
+    const synth::CachedMaps cached = warp.cache(source);
+    warp.maps(cached, cx, cy);
+    // The warp's own mesh (the model's, split at the lid and jaw points) at its destination.
+    const std::vector<Point> &dst = warp.destinationPoints();
+    const geometry::PiecewiseAffineWarp full(dst, warp.triangles(), t.region.size());
     cv::Mat fx, fy;
-    full.maps(source, fx, fy);
+    full.maps(cached.source, fx, fy);
     // Without folds (checked), the composed maps are the full warp's maps.
-    std::vector<Point> neutral;
-    for (const Point &p : t.control) neutral.push_back({p.x - t.region.x, p.y - t.region.y});
-    ASSERT_TRUE(geometry::flippedTriangles(model->triangles, neutral, dst).empty());
+    ASSERT_TRUE(geometry::flippedTriangles(warp.triangles(), warp.restPoints(), dst).empty());
     double worst = 0;
     for (int y = 0; y < fx.rows; ++y) {
         for (int x = 0; x < fx.cols; ++x) {
@@ -257,7 +168,7 @@ TEST(TargetWarp, FixedAndMovingPartsGiveTheFullWarpsMaps) {
     }
     EXPECT_LT(worst, 1e-3);  // float maps of the same affine pieces
     EXPECT_FALSE(warp.movingTriangles().empty());
-    EXPECT_LT(warp.movingTriangles().size(), model->triangles.size());
+    EXPECT_LT(warp.movingTriangles().size(), warp.triangles().size());
 }
 
 TEST(TargetWarp, CompositeTakesBaseAtZeroAlphaWarpedAtFullAndMixesBetween) {
@@ -578,17 +489,28 @@ TEST(TargetWarp, HeadRollTurnsTheFaceAndLeavesTheAnchors) {
         EXPECT_NEAR(turnedBy, std::min(r, 5 * 3.14159265358979323846 / 180), 1e-9);
     }
     // The whole warp per frame gives what a fresh warp to the same points gives.
+    warp.setDestination(still);
+    const std::vector<Point> stillMesh = warp.destinationPoints();
     warp.setDestination(turned);
     const auto model = test::syntheticLinearModel();  // held: the loop below reads into it
     std::vector<Point> source;
     for (const Point &p : model->neutralControl) source.push_back(1.7 * p);
     cv::Mat mx, my, fx, fy;
-    warp.maps(warp.cache(source), mx, my);
-    std::vector<Point> dst;
-    for (const Point &p : turned) dst.push_back({p.x - t.region.x, p.y - t.region.y});
-    geometry::PiecewiseAffineWarp(dst, model->triangles, t.region.size()).maps(source, fx, fy);
+    const synth::CachedMaps cached = warp.cache(source);
+    warp.maps(cached, mx, my);
+    geometry::PiecewiseAffineWarp(warp.destinationPoints(), warp.triangles(), t.region.size())
+        .maps(cached.source, fx, fy);
     EXPECT_EQ(cv::norm(mx, fx, cv::NORM_INF), 0.0);
     EXPECT_EQ(cv::norm(my, fy, cv::NORM_INF), 0.0);
+    // The mesh's own points (lids, jaw) turn with the face as rigidly as its FPs do.
+    const Point origin{double(t.region.x), double(t.region.y)};
+    ASSERT_GT(stillMesh.size(), texture::kControlCount);
+    for (std::size_t i = texture::kControlCount; i < stillMesh.size(); ++i) {
+        const Point d = stillMesh[i] + origin - pivot;
+        const Point expected = pivot + Point{std::cos(roll) * d.x - std::sin(roll) * d.y,
+                                             std::sin(roll) * d.x + std::cos(roll) * d.y};
+        EXPECT_LT(distance(warp.destinationPoints()[i] + origin, expected), 1e-6) << i;
+    }
 }
 
 // A shut eye is covered by skin: the lid is filled from the skin around the eye, not from the
@@ -615,44 +537,4 @@ TEST(EyeLids, AShutLidIsSkinNotTheIrisSmearedUp) {
     const double irisGrey = cv::mean(rest(cv::Rect(cvRound(pupil.x) - 2, cvRound(pupil.y) - 2, 5, 5)))[0];
     ASSERT_LT(irisGrey, 0.6 * skinGrey) << "the synthetic eye must be darker than its skin for this test";
     EXPECT_GT(lidGrey, 0.85 * skinGrey) << "lid " << lidGrey << ", skin " << skinGrey << ", iris " << irisGrey;
-}
-
-// With the portrait's own jaw line the composite follows it: opaque on and a little outside it
-// (the chin's cast shadow moves with the chin), clear further out (the neck keeps its pixels),
-// whatever its shape, where the rounded-jaw fallback has one shape for every face.
-TEST(CompositeAlpha, FollowsThePortraitsOwnJawLine) {
-    const synth::TargetFace t = portraitTarget();
-    const std::vector<Point> &c = t.control;
-    const std::size_t jawL = mpeg4::kFpCount + texture::kForeheadCount + 2, jawR = mpeg4::kFpCount + texture::kForeheadCount + 5;
-    const Point chin = c[*mpeg4::productIndex({2, 1})];
-    // A jaw line: half an ellipse from ear to ear, through the jaw-side cheek points' height and
-    // a little above the chin FP.
-    const double cx = 0.5 * (c[jawL].x + c[jawR].x), cy = 0.5 * (c[jawL].y + c[jawR].y);
-    const double a = 0.55 * std::abs(c[jawR].x - c[jawL].x), b = chin.y - 3 - cy;
-    ASSERT_GT(b, 10);
-    std::vector<Point> jaw;
-    for (int k = 0; k < 17; ++k) {
-        const double th = 3.14159265358979 * (k - 2) / 12.0;  // from above the ears' line round under the chin
-        jaw.push_back({cx - a * std::cos(th), cy + b * std::sin(th)});
-    }
-    const double sigma = 4;
-    const cv::Mat withJaw = synth::compositeAlpha(c, jaw, t.image.size(), sigma);
-    const cv::Mat without = synth::compositeAlpha(c, {}, t.image.size(), sigma);
-    int checked = 0;
-    for (int k = 5; k <= 11; ++k) {  // the lower jaw, chin included
-        const Point p = jaw[static_cast<std::size_t>(k)];
-        const Point out = p - Point{cx, cy};
-        const Point n = out / norm(out);
-        const auto at = [&](const cv::Mat &m, Point q) { return static_cast<int>(m.at<uchar>(cvRound(q.y), cvRound(q.x))); };
-        EXPECT_GE(at(withJaw, p - 2 * sigma * n), 240) << k;
-        EXPECT_GE(at(withJaw, p), 200) << k;
-        EXPECT_LE(at(withJaw, p + 6 * sigma * n), 5) << k;
-        ++checked;
-    }
-    EXPECT_EQ(checked, 7);
-    // This jaw is wider than the fallback's rounded one: low on its side, only the jaw line's
-    // hull reaches it.
-    const Point side = jaw[5];
-    const int w = withJaw.at<uchar>(cvRound(side.y), cvRound(side.x)), wo = without.at<uchar>(cvRound(side.y), cvRound(side.x));
-    EXPECT_GT(w, wo + 100) << "with the jaw line " << w << ", without " << wo;
 }
