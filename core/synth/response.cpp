@@ -175,7 +175,8 @@ Result<ResponseGains> measureResponse(std::shared_ptr<const texture::FtdModel> m
         }
     }
     // The share read: the least-squares slope through zero. A fit that jumps about from one
-    // probe to the next (a slope's standard error over a fifth of it) is not followed.
+    // probe to the next (a slope's standard error over a fifth to three tenths of it) is
+    // followed less, then not at all.
     ResponseGains out;
     for (std::size_t g = 0; g < kResponseGroupCount; ++g) {
         double cc = 0, cr = 0;
@@ -186,11 +187,18 @@ Result<ResponseGains> measureResponse(std::shared_ptr<const texture::FtdModel> m
         for (const auto &[c, r] : pairs[g]) rss += (r - slope * c) * (r - slope * c);
         out.read[g] = slope;
         out.error[g] = std::sqrt(rss / static_cast<double>(pairs[g].size() - 1) / cc);
-        if (slope >= bounds.minRead && out.error[g] <= bounds.maxError * slope) {
-            out.gain[g] = std::clamp(1.0 / slope, bounds.minGain, bounds.maxGain);
-        }
+        out.gain[g] = responseGain(slope, out.error[g], bounds);
     }
     return out;
+}
+
+double responseGain(double read, double error, const ResponseOptions &bounds) {
+    if (!(read > 0) || !(bounds.readRamp > 0) || !(bounds.errorRamp > 0)) return 1;
+    const double full = std::clamp(1.0 / read, bounds.minGain, bounds.maxGain);
+    const double byRead = std::clamp((read - bounds.minRead) / bounds.readRamp, 0.0, 1.0);
+    const double byError = std::clamp(
+        (bounds.maxError + bounds.errorRamp - error / read) / bounds.errorRamp, 0.0, 1.0);
+    return 1 + (full - 1) * byRead * byError;
 }
 
 }  // namespace ftd::synth

@@ -20,7 +20,8 @@
 // inter-ocular distances) with the change the FAPs made to the portrait's FPs. The gain of a
 // group is the inverse of that share, bounded; a group whose share reads under `minRead` (the fit
 // does not follow it at all: amplifying would be guessing) keeps a gain of 1, as does one that
-// jumps about from probe to probe. The synthesiser multiplies the FAPs of each group by its gain
+// jumps about from probe to probe, and between the two the gain's step over 1 is eased in
+// (responseGain). The synthesiser multiplies the FAPs of each group by its gain
 // before it moves the mesh (SynthOptions::response), and only for the geometry: the texture model
 // is asked with the FAPs as measured, the domain it was trained on.
 //
@@ -85,7 +86,21 @@ struct ResponseOptions {
     double maxGain = 1.5;   // ... and one it under-reads amplified at most to this
     double minRead = 0.2;   // a share read under this leaves the group's gain at 1
     double maxError = 0.2;  // ... and so does one whose standard error is over this share of it
+    // ... and the gain's step over 1 is eased in over this much more read, and out over this
+    // much more relative error. With a hard step, s1's brows went from x1.50 (read 0.47 +- 0.07)
+    // to x1.00 (0.45 +- 0.10) and s10's from x1.00 (0.24 +- 0.06) to x1.50 (0.27 +- 0.05) with
+    // a change of the warp below the mouth: dlib's fit of the brows moved by a few hundredths,
+    // and every brow in the follow matrix of those portraits with it (the outer brows' gain
+    // 1.5 -> 1.0 on s1's eight pairs).
+    double readRamp = 0.1;
+    double errorRamp = 0.1;
 };
+
+// A group's gain from its read share and that share's standard error: 1 / read bounded to
+// [minGain, maxGain], its step over 1 scaled by min(1, (read - minRead) / readRamp) and by
+// min(1, (maxError + errorRamp - error / read) / errorRamp), each held to [0, 1]; 1 when read is
+// not positive or a ramp is not. Pure.
+double responseGain(double read, double error, const ResponseOptions &bounds = {});
 
 // Requires an enrolled target (enrolTarget) and the model the synthesiser will use; `options`
 // as the synthesiser's (their own `response` is ignored: the probes are rendered without gains,

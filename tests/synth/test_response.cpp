@@ -1,6 +1,8 @@
 // The response gains (core/synth/response.hpp) on exact small cases (label "unit").
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/mpeg4/faps.hpp"
 #include "core/synth/response.hpp"
 #include "core/synth/synthesizer.hpp"
@@ -21,6 +23,26 @@ TEST(ResponseGains, DefaultIsTheIdentity) {
     FapVector f;
     for (std::size_t i = 0; i < f.size(); ++i) f[i] = static_cast<double>(i) - 12.5;
     EXPECT_EQ(g.apply(f), f);
+}
+
+// Hand values of the gain from a read share and its standard error (minRead 0.2, maxError 0.2,
+// ramps 0.1, gains 1-1.5): no step where a read or its error crosses a bound.
+TEST(ResponseGains, TheGainEasesInWithTheReadAndOutWithItsError) {
+    EXPECT_DOUBLE_EQ(synth::responseGain(0.5, 0.05), 1.5);     // 1 / 0.5 = 2, bounded
+    EXPECT_DOUBLE_EQ(synth::responseGain(0.8, 0.08), 1.25);    // 1 / 0.8
+    EXPECT_DOUBLE_EQ(synth::responseGain(1.2, 0.01), 1.0);     // over-read: not toned down
+    EXPECT_DOUBLE_EQ(synth::responseGain(0.25, 0.025), 1.25);  // halfway up the read's ramp
+    EXPECT_DOUBLE_EQ(synth::responseGain(0.15, 0.001), 1.0);   // under minRead
+    EXPECT_DOUBLE_EQ(synth::responseGain(0.5, 0.125), 1.25);   // relative error 0.25: halfway out
+    EXPECT_DOUBLE_EQ(synth::responseGain(0.5, 0.2), 1.0);      // relative error 0.4
+    EXPECT_DOUBLE_EQ(synth::responseGain(0.0, 0.0), 1.0);
+    EXPECT_DOUBLE_EQ(synth::responseGain(-0.3, 0.01), 1.0);
+    EXPECT_DOUBLE_EQ(synth::responseGain(std::nan(""), 0.01), 1.0);
+    // Where the hard bounds stepped from 1.5 to 1: s1's brows read 0.47 +- 0.07, then 0.45 +- 0.1.
+    EXPECT_NEAR(synth::responseGain(0.45, 0.090) - synth::responseGain(0.45, 0.0905), 0, 0.01);
+    EXPECT_NEAR(synth::responseGain(0.2, 0.01) - synth::responseGain(0.2005, 0.01), 0, 0.01);
+    EXPECT_GT(synth::responseGain(0.47, 0.07), synth::responseGain(0.45, 0.10));
+    EXPECT_GT(synth::responseGain(0.45, 0.10), 1.3);
 }
 
 TEST(ResponseGains, EachGroupScalesItsOwnFapsAndNoOther) {
