@@ -81,6 +81,26 @@ void roundLowerLip(mpeg4::FeaturePoints &moved, const mpeg4::FeaturePoints &neut
     }
 }
 
+// The lips are a band between their corners: MPEG-4 moves the corners sideways (8.3, 8.4) but has
+// no sideways FAP for the lips' sides (8.5-8.8), so a pucker that drew the corners in past the
+// sides folded the lip over itself at the corner, as a straight cut through the lip, and a
+// smile stretched the lip at its corners alone. Each side takes its corner's sideways movement
+// in proportion to how far out towards that corner it sits from the lips' middle (8.1, 8.2).
+void lipSidesWithTheCorners(mpeg4::FeaturePoints &moved, const mpeg4::FeaturePoints &neutral) {
+    const double mid = 0.5 * (neutral.at(8, 1).x + neutral.at(8, 2).x);
+    struct Side {
+        mpeg4::FeaturePointId corner, upper, lower;
+    };
+    for (const Side &s : {Side{{8, 3}, {8, 5}, {8, 7}}, Side{{8, 4}, {8, 6}, {8, 8}}}) {
+        const double span = neutral.at(s.corner).x - mid;
+        if (!(std::abs(span) > 0)) continue;
+        const double dx = moved.at(s.corner).x - neutral.at(s.corner).x;
+        for (const mpeg4::FeaturePointId id : {s.upper, s.lower}) {
+            moved.at(id).x += std::clamp((neutral.at(id).x - mid) / span, 0.0, 1.0) * dx;
+        }
+    }
+}
+
 void followLids(std::vector<Point> &out, const mpeg4::FeaturePoints &neutral, mpeg4::FeaturePointId upper,
                 mpeg4::FeaturePointId lower, mpeg4::FeaturePointId pupil) {
     const std::size_t iu = *mpeg4::productIndex(upper), il = *mpeg4::productIndex(lower), ic = *mpeg4::productIndex(pupil);
@@ -293,6 +313,7 @@ void TargetWarp::placePoint(Point p, MeshPoint l, std::vector<geometry::Triangle
 
 std::vector<Point> TargetWarp::movedControl(const mpeg4::FapVector &faps) const {
     mpeg4::FeaturePoints moved = mpeg4::applyFaps(fps_, fapus_, faps);
+    lipSidesWithTheCorners(moved, fps_);
     roundLowerLip(moved, fps_, eyeDistance_);
     chinWithTheLowerLip(moved, fps_);
     std::vector<Point> out(neutral_.begin(), neutral_.begin() + texture::kControlCount);

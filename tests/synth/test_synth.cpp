@@ -20,6 +20,12 @@ namespace {
 
 synth::TargetFace portraitTarget() { return test::syntheticPortraitTarget(); }
 
+// Each lip corner and the lips' sides on its side (upper, lower).
+struct LipSide {
+    mpeg4::FeaturePointId corner, upper, lower;
+};
+const LipSide kLipSides[2] = {{{8, 3}, {8, 5}, {8, 7}}, {{8, 4}, {8, 6}, {8, 8}}};
+
 FapVector oneFap(int id, double value) {
     FapVector f{};
     f[*mpeg4::productFapIndex(id)] = value;
@@ -103,6 +109,18 @@ TEST(TargetWarp, OneFapMovesExactlyItsFpByFapTimesFapu) {
             if (g.fpIndex == chin) {
                 for (std::size_t j : jawSides) expected[j] += 0.5 * step;
             }
+            // A corner's sideways FAP takes the lips' sides on its side along, each in proportion
+            // to how far out it sits from the lips' middle.
+            const double mid = 0.5 * (t.fps.at(8, 1).x + t.fps.at(8, 2).x);
+            for (const auto &[corner, a, b] : kLipSides) {
+                if (g.fpIndex != *mpeg4::productIndex(corner) || step.x == 0) continue;
+                for (const mpeg4::FeaturePointId id : {a, b}) {
+                    const double share = (t.fps.at(id).x - mid) / (t.fps.at(corner).x - mid);
+                    ASSERT_GT(share, 0.2);
+                    ASSERT_LT(share, 0.9);
+                    expected[*mpeg4::productIndex(id)].x += share * step.x;
+                }
+            }
             for (const Eye &e : eyes) {
                 const std::size_t u = *mpeg4::productIndex(e.upper), l = *mpeg4::productIndex(e.lower),
                                   c = *mpeg4::productIndex(e.pupil);
@@ -116,6 +134,37 @@ TEST(TargetWarp, OneFapMovesExactlyItsFpByFapTimesFapu) {
             }
         }
     }
+}
+
+// A pucker draws the corners in past where the lips' sides were: the sides come in with them,
+// so along each lip the points stay in their order from corner to middle (the lip does not fold
+// over itself at the corner), and the middle stays.
+TEST(TargetWarp, APuckerDrawsTheLipsSidesInWithTheCorners) {
+    const synth::TargetFace t = portraitTarget();
+    const synth::TargetWarp warp(t, test::syntheticLinearModel()->triangles, 10);
+    auto x = [&](const std::vector<Point> &c, mpeg4::FeaturePointId id) {
+        return c[*mpeg4::productIndex(id)].x;
+    };
+    const double halfWidth = 0.5 * std::abs(t.fps.at(8, 4).x - t.fps.at(8, 3).x);
+    FapVector f{};
+    const double in = 0.7 * halfWidth / t.fapus.mw;  // each corner 70% of the way to the middle
+    f[*mpeg4::productFapIndex(53)] = -in;            // stretch_l_cornerlip_o
+    f[*mpeg4::productFapIndex(54)] = -in;
+    const std::vector<Point> m = warp.movedControl(f);
+    ASSERT_NEAR(std::abs(x(m, {8, 4}) - x(m, {8, 3})), 0.6 * halfWidth, 1e-9);
+    ASSERT_GT(std::abs(x(m, {8, 3}) - x(t.control, {8, 3})),
+              std::abs(x(t.control, {8, 3}) - x(t.control, {8, 5})))
+        << "the corner must pass where the side was for this test";
+    for (const auto &[corner, a, b] : kLipSides) {
+        const double s0 = x(t.control, corner) - x(t.control, {8, 1});
+        for (const mpeg4::FeaturePointId id : {a, b}) {
+            // Still between its corner and the middle, the same way round as at rest.
+            EXPECT_GT((x(m, corner) - x(m, id)) * s0, 0) << "side " << id.toString();
+            EXPECT_GT((x(m, id) - x(m, {8, 1})) * s0, 0) << "side " << id.toString();
+        }
+    }
+    EXPECT_DOUBLE_EQ(x(m, {8, 1}), x(t.control, {8, 1}));
+    EXPECT_DOUBLE_EQ(x(m, {8, 2}), x(t.control, {8, 2}));
 }
 
 // A closing lid never folds over the pupil: shut (the upper lid on the lower one) the pupil lies
