@@ -81,6 +81,26 @@ void roundLowerLip(mpeg4::FeaturePoints &moved, const mpeg4::FeaturePoints &neut
     }
 }
 
+// A pucker narrows the mouth to about half its width at most, but the mouth width's response gain
+// (up to 1.5, measured on narrowings of 0.1 MW a side) took d18's (0.3 MW a side) to nearly the
+// whole width: the corners all but met. Each corner's movement towards the lips' middle is soft-
+// limited: as asked up to kCornerKnee of its rest distance from the middle, then eased towards
+// kCornerMostIn of it (tanh), so the mouth keeps at least 35% of its rest width.
+constexpr double kCornerKnee = 0.325, kCornerMostIn = 0.65;
+
+void cornersNoFurtherIn(mpeg4::FeaturePoints &moved, const mpeg4::FeaturePoints &neutral) {
+    const double mid = 0.5 * (neutral.at(8, 1).x + neutral.at(8, 2).x);
+    for (const mpeg4::FeaturePointId id :
+         {mpeg4::FeaturePointId{8, 3}, mpeg4::FeaturePointId{8, 4}}) {
+        const double half = neutral.at(id).x - mid;  // signed: outwards
+        if (!(std::abs(half) > 0)) continue;
+        const double in = (neutral.at(id).x - moved.at(id).x) / half;  // share of `half` moved in
+        const double knee = kCornerKnee, room = kCornerMostIn - kCornerKnee;
+        if (!(in > knee)) continue;
+        moved.at(id).x = neutral.at(id).x - half * (knee + room * std::tanh((in - knee) / room));
+    }
+}
+
 // The lips are a band between their corners: MPEG-4 moves the corners sideways (8.3, 8.4) but has
 // no sideways FAP for the lips' sides (8.5-8.8), so a pucker that drew the corners in past the
 // sides folded the lip over itself at the corner, as a straight cut through the lip, and a
@@ -313,6 +333,7 @@ void TargetWarp::placePoint(Point p, MeshPoint l, std::vector<geometry::Triangle
 
 std::vector<Point> TargetWarp::movedControl(const mpeg4::FapVector &faps) const {
     mpeg4::FeaturePoints moved = mpeg4::applyFaps(fps_, fapus_, faps);
+    cornersNoFurtherIn(moved, fps_);
     lipSidesWithTheCorners(moved, fps_);
     roundLowerLip(moved, fps_, eyeDistance_);
     chinWithTheLowerLip(moved, fps_);

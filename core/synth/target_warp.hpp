@@ -76,15 +76,16 @@ public:
     // The target's control points (image coordinates) after the FAPs: its 32 FPs moved by
     // applyFaps in its own FAPUs, the head-rigid points where they are, except what the FAPs
     // carry along: a pupil keeps its place between the lids of a closing eye (so the lid cannot
-    // fold over it); the lips' sides (8.5-8.8) take their corner's sideways movement in
-    // proportion to how far out towards it they sit (a pucker does not fold the lip at its
-    // corner); a lower lip whose middle (8.2) drops past talking's range hangs round from
-    // its corners, its sides (8.7, 8.8) within a circle's sag of the middle (not a V); the chin
-    // (2.1, 2.10) comes down with a lower lip that drops by more than a fifth of their rest
-    // distance below it, keeping four fifths of it (one jaw: the skin between lip and chin is not
-    // squeezed); and the jaw-side cheek points take half of the chin's movement (the lower face
-    // turns down; the chin does not drop alone into a V). A moved FP that would leave the region
-    // less its border is held at that edge.
+    // fold over it); a corner drawn in towards the lips' middle by more than about a third of its
+    // distance from it is eased towards two thirds at most; the lips' sides (8.5-8.8) take their
+    // corner's sideways movement in proportion to how far out towards it they sit (a pucker does
+    // not fold the lip at its corner); a lower lip whose middle (8.2) drops past talking's range
+    // hangs round from its corners, its sides (8.7, 8.8) within a circle's sag of the middle (not
+    // a V); the chin (2.1, 2.10) comes down with a lower lip that drops by more than a fifth of
+    // their rest distance below it, keeping four fifths of it (one jaw: the skin between lip and
+    // chin is not squeezed); and the jaw-side cheek points take half of the chin's movement (the
+    // lower face turns down; the chin does not drop alone into a V). A moved FP that would leave
+    // the region less its border is held at that edge.
     std::vector<Point> movedControl(const mpeg4::FapVector &faps) const;
     // The same, and then the face (every control point but the far anchors) turned by `head` in
     // 3D and projected back (HeadTurn, head_turn.hpp), so the head tilts, shakes and nods while

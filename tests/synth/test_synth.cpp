@@ -136,22 +136,39 @@ TEST(TargetWarp, OneFapMovesExactlyItsFpByFapTimesFapu) {
     }
 }
 
-// A pucker draws the corners in past where the lips' sides were: the sides come in with them,
-// so along each lip the points stay in their order from corner to middle (the lip does not fold
-// over itself at the corner), and the middle stays.
+// A pucker draws the corners in: as far as asked up to 0.325 of their distance from the lips'
+// middle, then eased towards 0.65 of it at most (tanh), so the mouth keeps a third of its width
+// however far the FAPs (and the response gain) ask. The sides come in with them, so along each
+// lip the points stay in their order from corner to middle (the lip does not fold over itself at
+// the corner), and the middle stays.
 TEST(TargetWarp, APuckerDrawsTheLipsSidesInWithTheCorners) {
     const synth::TargetFace t = portraitTarget();
     const synth::TargetWarp warp(t, test::syntheticLinearModel()->triangles, 10);
     auto x = [&](const std::vector<Point> &c, mpeg4::FeaturePointId id) {
         return c[*mpeg4::productIndex(id)].x;
     };
-    const double halfWidth = 0.5 * std::abs(t.fps.at(8, 4).x - t.fps.at(8, 3).x);
-    FapVector f{};
-    const double in = 0.7 * halfWidth / t.fapus.mw;  // each corner 70% of the way to the middle
-    f[*mpeg4::productFapIndex(53)] = -in;            // stretch_l_cornerlip_o
-    f[*mpeg4::productFapIndex(54)] = -in;
-    const std::vector<Point> m = warp.movedControl(f);
-    ASSERT_NEAR(std::abs(x(m, {8, 4}) - x(m, {8, 3})), 0.6 * halfWidth, 1e-9);
+    const double mid = 0.5 * (t.fps.at(8, 1).x + t.fps.at(8, 2).x);
+    const double half = t.fps.at(8, 3).x - mid;  // the left corner's, signed
+    auto pucker = [&](double share) {            // each corner asked `share` of the way in
+        FapVector f{};
+        f[*mpeg4::productFapIndex(53)] =
+            -share * std::abs(half) / t.fapus.mw;  // stretch_l_cornerlip_o
+        f[*mpeg4::productFapIndex(54)] = -share * std::abs(t.fps.at(8, 4).x - mid) / t.fapus.mw;
+        return warp.movedControl(f);
+    };
+    auto movedIn = [&](const std::vector<Point> &m) {
+        return (x(t.control, {8, 3}) - x(m, {8, 3})) / half;
+    };
+    EXPECT_NEAR(movedIn(pucker(0.3)), 0.3, 1e-9);  // under the knee: as asked
+    const std::vector<Point> m = pucker(0.7);
+    EXPECT_NEAR(movedIn(m), 0.325 + 0.325 * std::tanh((0.7 - 0.325) / 0.325), 1e-9);
+    double last = movedIn(m);
+    for (const double share : {1.0, 1.5, 3.0}) {
+        const double in = movedIn(pucker(share));
+        EXPECT_GT(in, last) << share;
+        EXPECT_LT(in, 0.65) << share;
+        last = in;
+    }
     ASSERT_GT(std::abs(x(m, {8, 3}) - x(t.control, {8, 3})),
               std::abs(x(t.control, {8, 3}) - x(t.control, {8, 5})))
         << "the corner must pass where the side was for this test";
