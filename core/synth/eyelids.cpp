@@ -26,6 +26,16 @@ constexpr EyeIds kEyes[2] = {
 constexpr double kStart = 0.2;  // closure at which the lid starts to be drawn
 constexpr double kFull = 0.85;  // ... and is fully drawn
 constexpr int kShift = 3;       // sub-pixel bits for the polygons
+// The lash line of a lid drawn over an eye: a band thickest in the middle (this much of the eye
+// distance, most of it above the lid's edge) and tapering to the corners, as lashes lie on a
+// closed eye. With only an even line 1.8% of the eye distance wide, dlib's fit read a shut eye
+// at 0.02-0.42 of its closing on the seven portraits of ../shared/data, mostly as still open;
+// with the band at 0.15-0.62, and the lids' closing over the probes at a least-squares 0.50 of
+// the command instead of 0.31 (core/synth/README.md, "The lash band").
+constexpr double kLashBand = 0.05;
+constexpr double kLashAbove = 0.7;  // the share of the band above the lid's edge
+// The band's thickness goes as (4 t (1 - t))^kLashTaper along the lid, t from corner to corner.
+constexpr double kLashTaper = 0.6;
 
 double project(Point d, Point down) { return d.x * down.x + d.y * down.y; }
 
@@ -235,6 +245,27 @@ void fillLid(const cv::Mat &roi, const cv::Mat &mask, double radius, cv::Mat &li
     roi.copyTo(lid);
     back.copyTo(lid, mask);
 }
+// The lash band along the lid's edge (the quadratic through a, m, b), filled into `mask` (whose
+// origin is `off`, in sub-pixel units): `thickest` px at the middle, down to nothing at the ends.
+void lashBand(Point a, Point m, Point b, double thickest, Point down, cv::Point off,
+              cv::Mat &mask) {
+    constexpr int n = 24;
+    const Point c = 2.0 * m - 0.5 * (a + b);
+    const double k = 1 << kShift;
+    std::vector<cv::Point> band;
+    band.reserve(2 * (n + 1));
+    // Along the top, then back along the bottom.
+    for (const double side : {-kLashAbove, 1 - kLashAbove}) {
+        for (int j = 0; j <= n; ++j) {
+            const double t = static_cast<double>(side < 0 ? j : n - j) / n;
+            const Point p = (1 - t) * (1 - t) * a + 2 * t * (1 - t) * c + t * t * b;
+            const Point q = p + side * thickest * std::pow(4 * t * (1 - t), kLashTaper) * down;
+            band.emplace_back(cvRound(q.x * k) - off.x, cvRound(q.y * k) - off.y);
+        }
+    }
+    cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{band}, cv::Scalar(255), cv::LINE_AA,
+                 kShift);
+}
 }  // namespace
 
 double EyeLids::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, cv::Rect *touched) const {
@@ -271,13 +302,14 @@ double EyeLids::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, cv::Rect *to
         for (auto &p : poly) p -= off;
         cv::Mat m8(box.size(), CV_8UC1, cv::Scalar(0));
         cv::fillPoly(m8, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(255), cv::LINE_AA, kShift);
-        // The lash line along the lid's edge.
+        // The lash line along the lid's edge: a thin line corner to corner, and the band over it.
         std::vector<cv::Point> lash;
         quadraticThrough(o, lidEdge, i, 24, kShift, lash);
         for (auto &p : lash) p -= off;
         cv::Mat l8(box.size(), CV_8UC1, cv::Scalar(0));
         const int thick = std::max(1, static_cast<int>(std::lround(0.018 * eyeDistance_)));
         cv::polylines(l8, std::vector<std::vector<cv::Point>>{lash}, false, cv::Scalar(255), thick, cv::LINE_AA, kShift);
+        lashBand(o, lidEdge, i, kLashBand * eyeDistance_, down_, off, l8);
         // The lid: the covered area filled from its surroundings (the brow's underside above, the
         // corners, the skin under the lower lid), so the skin runs on smoothly, then the lash line
         // over it. The squeezed eye below the lid is filled as well, though not shown: as a

@@ -6,9 +6,10 @@
 // landmarker: a blink measured as a wider eye, r -0.5 on d14 x Mona Lisa) reads as an open eye
 // under a heavy brow. So as an eye closes beyond its rest opening, the lid is drawn over it: the
 // area from the crease (halfway from the lid to the brow) down to the moved upper lid becomes the
-// portrait's own lid skin (sampled at rest), a little darker towards the lashes, with a lash line
-// along the lid's edge; it fades in with the closure (nothing is drawn until a fifth of the opening is gone)
-// and is feathered into the warped face. Each eye on its own, so a wink closes one eye.
+// portrait's own lid skin (sampled at rest), a little darker towards the lashes, with a band of
+// lashes along the lid's edge (thickest in the middle, tapering to the corners); it fades in with
+// the closure (nothing is drawn until a fifth of the opening is gone) and is feathered into the
+// warped face. Each eye on its own, so a wink closes one eye.
 //
 // The eyeball does not move as a lid moves over it: the warp squeezes the iris and the white
 // into a closing opening (an oval iris that dlib reads as an open eye under a heavy lid) and

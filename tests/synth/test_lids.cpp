@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include <opencv2/imgproc.hpp>
+
 #include "core/ftd/face_geometry.hpp"
 #include "core/mpeg4/faps.hpp"
 #include "core/synth/eyelids.hpp"
@@ -288,4 +290,56 @@ TEST(EyeLids, ARaisedLidUncoversTheEyesOwnColours) {
                          cv::Point(static_cast<int>(std::max(ro.x, ri.x)) + 5, static_cast<int>(ro.y) + 15));
     EXPECT_EQ(cv::countNonZero(frame(other).reshape(1)), 0);
     EXPECT_TRUE((touched & other).empty());
+}
+
+// A shut lid's lashes lie on it as a band (eyelids.cpp, kLashBand): thickest in the middle, about
+// 5% of the eye distance and most of it above the lid's edge, thinning towards the corners. With
+// a 1.8%-wide line alone dlib read a shut eye as mostly open.
+TEST(EyeLids, AShutLidsLashesAreABandThickestInTheMiddle) {
+    // The synthetic portrait at twice its size, so the band is several pixels thick.
+    cv::Mat big;
+    cv::resize(test::syntheticPortrait(), big, cv::Size(), 2, 2, cv::INTER_LINEAR);
+    mpeg4::FeaturePoints fps = test::syntheticPortraitFps();
+    for (auto &p : fps.points()) p = 2.0 * p;
+    const auto enrolled = synth::enrolTarget(big, fps);
+    ASSERT_TRUE(enrolled.ok()) << enrolled.error().message;
+    const synth::TargetFace &t = *enrolled;
+    const synth::EyeLids lids = synth::EyeLids::create(t);
+    const cv::Vec3f lash = lids.lashColour(0);
+    const double skin = 230, lashGrey = (lash[0] + lash[1] + lash[2]) / 3;
+    ASSERT_LT(lashGrey, 0.6 * skin) << "the synthetic portrait's lashes must be dark for this test";
+    // The "warp's" picture: even skin.
+    cv::Mat frame(t.image.size(), CV_8UC3, cv::Scalar::all(skin));
+    mpeg4::FapVector f{};
+    f[*mpeg4::productFapIndex(19)] = 1024;  // the face's left upper lid down onto the lower one
+    const mpeg4::FeaturePoints shut = mpeg4::applyFaps(t.fps, t.fapus, f);
+    ASSERT_GT(lids.closure(shut, 0), 0.95);
+    lids.draw(shut, frame);
+    cv::Mat grey;
+    cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+    // The lid's edge: through the corners and on the lower lid.
+    const Point o = shut.at(3, 7), i = shut.at(3, 11), m = shut.at(3, 3);
+    const double es = t.eyeDistance, dark = 0.5 * (skin + lashGrey);
+    // Dark pixels above and below the lid's edge in the column at a fraction s from the outer
+    // corner to the inner (the edge: the parabola through the corners and the lower lid's FP).
+    auto column = [&](double s, int &above, int &below) {
+        const int x = static_cast<int>(std::lround(o.x + s * (i.x - o.x)));
+        const double edge =
+            (1 - s) * (1 - s) * o.y + 2 * s * (1 - s) * (2 * m.y - 0.5 * (o.y + i.y)) + s * s * i.y;
+        above = below = 0;
+        for (int y = static_cast<int>(edge - 0.12 * es); y <= static_cast<int>(edge + 0.12 * es);
+             ++y) {
+            if (grey.at<uchar>(y, x) >= dark) continue;
+            (y < edge ? above : below) += 1;
+        }
+    };
+    int midAbove = 0, midBelow = 0, cornerAbove = 0, cornerBelow = 0;
+    column(0.5, midAbove, midBelow);
+    column(0.08, cornerAbove, cornerBelow);
+    const int mid = midAbove + midBelow, corner = cornerAbove + cornerBelow;
+    EXPECT_GE(mid, 0.04 * es) << "eye distance " << es;
+    EXPECT_LE(mid, 0.07 * es) << "eye distance " << es;
+    EXPECT_GT(midAbove, midBelow);
+    EXPECT_LT(corner, 0.75 * mid) << "corner " << corner << ", middle " << mid;
+    EXPECT_GE(corner, 1);
 }
