@@ -161,6 +161,7 @@ const std::map<std::string, std::map<std::string, Binder>> &schema() {
           {"head_pitch_degrees", numberKey(&Config::avatar, &AvatarSettings::headPitchDegrees, 0, 30)},
           {"response", boolKey(&Config::avatar, &AvatarSettings::response)},
           {"mouth_units", stringKey(&Config::avatar, &AvatarSettings::mouthUnits, {"face", "mns"})},
+          {"lid_units", stringKey(&Config::avatar, &AvatarSettings::lidUnits, {"face", "irisd"})},
           {"targets_dir", stringKey(&Config::avatar, &AvatarSettings::targetsDir)}}},
         {"http",
          {{"enabled", boolKey(&Config::http, &HttpSettings::enabled)},

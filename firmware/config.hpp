@@ -50,6 +50,10 @@ struct AvatarSettings {
     // "face": a visitor's jaw and lips move the portrait by the two faces' sizes
     // (synth::SynthOptions::mouthByEyeSeparation); "mns": in the portrait's own MPEG-4 units.
     std::string mouthUnits = "face";
+    // "face": a visitor whose eyes open wider, for their size, than the portrait's moves its lids
+    // by the two faces' sizes, never past shut (synth::SynthOptions::lidsByEyeSeparation);
+    // "irisd": in each face's own eye opening, MPEG-4's units.
+    std::string lidUnits = "face";
     // The portraits an operator may switch among (POST /control/target): image files directly
     // in this folder. "" = the folder of avatar.target.
     std::string targetsDir;

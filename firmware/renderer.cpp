@@ -86,6 +86,7 @@ Result<std::unique_ptr<Renderer>> build(const AvatarSettings &settings, face::Fa
     options.maxYawDegrees = settings.headYawDegrees;
     options.maxPitchDegrees = settings.headPitchDegrees;
     options.mouthByEyeSeparation = settings.mouthUnits != "mns";
+    options.lidsByEyeSeparation = settings.lidUnits != "irisd";
     auto shared = std::make_shared<const texture::FtdModel>(std::move(*model));
     if (settings.response) {
         // A portrait whose response cannot be measured is still driven, by the FAPs as given.

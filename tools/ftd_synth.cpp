@@ -246,6 +246,13 @@ static int run(int argc, char **argv) {
         "performer's movement times the ratio of the two faces' eye separations (its size);\n"
         "mns: in the portrait's own mouth-nose separation, as MPEG-4 (--faps always does)",
         "face");
+    args.option(
+        "lid-units", "face|irisd",
+        "with --drive: face: a portrait whose eyes are narrower, for its size, than the\n"
+        "performer's moves its lids by the performer's movement times the ratio of the two\n"
+        "faces' eye separations, never past shut; irisd: in each face's own eye opening,\n"
+        "as MPEG-4 (--faps always does)",
+        "face");
     args.option("feather", "F", "composite feather, in eye distances", "0.05");
     args.option("head-roll", "DEG", "the avatar's head tilts with the performer's, up to DEG degrees (0: never)", "12");
     args.option("head-yaw", "DEG", "the avatar's head turns left and right with the performer's (FAP 49, the\n"
@@ -339,6 +346,11 @@ static int run(int argc, char **argv) {
                         kExitUsage);
         }
         opts.mouthByEyeSeparation = args.get("mouth-units") == "face";
+        if (args.get("lid-units") != "face" && args.get("lid-units") != "irisd") {
+            return fail("--lid-units: '" + args.get("lid-units") + "' is not face or irisd",
+                        kExitUsage);
+        }
+        opts.lidsByEyeSeparation = args.get("lid-units") == "face";
         opts.featherSigma = args.getDouble("feather", 0, 0.5);
         opts.maxRollDegrees = args.getDouble("head-roll", 0, 30);
         opts.maxYawDegrees = args.getDouble("head-yaw", 0, 30);
@@ -719,6 +731,7 @@ static int run(int argc, char **argv) {
                       {"method", synth::toString(opts.method)},
                       {"pose", args.get("pose")},
                       {"mouth_units", args.get("mouth-units")},
+                      {"lid_units", args.get("lid-units")},
                       {"response", responseJson(opts.response)}};
         auto rep = follow->write(args.get("report"), about);
         if (!rep) return fail("--report: " + rep.error().message);
@@ -742,6 +755,25 @@ static int run(int argc, char **argv) {
         ratioStats = {{"p0.5", pct(0.005)}, {"p5", pct(0.05)}, {"p50", pct(0.5)}, {"p95", pct(0.95)}, {"p99.5", pct(0.995)},
                       {"share_at_min", double(ratioLow) / ratioCount}, {"share_at_max", double(ratioHigh) / ratioCount}};
     }
+    // The two faces' proportions the retargeting works from (mnsByEyeSeparation,
+    // lidsByEyeSeparation): each face's eye opening and mouth-nose separation per eye separation.
+    auto proportions = [](const mpeg4::Fapus &u) {
+        return json{{"eye_opening", u.irisd / u.es}, {"mouth_nose", u.mns / u.es}};
+    };
+    json units = {{"target", proportions(targetFapus)}, {"performer", nullptr}};
+    if (args.has("drive")) {
+        units["performer"] = proportions(performerFapus);
+        mpeg4::FapVector one{};
+        one[*mpeg4::productFapIndex(19)] = one[*mpeg4::productFapIndex(3)] = 1;
+        const auto lids = opts.lidsByEyeSeparation
+                              ? mpeg4::lidsByEyeSeparation(one, performerFapus, targetFapus)
+                              : one;
+        const auto mouth = opts.mouthByEyeSeparation
+                               ? mpeg4::mnsByEyeSeparation(one, performerFapus, targetFapus)
+                               : one;
+        units["lid_factor"] = lids[*mpeg4::productFapIndex(19)];
+        units["mouth_factor"] = mouth[*mpeg4::productFapIndex(3)];
+    }
     json out = {{"model", args.get("model")}, {"target", targetPath}, {"method", synth::toString(opts.method)},
                 {"ratio", synth::toString(opts.transfer.mode)}, {"frames", sink->count()}, {"fps", outFps},
                 {"out", args.get("out")}, {"target_eye_distance_px", targetFace.eyeDistance},
@@ -752,7 +784,7 @@ static int run(int argc, char **argv) {
                 {"head_turns_scaled", {{"frames", turnsScaled}, {"least_share", leastTurnScale}}},
                 {"pose", args.has("drive") ? json(args.get("pose")) : json(nullptr)}, {"pose_2d_frames", poseFallbacks}, {"applied_ratio", ratioStats}, {"seconds", seconds},
                 {"follow", followSummary}, {"texture", textureSummary}, {"response", responseJson(opts.response)},
-                {"warnings", warnings}};
+                {"units", units}, {"warnings", warnings}};
     for (const auto &w : warnings) std::cerr << "ftd-synth: warning: " << w << "\n";
     if (args.isSet("json")) {
         std::cout << out.dump(2) << "\n";

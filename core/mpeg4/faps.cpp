@@ -44,4 +44,26 @@ FapVector mnsByEyeSeparation(const FapVector &faps, const Fapus &from, const Fap
     return out;
 }
 
+FapVector lidsByEyeSeparation(const FapVector &faps, const Fapus &from, const Fapus &to) {
+    FapVector out = faps;
+    if (!(from.irisd > 0 && from.es > 0 && to.irisd > 0 && to.es > 0))
+        return out;  // units not measured
+    const double k = std::min((from.irisd / from.es) / (to.irisd / to.es), 2.0);
+    if (!(k > 1)) return out;
+    // Each eye's upper lid (close_t_*: down closes) and lower lid (close_b_*: up closes).
+    constexpr int kEyes[2][2] = {{19, 21}, {20, 22}};
+    for (const auto &eye : kEyes) {
+        double &upper = out[*productFapIndex(eye[0])], &lower = out[*productFapIndex(eye[1])];
+        upper *= k;
+        lower *= k;
+        const double closing = std::max(upper, 0.0) + std::max(lower, 0.0);
+        if (closing > 1024) {
+            const double s = 1024 / closing;
+            if (upper > 0) upper *= s;
+            if (lower > 0) lower *= s;
+        }
+    }
+    return out;
+}
+
 }  // namespace ftd::mpeg4

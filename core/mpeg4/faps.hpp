@@ -44,4 +44,18 @@ FeaturePoints applyFaps(const FeaturePoints &neutral, const Fapus &fapus, const 
 // ENS, the mouth's width MW. Units not all positive (not measured) leave the FAPs unchanged.
 FapVector mnsByEyeSeparation(const FapVector &faps, const Fapus &from, const Fapus &to);
 
+// Retargeting the lids by the face's size, where the portrait's eyes are the narrower. The lid
+// FAPs (19-22) are in each face's own IRISD, its eye's opening, so a blink (1024) shuts any eye;
+// but a visitor whose eyes are open wider, for their eye separation, than the portrait's moves
+// the portrait's lids by less than their own for its size, (to.irisd / to.es) / (from.irisd /
+// from.es) of it (the follow report's eye gain asked of the avatar's FPs: 0.64-1.01 on the 16
+// of the 56 pairs of ../shared/data where it is so). Then the lid FAPs are rescaled so that
+// applied in `to`'s units they move its lids by the performer's movement times to.es / from.es
+// (the factor held to at most 2), and each eye's closing, upper lid down plus lower lid up, is
+// held to 1024: the lids meet, a little earlier in the blink than the visitor's, and never
+// pass. Where the portrait's eyes are the wider (the factor under 1) the FAPs stay in IRISD, or
+// a blink would leave its eye open. The other FAPs, and units not all positive (not measured),
+// are returned unchanged. Pure.
+FapVector lidsByEyeSeparation(const FapVector &faps, const Fapus &from, const Fapus &to);
+
 }  // namespace ftd::mpeg4

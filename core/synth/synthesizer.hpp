@@ -84,6 +84,11 @@ struct SynthOptions {
     // FAPs without a performer (a .fap file, a FAP packet) move it in MPEG-4's units as given.
     // Geometry only, as the response: the texture model sees the FAPs as measured.
     bool mouthByEyeSeparation = true;
+    // With the performer's units too, the lid FAPs move the mesh by the performer's movement in
+    // proportion to the two faces' eye separation where the portrait's eyes are the narrower for
+    // their size, each eye's lids never past shut (mpeg4::lidsByEyeSeparation); a portrait with the
+    // wider eyes keeps IRISD, so a blink shuts any eye. Geometry only, as above.
+    bool lidsByEyeSeparation = true;
 };
 
 // A performer's video frame with its FPs (Liu's method; the mouth's interior), and the units
@@ -92,7 +97,8 @@ struct PerformerFrame {
     cv::Mat image;  // CV_8UC3
     mpeg4::FeaturePoints fps;
     // The performer's FAPUs (their neutral's) when known: with SynthOptions::mouthByEyeSeparation
-    // the jaw and the lips then move the portrait in proportion to its size (mnsByEyeSeparation).
+    // the jaw and the lips then move the portrait in proportion to its size (mnsByEyeSeparation),
+    // and with lidsByEyeSeparation the lids of a portrait with narrower eyes.
     std::optional<mpeg4::Fapus> fapus = std::nullopt;
 };
 

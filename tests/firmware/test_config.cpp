@@ -48,14 +48,17 @@ TEST_F(ConfigTest, DefaultsAndRelativePaths) {
     // ... and so are the response gains, and the head pose's perspective for a 60-degree camera.
     EXPECT_TRUE(c->avatar.response);
     EXPECT_EQ(c->avatar.mouthUnits, "face");  // the visitor's mouth by the faces' sizes
+    EXPECT_EQ(c->avatar.lidUnits, "face");    // ... and the lids of narrower-eyed portraits
     EXPECT_DOUBLE_EQ(c->tracker.fovDegrees, 60);
     auto off = parse(base(), {"avatar.head_yaw_degrees=0", "avatar.head_pitch_degrees=4.5", "avatar.response=false",
-                              "tracker.fov_degrees=0", "avatar.mouth_units=mns"});
+                              "tracker.fov_degrees=0", "avatar.mouth_units=mns",
+                              "avatar.lid_units=irisd"});
     ASSERT_TRUE(off) << off.error().message;
     EXPECT_DOUBLE_EQ(off->avatar.headYawDegrees, 0);
     EXPECT_DOUBLE_EQ(off->avatar.headPitchDegrees, 4.5);
     EXPECT_FALSE(off->avatar.response);
     EXPECT_EQ(off->avatar.mouthUnits, "mns");
+    EXPECT_EQ(off->avatar.lidUnits, "irisd");
     EXPECT_DOUBLE_EQ(off->tracker.fovDegrees, 0);
 }
 
@@ -122,6 +125,8 @@ TEST_F(ConfigTest, EachBadConfigGivesItsLine) {
          "config: avatar.response: expected true or false, got \"auto\""},
         {"mouth units unknown", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "mouth_units": "ies"}, "tracker": {"landmarks": "lm.dat"}})",
          "config: avatar.mouth_units: expected one of face, mns, got \"ies\""},
+        {"lid units unknown", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "lid_units": "iod"}, "tracker": {"landmarks": "lm.dat"}})",
+         "config: avatar.lid_units: expected one of face, irisd, got \"iod\""},
         {"field of view range", R"({"avatar": {"model": "m.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat", "fov_degrees": 180}})",
          "config: tracker.fov_degrees: expected a number in [0, 179], got 180"},
         {"head pitch range", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "head_pitch_degrees": -1}, "tracker": {"landmarks": "lm.dat"}})",

@@ -162,6 +162,53 @@ TEST(Faps, MnsByEyeSeparationRescalesTheMouthsVerticalsAlone) {
     EXPECT_EQ(mnsByEyeSeparation(f, from, Fapus{}), f);
 }
 
+TEST(Faps, LidsByEyeSeparationWhereThePortraitsEyesAreNarrower) {
+    // The performer's eyes open 0.3 of their eye separation, the portrait's 0.2: their lid FAPs
+    // are worth 1.5 of the portrait's.
+    Fapus from, to;
+    from.irisd = 3, from.es = 10, from.ens = 7, from.mns = 4, from.mw = 8;
+    to.irisd = 4, to.es = 20, to.ens = 16, to.mns = 5, to.mw = 12;
+    const std::size_t upL = *productFapIndex(19), upR = *productFapIndex(20);
+    const std::size_t loL = *productFapIndex(21), loR = *productFapIndex(22);
+    FapVector f;
+    for (std::size_t i = 0; i < f.size(); ++i) f[i] = 10.0 * static_cast<double>(i) - 100;
+    f[upL] = 200, f[loL] = 100;   // the face's left eye a little closed
+    f[upR] = -300, f[loR] = -50;  // its right eye opened wide
+    const FapVector out = lidsByEyeSeparation(f, from, to);
+    for (std::size_t i = 0; i < f.size(); ++i) {
+        const bool lid = i == upL || i == upR || i == loL || i == loR;
+        EXPECT_DOUBLE_EQ(out[i], lid ? 1.5 * f[i] : f[i]) << "FAP " << kProductFaps[i];
+    }
+    // Applied in the portrait's units, the upper lid moves by the performer's movement (200 of
+    // 3 px a unit) times the eye separations' ratio 20 / 10.
+    const FeaturePoints neutral = test::syntheticNeutralFace();
+    const FeaturePoints moved = applyFaps(neutral, to, out);
+    EXPECT_NEAR(moved.at(3, 1).y - neutral.at(3, 1).y, 200 * 3 * 20.0 / 10, 1e-9);
+    // An eye's closing is held to shut: a blink (1024) stays 1024; upper and lower lid together
+    // past 1024 are scaled back to meet, in the share each had; an opening lid is not held.
+    FapVector blink{};
+    blink[upL] = 1024, blink[upR] = 800, blink[loR] = 300;
+    const FapVector b = lidsByEyeSeparation(blink, from, to);
+    EXPECT_DOUBLE_EQ(b[upL], 1024);
+    EXPECT_DOUBLE_EQ(b[loL], 0);
+    EXPECT_NEAR(b[upR] + b[loR], 1024, 1e-9);
+    EXPECT_NEAR(b[upR] / b[loR], 800.0 / 300, 1e-9);
+    FapVector mixed{};
+    // The lower lid down: only the upper lid's closing counts.
+    mixed[upL] = 1000, mixed[loL] = -100;
+    const FapVector m = lidsByEyeSeparation(mixed, from, to);
+    EXPECT_DOUBLE_EQ(m[upL], 1024);
+    EXPECT_DOUBLE_EQ(m[loL], -150);
+    // The factor is held to 2; where the portrait's eyes are the wider, and with units not
+    // measured, the FAPs are as they were (IRISD: a blink shuts any eye).
+    from.irisd = 30;
+    EXPECT_DOUBLE_EQ(lidsByEyeSeparation(f, from, to)[upL], 400);
+    from.irisd = 1;
+    EXPECT_EQ(lidsByEyeSeparation(f, from, to), f);
+    EXPECT_EQ(lidsByEyeSeparation(f, Fapus{}, to), f);
+    EXPECT_EQ(lidsByEyeSeparation(f, from, Fapus{}), f);
+}
+
 TEST(HeadPose, RemovedExactlyFromARotatedScaledShiftedCopy) {
     const auto n = test::syntheticNeutralFace();
     const auto u = *measureFapus(n);

@@ -358,6 +358,35 @@ TEST(MouthByEyeSeparation, APerformersUnitsMoveTheJawByTheFacesSizesAndTheModelS
     EXPECT_NEAR(a->lastControl()[chin].y - t.fps.at(2, 1).y, 150 * mns, 1e-9);
 }
 
+TEST(LidsByEyeSeparation, APerformersUnitsMoveANarrowerEyedPortraitsLidsByTheFacesSizes) {
+    // A performer whose eyes open 1.4 times as wide, for their eye separation, as the
+    // portrait's: their lid FAP of 200 lowers the portrait's lid 280 of its IRISD units, a blink
+    // shuts it and goes no further, and without their units (a .fap file), or with the option
+    // off, the lid moves in IRISD.
+    const synth::TargetFace t = test::syntheticPortraitTarget();
+    const auto model = test::syntheticLinearModel();
+    synth::SynthOptions on;
+    synth::SynthOptions off = on;
+    off.lidsByEyeSeparation = false;
+    auto a = synth::Synthesizer::create(model, t, on);
+    auto b = synth::Synthesizer::create(model, t, off);
+    ASSERT_TRUE(a.ok() && b.ok());
+    mpeg4::Fapus performer = t.fapus;
+    performer.irisd *= 1.4;
+    const synth::PerformerFrame units{cv::Mat(), {}, performer};
+    const std::size_t lid = *mpeg4::productIndex({3, 1}), lower = *mpeg4::productIndex({3, 3});
+    const double irisd = t.fapus.irisd;
+    const FapVector f = oneFap(19, 200);
+    ASSERT_TRUE(a->render(f, &units).ok());
+    EXPECT_NEAR(a->lastControl()[lid].y - t.fps.at(3, 1).y, 280 * irisd, 1e-9);
+    ASSERT_TRUE(a->render(f).ok());
+    EXPECT_NEAR(a->lastControl()[lid].y - t.fps.at(3, 1).y, 200 * irisd, 1e-9);
+    ASSERT_TRUE(b->render(f, &units).ok());
+    EXPECT_NEAR(b->lastControl()[lid].y - t.fps.at(3, 1).y, 200 * irisd, 1e-9);
+    ASSERT_TRUE(a->render(oneFap(19, 1024), &units).ok());
+    EXPECT_NEAR(a->lastControl()[lid].y, a->lastControl()[lower].y, 1e-9);
+}
+
 TEST(Synthesizer, PixelsBeyondTheFeatherAreUntouched) {
     const synth::TargetFace t = portraitTarget();
     auto s = synth::Synthesizer::create(test::syntheticLinearModel(), t);
