@@ -250,7 +250,6 @@ void fillLid(const cv::Mat &roi, const cv::Mat &mask, double radius, cv::Mat &li
 void lashBand(Point a, Point m, Point b, double thickest, Point down, cv::Point off,
               cv::Mat &mask) {
     constexpr int n = 24;
-    const Point c = 2.0 * m - 0.5 * (a + b);
     const double k = 1 << kShift;
     std::vector<cv::Point> band;
     band.reserve(2 * (n + 1));
@@ -258,8 +257,8 @@ void lashBand(Point a, Point m, Point b, double thickest, Point down, cv::Point 
     for (const double side : {-kLashAbove, 1 - kLashAbove}) {
         for (int j = 0; j <= n; ++j) {
             const double t = static_cast<double>(side < 0 ? j : n - j) / n;
-            const Point p = (1 - t) * (1 - t) * a + 2 * t * (1 - t) * c + t * t * b;
-            const Point q = p + side * thickest * std::pow(4 * t * (1 - t), kLashTaper) * down;
+            const Point q = quadraticAt(a, m, b, t) +
+                            side * thickest * std::pow(4 * t * (1 - t), kLashTaper) * down;
             band.emplace_back(cvRound(q.x * k) - off.x, cvRound(q.y * k) - off.y);
         }
     }

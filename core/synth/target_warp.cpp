@@ -88,8 +88,13 @@ void roundLowerLip(mpeg4::FeaturePoints &moved, const mpeg4::FeaturePoints &neut
 // kCornerMostIn of it (tanh), so the mouth keeps at least 35% of its rest width.
 constexpr double kCornerKnee = 0.325, kCornerMostIn = 0.65;
 
+// The lips' middle across the face at rest: halfway between the outer lips' middles (8.1, 8.2).
+double lipsMiddleX(const mpeg4::FeaturePoints &neutral) {
+    return 0.5 * (neutral.at(8, 1).x + neutral.at(8, 2).x);
+}
+
 void cornersNoFurtherIn(mpeg4::FeaturePoints &moved, const mpeg4::FeaturePoints &neutral) {
-    const double mid = 0.5 * (neutral.at(8, 1).x + neutral.at(8, 2).x);
+    const double mid = lipsMiddleX(neutral);
     for (const mpeg4::FeaturePointId id :
          {mpeg4::FeaturePointId{8, 3}, mpeg4::FeaturePointId{8, 4}}) {
         const double half = neutral.at(id).x - mid;  // signed: outwards
@@ -107,7 +112,7 @@ void cornersNoFurtherIn(mpeg4::FeaturePoints &moved, const mpeg4::FeaturePoints 
 // smile stretched the lip at its corners alone. Each side takes its corner's sideways movement
 // in proportion to how far out towards that corner it sits from the lips' middle (8.1, 8.2).
 void lipSidesWithTheCorners(mpeg4::FeaturePoints &moved, const mpeg4::FeaturePoints &neutral) {
-    const double mid = 0.5 * (neutral.at(8, 1).x + neutral.at(8, 2).x);
+    const double mid = lipsMiddleX(neutral);
     struct Side {
         mpeg4::FeaturePointId corner, upper, lower;
     };
@@ -227,7 +232,7 @@ TargetWarp::TargetWarp(const TargetFace &target, std::vector<geometry::Triangle>
 void TargetWarp::placeJawPoints(const TargetFace &target,
                                 std::vector<geometry::Triangle> &refined) {
     const std::size_t chin = *mpeg4::productIndex({2, 1});
-    const std::size_t sides[2] = {kJawSides[0], kJawSides[1]};
+    const auto &sides = kJawSides;
     const Point c = neutral_[chin], axis = neutral_[sides[1]] - neutral_[sides[0]];
     const double len = norm(axis);
     if (!(len > 0)) return;
