@@ -101,9 +101,12 @@ MouthCavity MouthCavity::create(const TargetFace &t) {
     cv::fillConvexPoly(sm, skin, cv::Scalar(255));
     const cv::Scalar face = cv::countNonZero(sm) > 0 ? cv::mean(t.image, sm) : cv::Scalar(150, 160, 190);
     m.skin_ = cv::Vec3f(static_cast<float>(face[0]), static_cast<float>(face[1]), static_cast<float>(face[2]));
+    // The portrait's light as a white object would take it: the skin's own hue at 60% of its
+    // saturation, with the luminance of grey (luma(tint_) = 1).
     const double faceLuma = std::max(1.0, luma(face));
+    for (int c = 0; c < 3; ++c) m.tint_[c] = static_cast<float>(0.6 * face[c] / faceLuma + 0.4);
     double teeth[3];
-    for (int c = 0; c < 3; ++c) teeth[c] = 1.4 * faceLuma * (0.6 * face[c] / faceLuma + 0.4);
+    for (int c = 0; c < 3; ++c) teeth[c] = 1.4 * faceLuma * m.tint_[c];
     const double top = std::max({teeth[0], teeth[1], teeth[2]});
     const double k = top > 235 ? 235 / top : 1.0;
     for (int c = 0; c < 3; ++c) m.teeth_[c] = static_cast<float>(teeth[c] * k);
@@ -211,12 +214,16 @@ double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, const cv
                 for (auto &p : skin) p -= sb.tl();
                 cv::Mat sm(sb.size(), CV_8UC1, cv::Scalar(0));
                 cv::fillConvexPoly(sm, skin, cv::Scalar(255));
-                // One gain for the three channels, the two skins' luminance ratio: per channel the
-                // skins' ratio is mostly their albedo (a ruddy performer, a pale portrait), not
-                // the light, and it turned the performer's white teeth mint-green on s42.
+                // The brightness by the two skins' luminance ratio, the colour by the portrait's
+                // light alone (tint_, as its drawn teeth): the camera balances its white, so the
+                // performer's skin colour is their albedo, and the skins' ratio per channel turned
+                // a ruddy performer's white teeth mint-green on s42; but a portrait's cast is its
+                // light or its varnish, and without it a child's pink mouth showed lilac on the
+                // Mona Lisa's yellow.
                 const cv::Scalar ps = cv::mean((*performer)(sb), sm);
-                gain = cv::Vec3f::all(static_cast<float>(
-                    std::clamp(luma(skin_) / std::max(1.0, luma(ps)), 0.25, 4.0)));
+                gain = static_cast<float>(
+                           std::clamp(luma(skin_) / std::max(1.0, luma(ps)), 0.25, 4.0)) *
+                       tint_;
             }
         }
     }

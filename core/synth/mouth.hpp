@@ -17,10 +17,11 @@
 // the target's moved mouth in the mouth's own coordinates (the share of the way from corner to
 // corner, and from the upper inner-lip curve to the lower one there), so a smile whose corners
 // rise to the upper lip maps as well as an open jaw; its brightness scaled by the target's skin
-// luminance over the performer's (one gain for the three channels: a gain per channel carried
-// the two skins' albedo, and a ruddy performer's white teeth came out mint-green on a pale
-// portrait), inside the same feathered inner-lip outline. A performer whose mouth is barely
-// open gives no interior to copy: the drawn one is used.
+// luminance over the performer's, its colour by the portrait's light as its drawn teeth take it
+// (the skin's hue at 60% of its saturation), not by the performer's skin (the camera balances its
+// white, so that is their albedo: the skins' ratio per channel turned a ruddy performer's white
+// teeth mint-green on a pale portrait), inside the same feathered inner-lip outline. A performer
+// whose mouth is barely open gives no interior to copy: the drawn one is used.
 //
 // Thread-safety: immutable after create(); draw() touches only its output.
 
@@ -52,6 +53,7 @@ private:
     double draw(const mpeg4::FeaturePoints &moved, cv::Mat &frame, const cv::Mat *performer,
                 const mpeg4::FeaturePoints *performerFps, cv::Rect *touched) const;
     cv::Vec3f lip_, teeth_, skin_;
+    cv::Vec3f tint_;  // the portrait's light: a white object's colour over its luminance
     double neutralOpening_ = 0;
     double eyeDistance_ = 1;
     Point down_;  // the face's downward unit vector (perpendicular to the eye line)

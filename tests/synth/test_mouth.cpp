@@ -5,6 +5,7 @@
 
 #include "core/mpeg4/faps.hpp"
 #include "core/synth/curve.hpp"
+#include "core/synth/mouth.hpp"
 #include "core/synth/synthesizer.hpp"
 #include "core/synth/target.hpp"
 #include "tests/support/synthetic_portrait.hpp"
@@ -72,25 +73,43 @@ TEST(MouthCavity, LiveDrivingShowsThePerformersOwnMouth) {
     EXPECT_EQ(cv::norm(*s->render(FapVector{}, &performer), *s->render(FapVector{}), cv::NORM_INF), 0.0);
 }
 
-// The copied interior keeps its own hue: a ruddy performer's (red up, blue down) white teeth
-// stay white on the portrait, only their brightness follows the two skins' luminance. A gain
-// per channel (the skins' ratio) made them blue here, as it made them mint-green on s42.
-TEST(MouthCavity, TheCopiedInteriorKeepsItsOwnHue) {
+// The copied interior takes the portrait's light, not the performer's skin: white teeth come out
+// in the hue of the portrait's own drawn teeth whether the performer is ruddy (red up, blue down)
+// or has the portrait's own skin; only their brightness follows the two skins' luminance. A gain
+// per channel (the skins' ratio) made a ruddy performer's teeth blue here, as it made them
+// mint-green on s42; with one gain for the three channels the performer's own cast stayed, and
+// a child's pink mouth showed lilac on the Mona Lisa's yellow.
+TEST(MouthCavity, TheCopiedInteriorTakesThePortraitsLight) {
     const synth::TargetFace t = portraitTarget();
     auto s = synth::Synthesizer::create(test::syntheticLinearModel(), t);
     ASSERT_TRUE(s.ok());
     const FapVector open = openMouth();
-    synth::PerformerFrame performer{test::syntheticPortrait(), mpeg4::applyFaps(t.fps, t.fapus, open)};
-    cv::Mat ruddy;
-    performer.image.convertTo(ruddy, CV_32FC3);
-    cv::multiply(ruddy, cv::Scalar(0.7, 1.0, 1.3), ruddy);
-    ruddy.convertTo(performer.image, CV_8UC3);
-    paintInterior(performer.image, performer.fps, cv::Scalar(200, 200, 200));  // white teeth
-    const cv::Mat live = *s->render(open, &performer);
-    const cv::Scalar l = cv::mean(live(openingMiddle(*s)));
-    EXPECT_LT(std::abs(l[0] - l[2]), 12) << l;  // blue and red alike: still white
-    EXPECT_LT(std::abs(l[0] - l[1]), 12) << l;
-    EXPECT_GT(l[1], 120) << l;  // and bright: the performer's teeth, not the drawn dark cavity
+    const auto hueOfTeeth = [&](const cv::Scalar &performerCast) {
+        synth::PerformerFrame performer{test::syntheticPortrait(),
+                                        mpeg4::applyFaps(t.fps, t.fapus, open)};
+        cv::Mat cast;
+        performer.image.convertTo(cast, CV_32FC3);
+        cv::multiply(cast, performerCast, cast);
+        cast.convertTo(performer.image, CV_8UC3);
+        paintInterior(performer.image, performer.fps, cv::Scalar(200, 200, 200));  // white teeth
+        const cv::Scalar l = cv::mean((*s->render(open, &performer))(openingMiddle(*s)));
+        EXPECT_GT(l[1], 120) << l;  // bright: the performer's teeth, not the drawn dark cavity
+        return cv::Vec2d(l[0] / l[1], l[2] / l[1]);  // blue and red over green
+    };
+    const cv::Vec2d own = hueOfTeeth(cv::Scalar(1, 1, 1)),
+                    ruddy = hueOfTeeth(cv::Scalar(0.7, 1.0, 1.3));
+    const cv::Vec3f drawn = synth::MouthCavity::create(t).teethColour();
+    const cv::Vec2d portrait(drawn[0] / drawn[1], drawn[2] / drawn[1]);
+    ASSERT_LT(portrait[0], 0.95);  // the synthetic portrait is warm: its teeth are not grey
+    ASSERT_GT(portrait[1], 1.05);
+    for (const cv::Vec2d &h : {own, ruddy}) {
+        EXPECT_NEAR(h[0], portrait[0], 0.04)
+            << "blue/green " << h[0] << " vs the drawn teeth's " << portrait[0];
+        EXPECT_NEAR(h[1], portrait[1], 0.04)
+            << "red/green " << h[1] << " vs the drawn teeth's " << portrait[1];
+    }
+    EXPECT_NEAR(own[0], ruddy[0], 0.02);  // the performer's skin does not tint them
+    EXPECT_NEAR(own[1], ruddy[1], 0.02);
 }
 
 // A smile lifts the performer's mouth corners to the height of their upper inner lip, so the
