@@ -36,6 +36,7 @@ add_library(ftd_core
   synth/head_turn.cpp
   synth/ratio_transfer.cpp
   synth/mouth.cpp
+  synth/skin.cpp
   synth/eyelids.cpp
   synth/composite_alpha.cpp
   synth/synthesizer.cpp

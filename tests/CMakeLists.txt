@@ -81,6 +81,7 @@ add_executable(ftd_unit_tests
   synth/test_synth.cpp
   synth/test_jaw.cpp
   synth/test_mouth.cpp
+  synth/test_skin.cpp
   synth/test_ratio_transfer.cpp
   synth/test_head_turn.cpp
   synth/test_lids.cpp

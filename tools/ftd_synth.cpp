@@ -18,22 +18,23 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "common/cli/cli.hpp"
+#include "common/plot/plot.hpp"
 #include "core/ftd/model.hpp"
 #include "core/mpeg4/fap_ease.hpp"
 #include "core/mpeg4/fap_file.hpp"
-#include "core/mpeg4/fapu.hpp"
 #include "core/mpeg4/faps.hpp"
+#include "core/mpeg4/fapu.hpp"
 #include "core/mpeg4/head_pose.hpp"
 #include "core/mpeg4/head_pose_3d.hpp"
 #include "core/mpeg4/pose_free_faps.hpp"
+#include "core/synth/skin.hpp"
 #include "core/synth/synthesizer.hpp"
 #include "drivers/files/file_io.hpp"
 #include "drivers/files/image_file.hpp"
-#include "common/cli/cli.hpp"
 #include "tools/common/follow_report.hpp"
-#include "tools/common/texture_report.hpp"
 #include "tools/common/performer_clip.hpp"
-#include "common/plot/plot.hpp"
+#include "tools/common/texture_report.hpp"
 
 using namespace ftd;
 using nlohmann::json;
@@ -234,6 +235,10 @@ static int run(int argc, char **argv) {
     args.option("hair-margin", "F", "above the brows, the ratio also fades out within F eye distances of the\n"
                 "performer's hair (a fringe's moving edge); 0 disables", "0.2");
     args.option("edge-margin", "F", "the ratio fades in from the face outline over this many eye distances", "0.2");
+    args.option("shading", "portrait|grey",
+                "where the texture darkens the portrait: portrait: each channel as the\n"
+                "portrait's own shadows darken its skin (their hue); grey: the three alike",
+                "portrait");
     args.flag("no-mouth", "do not draw the cavity of an opened mouth");
     args.flag("no-lids", "do not draw the lid over a closing eye");
     args.option("response", "auto|off", "auto: measure at enrolment how much of each FAP group's movement\n"
@@ -338,6 +343,11 @@ static int run(int argc, char **argv) {
         }
         opts.mouthCavity = !args.isSet("no-mouth");
         opts.eyeLids = !args.isSet("no-lids");
+        if (args.get("shading") != "portrait" && args.get("shading") != "grey") {
+            return fail("--shading: '" + args.get("shading") + "' is not portrait or grey",
+                        kExitUsage);
+        }
+        opts.portraitShading = args.get("shading") == "portrait";
         if (args.get("response") != "auto" && args.get("response") != "off") {
             return fail("--response: '" + args.get("response") + "' is not auto or off", kExitUsage);
         }
@@ -774,17 +784,35 @@ static int run(int argc, char **argv) {
         units["lid_factor"] = lids[*mpeg4::productFapIndex(19)];
         units["mouth_factor"] = mouth[*mpeg4::productFapIndex(3)];
     }
-    json out = {{"model", args.get("model")}, {"target", targetPath}, {"method", synth::toString(opts.method)},
-                {"ratio", synth::toString(opts.transfer.mode)}, {"frames", sink->count()}, {"fps", outFps},
-                {"out", args.get("out")}, {"target_eye_distance_px", targetFace.eyeDistance},
+    // How a darkening texture deepens each channel (SynthOptions::portraitShading): BGR.
+    json shadingJson = {{"mode", args.get("shading")}, {"bgr", nullptr}};
+    if (opts.portraitShading) {
+        const cv::Vec3f w = synth::skinShading(targetFace.image, targetFace.fps);
+        shadingJson["bgr"] = {w[0], w[1], w[2]};
+    }
+    json out = {{"model", args.get("model")},
+                {"target", targetPath},
+                {"method", synth::toString(opts.method)},
+                {"ratio", synth::toString(opts.transfer.mode)},
+                {"frames", sink->count()},
+                {"fps", outFps},
+                {"out", args.get("out")},
+                {"target_eye_distance_px", targetFace.eyeDistance},
                 {"target_region", {region.x, region.y, region.width, region.height}},
                 {"btemp_scale", synth->btempScale()},
                 {"ms_per_frame", 1000 * synthSeconds / std::max<std::size_t>(1, faps.size())},
                 {"face_intensity_flicker", flicker},
                 {"head_turns_scaled", {{"frames", turnsScaled}, {"least_share", leastTurnScale}}},
-                {"pose", args.has("drive") ? json(args.get("pose")) : json(nullptr)}, {"pose_2d_frames", poseFallbacks}, {"applied_ratio", ratioStats}, {"seconds", seconds},
-                {"follow", followSummary}, {"texture", textureSummary}, {"response", responseJson(opts.response)},
-                {"units", units}, {"warnings", warnings}};
+                {"pose", args.has("drive") ? json(args.get("pose")) : json(nullptr)},
+                {"pose_2d_frames", poseFallbacks},
+                {"applied_ratio", ratioStats},
+                {"seconds", seconds},
+                {"follow", followSummary},
+                {"texture", textureSummary},
+                {"response", responseJson(opts.response)},
+                {"units", units},
+                {"shading", shadingJson},
+                {"warnings", warnings}};
     for (const auto &w : warnings) std::cerr << "ftd-synth: warning: " << w << "\n";
     if (args.isSet("json")) {
         std::cout << out.dump(2) << "\n";

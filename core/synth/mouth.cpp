@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/synth/curve.hpp"
+#include "core/synth/skin.hpp"
 
 namespace ftd::synth {
 
@@ -95,11 +96,7 @@ MouthCavity MouthCavity::create(const TargetFace &t) {
     // 1.4 times its luminance (teeth reflect more than skin), the brightest channel at most 235.
     // A fixed off-white read as grey-blue next to warm skin, and an albedo model of skin gave
     // green teeth on the Mona Lisa's yellow varnish.
-    std::vector<cv::Point> skin;
-    for (auto id : {mpeg4::FeaturePointId{3, 7}, {3, 8}, {8, 4}, {8, 3}}) skin.emplace_back(cvRound(t.fps.at(id).x), cvRound(t.fps.at(id).y));
-    cv::Mat sm(t.image.size(), CV_8UC1, cv::Scalar(0));
-    cv::fillConvexPoly(sm, skin, cv::Scalar(255));
-    const cv::Scalar face = cv::countNonZero(sm) > 0 ? cv::mean(t.image, sm) : cv::Scalar(150, 160, 190);
+    const cv::Scalar face = meanSkinColour(t.image, t.fps, cv::Scalar(150, 160, 190));
     m.skin_ = cv::Vec3f(static_cast<float>(face[0]), static_cast<float>(face[1]), static_cast<float>(face[2]));
     // The portrait's light as a white object would take it: the skin's own hue at 60% of its
     // saturation, with the luminance of grey (luma(tint_) = 1).
@@ -206,9 +203,9 @@ double MouthCavity::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, const cv
                 }
                 cv::remap((*performer)(crop), copied, mapX, mapY, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
             }
-            // The performer's skin by the same polygon as the target's (eye corners, mouth corners).
-            std::vector<cv::Point> skin;
-            for (auto id : {mpeg4::FeaturePointId{3, 7}, {3, 8}, {8, 4}, {8, 3}}) skin.emplace_back(cvRound(pf->at(id).x), cvRound(pf->at(id).y));
+            // The performer's skin by the same quad as the target's, within its bounding box (a
+            // whole frame's mask per frame would cost more than the copy).
+            std::vector<cv::Point> skin = skinQuad(*pf);
             const cv::Rect sb = cv::boundingRect(skin) & cv::Rect(cv::Point(0, 0), performer->size());
             if (!sb.empty()) {
                 for (auto &p : skin) p -= sb.tl();

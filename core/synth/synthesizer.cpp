@@ -10,6 +10,7 @@
 #include "core/ftd/face_geometry.hpp"
 #include "core/geometry/piecewise_affine.hpp"
 #include "core/synth/composite_alpha.hpp"
+#include "core/synth/skin.hpp"
 
 namespace ftd::synth {
 
@@ -59,9 +60,11 @@ inline void store(uchar *o, unsigned v0, unsigned v1, unsigned v2) {
 
 // B' = Btemp * R along the spans (the rest of `out` already holds Btemp), alpha kept; the ratio
 // covers the model's crop, which starts at `at` in Btemp. The ratio
-// is in 8.8 fixed point (R <= 16 fits in 16 bits), so a pixel costs integer work only.
+// is in 8.8 fixed point (R <= 16 fits in 16 bits), so a pixel costs integer work only. A
+// luminance ratio under 1 darkens channel c by 1 + shade_c (R - 1) (8.8; SynthOptions::
+// portraitShading), one over 1 brightens the three alike.
 void multiplyRatio(const cv::Mat &btemp, const cv::Mat &ratio16, cv::Point at,
-                   const std::vector<cv::Vec3i> &spans, cv::Mat &out) {
+                   const std::vector<cv::Vec3i> &spans, cv::Mat &out, const cv::Vec3i &shade) {
     const bool luma = ratio16.channels() == 1;
     for (const cv::Vec3i &sp : spans) {
         const int y = sp[0];
@@ -74,7 +77,14 @@ void multiplyRatio(const cv::Mat &btemp, const cv::Mat &ratio16, cv::Point at,
             unsigned v0, v1, v2;  // 1/256 grey levels
             if (luma) {
                 const unsigned k = r[xr];
-                v0 = b0 * k, v1 = b1 * k, v2 = b2 * k;
+                if (k >= 256) {
+                    v0 = b0 * k, v1 = b1 * k, v2 = b2 * k;
+                } else {
+                    const int d = static_cast<int>(k) - 256;
+                    v0 = b0 * static_cast<unsigned>(std::max(0, 256 + ((shade[0] * d) >> 8)));
+                    v1 = b1 * static_cast<unsigned>(std::max(0, 256 + ((shade[1] * d) >> 8)));
+                    v2 = b2 * static_cast<unsigned>(std::max(0, 256 + ((shade[2] * d) >> 8)));
+                }
             } else {
                 v0 = b0 * r[3 * xr], v1 = b1 * r[3 * xr + 1], v2 = b2 * r[3 * xr + 2];
             }
@@ -154,6 +164,11 @@ Result<Synthesizer> Synthesizer::create(std::shared_ptr<const texture::FtdModel>
     const cv::Size size(pad.left + cropSize.width + pad.right,
                         pad.top + cropSize.height + pad.bottom);
     s.cropAt_ = {pad.left, pad.top};
+    // Where the ratio darkens, the portrait's skin deepens as its own shadows do (skin.hpp).
+    if (o.portraitShading) {
+        const cv::Vec3f w = skinShading(s.target_.image, s.target_.fps);
+        for (int c = 0; c < 3; ++c) s.shade_[c] = cvRound(256 * w[c]);
+    }
     s.cropPad_ = size - cropSize;
     std::vector<Point> shape;
     for (const Point &p : m.neutralControl) {
@@ -255,7 +270,7 @@ void Synthesizer::renderFtd(const mpeg4::FapVector &faps) {
     ratio_.convertTo(ratioEri16_, CV_16U, 256.0);
     const cv::Size crop(btemp_.cols - cropPad_.width, btemp_.rows - cropPad_.height);
     cv::resize(ratioEri16_, ratio16_, crop, 0, 0, cv::INTER_LINEAR);
-    multiplyRatio(btemp_, ratio16_, cropAt_, ratioSpans_, frame4_);
+    multiplyRatio(btemp_, ratio16_, cropAt_, ratioSpans_, frame4_, shade_);
 }
 
 Result<void> Synthesizer::renderLiu(const PerformerFrame &current) {

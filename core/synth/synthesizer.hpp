@@ -58,6 +58,14 @@ struct SynthOptions {
     TransferOptions transfer;    // how the ratio is conditioned (FTD and Liu)
     bool mouthCavity = true;     // draw the inside of an opened mouth
     bool eyeLids = true;         // draw the lid over a closing eye (eyelids.hpp)
+    // Where the texture darkens the portrait (FTD, a luminance ratio), each channel darkens by the
+    // portrait's own shading law (skinShading(): its shadows' hue), not all alike: a fold drawn
+    // by one factor for the three channels came out blue-grey on the warm lit cheeks of the Mona
+    // Lisa and of s4, like a bruise. The luminance's change is the same to first order at the
+    // skin's mean colour (over the follow matrix the texture report's grey levels on the
+    // expressive fifth went 2.86 -> 2.98). Brightening stays one factor for the three channels
+    // (a fold's light is the skin's; a highlight's is the lamp's).
+    bool portraitShading = true;
     double featherSigma = 0.05;  // composite feather, in eye distances of the target
     // Btemp resolution over the target's own (0.25..4). At 1 the two resamplings (step 1, then the
     // per-frame warp) blur the face visibly: a zero-FAP round trip of the Mona Lisa gave 33.6 dB
@@ -155,6 +163,7 @@ private:
     SynthOptions options_;
     double scale_ = 1;
     cv::Mat btemp_, btemp4_;   // Btemp, and with the composite alpha as 4th channel
+    cv::Vec3i shade_{256, 256, 256};  // per channel, 8.8: the darkening ratio's share (skinShading)
     cv::Point cropAt_;         // where the model's crop (the ratio's extent) starts in Btemp
     cv::Size cropPad_;         // Btemp's size less the crop's (the margins around it)
     cv::Mat masks_;            // Liu: ERI support, transfer mask, alpha in Btemp geometry (8UC3)
