@@ -222,7 +222,8 @@ static int run(int argc, char **argv) {
     args.flag("no-gain", "do not normalise the ratio's global gain");
     args.option("ratio-broad", "F", "take out of the ratio what varies over more than F eye distances (the\n"
                 "performer's lighting; 0 keeps it)", "0.12");
-    args.option("texture-gain", "G", "the texture's strength: the ratio's deviation from 1 times G", "2");
+    args.option("texture-gain", "G", "the texture's strength: the ratio's deviation from 1 times G",
+                "2.5");
     args.option("texture-gate", "LO,HI", "the texture fades in with the expression's energy between LO and HI\n"
                 "(sum of squared FAP displacements in eye distances; 0,0: no gate)", "0.02,0.1");
     args.option("texture-gate-by", "region|face", "region: the forehead's gate also opens with the brows' own energy, the\n"
@@ -232,8 +233,10 @@ static int run(int argc, char **argv) {
     args.option("eye-margin", "F", "ratio-free margin around the eyes, in eye distances", "0.1");
     args.option("mouth-margin", "F", "ratio-free margin around the mouth interior, in eye distances", "0.06");
     args.option("skin", "LO,HI", "the ratio fades out where the performer's neutral is darker than these fractions of its median (hair, brows); 0 disables", "0.55,0.75");
-    args.option("hair-margin", "F", "above the brows, the ratio also fades out within F eye distances of the\n"
-                "performer's hair (a fringe's moving edge); 0 disables", "0.2");
+    args.option("hair-margin", "F",
+                "above the brows, the ratio also fades out within F eye distances of the\n"
+                "performer's hair (a fringe's moving edge); 0 disables",
+                "0.3");
     args.option("edge-margin", "F", "the ratio fades in from the face outline over this many eye distances", "0.2");
     args.option("shading", "portrait|grey",
                 "where the texture darkens the portrait: portrait: each channel as the\n"

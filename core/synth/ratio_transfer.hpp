@@ -87,11 +87,16 @@ struct TransferOptions {
     // fringe's edge shifts with the head and the brows, and its ratio is a streak along that edge
     // (franck's fringe printed diagonal streaks on Einstein's forehead). There the hair found by
     // the skin weight is grown by this many eye distances (0 disables, and so does skinHigh 0);
-    // below the brows it is not, so the glabella and the nostrils keep their folds. Measured with the texture report and
-    // the frames (demo model, 6 pairs, gain 2): 0.2 takes the streaks off the foreheads of s42
-    // and Einstein (s12); 0.1 leaves half of them. The forehead's texture falls from 1.3-2.9 to
-    // 0.6-1.6 grey levels (what went was the streaks), the face's from 3.30 to 3.02 on average.
-    double hairMargin = 0.2;
+    // below the brows it is not, so the glabella and the nostrils keep their folds. Measured with
+    // the texture report and the frames (demo model, 6 pairs, gain 2): 0.2 takes the streaks off
+    // the foreheads of s42 and Einstein (s12); 0.1 leaves half of them. The forehead's texture
+    // falls from 1.3-2.9 to 0.6-1.6 grey levels (what went was the streaks), the face's from 3.30
+    // to 3.02 on average. At 0.2 the fringe's thin, light tips (which the skin weight does not take
+    // for hair) still printed a curl high on Einstein's forehead and a blob on s42's with the yawns
+    // of d18; 0.3 takes them off (the whole follow matrix: forehead texture on the expressive
+    // fifth 1.16 -> 0.65 grey levels on average, the face's 2.98 -> 2.82, the follow report
+    // unchanged: 361 of 651 feature-pairs in its bar both ways).
+    double hairMargin = 0.3;
     // Step 5: the ratio is relative to the model's own prediction at zero FAPs (exactly 1 at
     // the visitor's neutral). Off for Raw, the model's ratio as learnt.
     bool restIsOne = true;
@@ -106,9 +111,14 @@ struct TransferOptions {
     // energy of 0.02-0.03, clear expressions 0.1-0.5. The gain was 1.3 while a higher one crumpled
     // foreheads along the model performer's fringe; with the hair margin (above) 2 passes: the
     // face's texture on the most expressive fifth is 2.6-3.7 grey levels on six pairs (mean 3.02;
-    // 1.9-2.7, mean 2.21 at 1.3 without the margin). 2.4 reaches a mean of 3.58 but brightens a
-    // strongly lit painted cheek (s4) into a pale patch.
-    double textureGain = 2.0;
+    // 1.9-2.7, mean 2.21 at 1.3 without the margin). 2.4 reached a mean of 3.58 but its folds
+    // on a strongly lit painted cheek (s4) read as a pale, blue-grey patch; with the folds in the
+    // portrait's own hue (SynthOptions::portraitShading) 2.5 shows no such patch on the sheets
+    // of all seven portraits (d14, d18, d3), and over the follow matrix (hair margin 0.3) the
+    // expressive fifth is 3.45 grey levels on average against 2.82 at 2 (21 of 56 pairs at 3.5
+    // or more, against 4); dlib's fit of the eyes moves with the stronger folds around them
+    // (eye_both in the follow bar 28 -> 25 of 56 pairs; all features 361 -> 352 of 651).
+    double textureGain = 2.5;
     double gateLow = 0.02, gateHigh = 0.10;
     // The gate per region of the face (forehead, eyes, cheeks, mouth: texture::localRegions(),
     // blended by their feathered masks): the forehead's gate opens with the brows' own energy
