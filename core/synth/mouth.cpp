@@ -14,12 +14,6 @@ namespace ftd::synth {
 
 namespace {
 
-// The luminance of a BGR colour (ITU-R BT.601, as OpenCV's BGR2GRAY).
-template <typename Bgr>
-double luma(const Bgr &c) {
-    return 0.114 * c[0] + 0.587 * c[1] + 0.299 * c[2];
-}
-
 double opening(const mpeg4::FeaturePoints &f, Point down) {
     const Point d = f.at(2, 3) - f.at(2, 2);
     return d.x * down.x + d.y * down.y;

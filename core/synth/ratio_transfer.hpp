@@ -117,7 +117,9 @@ struct TransferOptions {
     // of all seven portraits (d14, d18, d3), and over the follow matrix (hair margin 0.3) the
     // expressive fifth is 3.45 grey levels on average against 2.82 at 2 (21 of 56 pairs at 3.5
     // or more, against 4); dlib's fit of the eyes moves with the stronger folds around them
-    // (eye_both in the follow bar 28 -> 25 of 56 pairs; all features 361 -> 352 of 651).
+    // (eye_both in the follow bar 28 -> 25 of 56 pairs; all features 361 -> 352 of 651). These
+    // levels were with the darkening rounded towards the darker; rounded to the nearest (now),
+    // the default's is 3.34 (17 pairs at 3.5 or more).
     double textureGain = 2.5;
     double gateLow = 0.02, gateHigh = 0.10;
     // The gate per region of the face (forehead, eyes, cheeks, mouth: texture::localRegions(),

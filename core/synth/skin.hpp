@@ -25,6 +25,12 @@
 
 namespace ftd::synth {
 
+// The luminance of a BGR colour (ITU-R BT.601, as OpenCV's BGR2GRAY).
+template <typename Bgr>
+double luma(const Bgr &c) {
+    return 0.114 * c[0] + 0.587 * c[1] + 0.299 * c[2];
+}
+
 // The quad's corners (3.7, 3.8, 8.4, 8.3), rounded to pixels of the FPs' image.
 std::vector<cv::Point> skinQuad(const mpeg4::FeaturePoints &fps);
 

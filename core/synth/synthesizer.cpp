@@ -80,10 +80,13 @@ void multiplyRatio(const cv::Mat &btemp, const cv::Mat &ratio16, cv::Point at,
                 if (k >= 256) {
                     v0 = b0 * k, v1 = b1 * k, v2 = b2 * k;
                 } else {
+                    // Rounded to the nearest 1/256: most of the face's pixels are within a few
+                    // 1/256 of 1, and rounding the factor down or up moved the texture report's
+                    // grey levels by 4-5% over the follow matrix.
                     const int e = 256 - static_cast<int>(k);  // how far under 1, > 0
-                    v0 = b0 * static_cast<unsigned>(std::max(0, 256 - ((shade[0] * e) >> 8)));
-                    v1 = b1 * static_cast<unsigned>(std::max(0, 256 - ((shade[1] * e) >> 8)));
-                    v2 = b2 * static_cast<unsigned>(std::max(0, 256 - ((shade[2] * e) >> 8)));
+                    v0 = b0 * static_cast<unsigned>(std::max(0, 256 - ((shade[0] * e + 128) >> 8)));
+                    v1 = b1 * static_cast<unsigned>(std::max(0, 256 - ((shade[1] * e + 128) >> 8)));
+                    v2 = b2 * static_cast<unsigned>(std::max(0, 256 - ((shade[2] * e + 128) >> 8)));
                 }
             } else {
                 v0 = b0 * r[3 * xr], v1 = b1 * r[3 * xr + 1], v2 = b2 * r[3 * xr + 2];
