@@ -7,6 +7,7 @@
 #include <opencv2/photo.hpp>
 
 #include "core/synth/curve.hpp"
+#include "core/synth/skin.hpp"
 
 namespace ftd::synth {
 
@@ -36,6 +37,15 @@ constexpr double kLashBand = 0.05;
 constexpr double kLashAbove = 0.7;  // the share of the band above the lid's edge
 // The band's thickness goes as (4 t (1 - t))^kLashTaper along the lid, t from corner to corner.
 constexpr double kLashTaper = 0.6;
+// A shut lid's fill is lifted to at least this share of the lid's lit luminance at rest (in the
+// skin's hue, litLid_) near the lashes, less and less up to the crease (kLidRamp): the fill comes
+// from the surroundings, and under a deep-set brow (the Mona Lisa, s4, Einstein) that is the
+// orbit's shadow, so a shut eye was a dark smudge that dlib read as still half open.
+constexpr float kLidFloor = 0.8f;
+// The floor is whole up to this share of the way from the lash line to the crease, and falls
+// linearly to nothing at the crease: a lid lit to the crease was a flat patch with a hard top
+// edge against the orbit's shadow on s4 and Einstein.
+constexpr float kLidRamp = 0.4f;
 
 double project(Point d, Point down) { return d.x * down.x + d.y * down.y; }
 
@@ -89,6 +99,11 @@ EyeLids EyeLids::create(const TargetFace &t) {
         quadraticThrough(i2, u + project(lidTop - u, l.down_) * 0.25 * l.down_, o2, 12, kShift, lower);
         band.insert(band.end(), lower.begin(), lower.end());
         l.lid_[ks] = litMeanIn(t.image, band, cv::Vec3f(120, 140, 170));
+        const cv::Scalar skin =
+            meanSkinColour(t.image, t.fps, cv::Scalar(l.lid_[ks][0], l.lid_[ks][1], l.lid_[ks][2]));
+        const double toLid = luma(l.lid_[ks]) / std::max(1.0, luma(skin));
+        for (int c = 0; c < 3; ++c)
+            l.litLid_[ks][c] = static_cast<float>(std::min(255.0, skin[c] * toLid));
         // The lashes: the darkest quarter of the pixels along the upper lid.
         std::vector<cv::Point> line;
         quadraticThrough(o, u, i, 24, kShift, line);
@@ -245,6 +260,28 @@ void fillLid(const cv::Mat &roi, const cv::Mat &mask, double radius, cv::Mat &li
     roi.copyTo(lid);
     back.copyTo(lid, mask);
 }
+// The fill's pixels (where `mask` is set) darker than their floor (kLidFloor of the lit lid's
+// luminance times `weight`, 0..1) are moved towards the lit lid's colour until they reach it: the
+// fill keeps its shading where it is light, and a shadow it carried down from the orbit takes
+// the skin's hue (scaling the shadow up instead kept its red and drew a salmon patch on the Mona
+// Lisa; the lid's own colour at rest was grey-mauve on Einstein and s4, lashes and shadow in it).
+void liftToLitLid(const cv::Mat &mask, const cv::Mat &weight, const cv::Vec3f &lit, cv::Mat &lid) {
+    const float litL = static_cast<float>(luma(lit));
+    for (int y = 0; y < lid.rows; ++y) {
+        uchar *q = lid.ptr<uchar>(y);
+        const uchar *m = mask.ptr<uchar>(y);
+        const float *w = weight.ptr<float>(y);
+        for (int x = 0; x < lid.cols; ++x) {
+            if (!m[x] || w[x] <= 0) continue;
+            uchar *p = q + 3 * x;
+            const float l = static_cast<float>(luma(cv::Vec3f(p[0], p[1], p[2])));
+            const float floorL = kLidFloor * w[x] * litL;
+            if (l >= floorL) continue;
+            const float a = (floorL - l) / std::max(1.0f, litL - l);
+            for (int c = 0; c < 3; ++c) p[c] = cv::saturate_cast<uchar>(p[c] + a * (lit[c] - p[c]));
+        }
+    }
+}
 // The lash band along the lid's edge (the quadratic through a, m, b), filled into `mask` (whose
 // origin is `off`, in sub-pixel units): `thickest` px at the middle, down to nothing at the ends.
 void lashBand(Point a, Point m, Point b, double thickest, Point down, cv::Point off,
@@ -326,6 +363,13 @@ double EyeLids::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, cv::Rect *to
         cv::dilate(fill, fill, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * grow + 1, 2 * grow + 1}));
         cv::Mat roi = frame(box), lid;
         fillLid(roi, fill, 0.04 * eyeDistance_ + 2, lid);
+        // The floor's weight: whole near the lash line, nothing at the crease (kLidRamp).
+        cv::Mat away, weight;
+        cv::distanceTransform(l8 < 128, away, cv::DIST_L2, 3);
+        const double height = std::max(1.0, project(lidEdge - crease, down_));
+        away.convertTo(weight, CV_32F, -1.0 / ((1 - kLidRamp) * height), 1.0 / (1 - kLidRamp));
+        cv::min(weight, 1.0, weight);
+        liftToLitLid(fill, weight, litLid_[ks], lid);
         cv::Mat cover, lashA;
         m8.convertTo(cover, CV_32F, 1.0 / 255);
         l8.convertTo(lashA, CV_32F, 1.0 / 255);

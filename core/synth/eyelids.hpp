@@ -6,10 +6,12 @@
 // landmarker: a blink measured as a wider eye, r -0.5 on d14 x Mona Lisa) reads as an open eye
 // under a heavy brow. So as an eye closes beyond its rest opening, the lid is drawn over it: the
 // area from the crease (halfway from the lid to the brow) down to the moved upper lid becomes the
-// portrait's own lid skin (sampled at rest), a little darker towards the lashes, with a band of
-// lashes along the lid's edge (thickest in the middle, tapering to the corners); it fades in with
-// the closure (nothing is drawn until a fifth of the opening is gone) and is feathered into the
-// warped face. Each eye on its own, so a wink closes one eye.
+// portrait's own lid skin (filled from around it; near the lashes no darker than 0.8 of the lid's
+// lit skin at rest, in the skin's hue, as a deep-set brow's shadow would make it, and as dark as
+// the orbit at the crease), a little darker towards the lashes, with a band of lashes along the
+// lid's edge (thickest in the middle, tapering to the corners); it fades in with the closure
+// (nothing is drawn until a fifth of the opening is gone) and is feathered into the warped face.
+// Each eye on its own, so a wink closes one eye.
 //
 // The eyeball does not move as a lid moves over it: the warp squeezes the iris and the white
 // into a closing opening (an oval iris that dlib reads as an open eye under a heavy lid) and
@@ -47,6 +49,9 @@ public:
 
     const cv::Vec3f &lidColour(int eye) const { return lid_[static_cast<std::size_t>(eye)]; }
     const cv::Vec3f &lashColour(int eye) const { return lash_[static_cast<std::size_t>(eye)]; }
+    // The lid's lit colour at rest (lidColour's luminance) in the hue of the skin between the
+    // eyes and the mouth: what a shut lid in shadow is lifted towards.
+    const cv::Vec3f &litLidColour(int eye) const { return litLid_[static_cast<std::size_t>(eye)]; }
 
 private:
     // The eye at rest shown through the opening between the moved lids (see above); nothing
@@ -55,7 +60,7 @@ private:
 
     cv::Mat rest_;               // the portrait (shares the target's pixels)
     mpeg4::FeaturePoints restFps_;
-    std::array<cv::Vec3f, 2> lid_, lash_;
+    std::array<cv::Vec3f, 2> lid_, lash_, litLid_;
     std::array<double, 2> restOpening_{};
     double eyeDistance_ = 1;
     Point down_;  // the face's downward unit vector

@@ -9,6 +9,7 @@
 #include "core/ftd/face_geometry.hpp"
 #include "core/mpeg4/faps.hpp"
 #include "core/synth/eyelids.hpp"
+#include "core/synth/skin.hpp"
 #include "core/synth/target.hpp"
 #include "core/synth/target_warp.hpp"
 #include "tests/support/synthetic_portrait.hpp"
@@ -58,6 +59,16 @@ std::vector<Point> contour(const synth::TargetFace &t, const Lid &l) {
     const Point a = t.fps.at(l.outer), b = t.fps.at(l.inner), h = t.fps.at(l.fp) - 0.5 * (a + b);
     if (t.lids.size() == 8) return {a, t.lids[l.firstLandmark], t.lids[l.firstLandmark + 1], b};
     return {a, a + (1.0 / 3) * (b - a) + h, a + (2.0 / 3) * (b - a) + h, b};
+}
+
+// The synthetic portrait enrolled at twice its size, so that a band of a few percent of the eye
+// distance (the lashes, a lid's shading) is several pixels thick.
+Result<synth::TargetFace> enrolBigSyntheticPortrait() {
+    cv::Mat big;
+    cv::resize(test::syntheticPortrait(), big, cv::Size(), 2, 2, cv::INTER_LINEAR);
+    mpeg4::FeaturePoints fps = test::syntheticPortraitFps();
+    for (auto &p : fps.points()) p = 2.0 * p;
+    return synth::enrolTarget(big, fps);
 }
 
 }  // namespace
@@ -296,12 +307,7 @@ TEST(EyeLids, ARaisedLidUncoversTheEyesOwnColours) {
 // 5% of the eye distance and most of it above the lid's edge, thinning towards the corners. With
 // a 1.8%-wide line alone dlib read a shut eye as mostly open.
 TEST(EyeLids, AShutLidsLashesAreABandThickestInTheMiddle) {
-    // The synthetic portrait at twice its size, so the band is several pixels thick.
-    cv::Mat big;
-    cv::resize(test::syntheticPortrait(), big, cv::Size(), 2, 2, cv::INTER_LINEAR);
-    mpeg4::FeaturePoints fps = test::syntheticPortraitFps();
-    for (auto &p : fps.points()) p = 2.0 * p;
-    const auto enrolled = synth::enrolTarget(big, fps);
+    const auto enrolled = enrolBigSyntheticPortrait();
     ASSERT_TRUE(enrolled.ok()) << enrolled.error().message;
     const synth::TargetFace &t = *enrolled;
     const synth::EyeLids lids = synth::EyeLids::create(t);
@@ -342,4 +348,47 @@ TEST(EyeLids, AShutLidsLashesAreABandThickestInTheMiddle) {
     EXPECT_GT(midAbove, midBelow);
     EXPECT_LT(corner, 0.75 * mid) << "corner " << corner << ", middle " << mid;
     EXPECT_GE(corner, 1);
+}
+
+// Under a deep-set brow the lid's fill comes from the orbit's shadow: a shut eye was a dark
+// smudge that dlib read as still half open. Near its lashes the shut lid is no darker than 0.8 of
+// its lit skin at rest, in the skin's hue (EyeLids::litLidColour), and it darkens towards the
+// crease into the orbit's shadow rather than ending there in an edge.
+TEST(EyeLids, AShutLidUnderADeepBrowIsLitNearItsLashesAndShadedToTheCrease) {
+    const auto enrolled = enrolBigSyntheticPortrait();
+    ASSERT_TRUE(enrolled.ok()) << enrolled.error().message;
+    const synth::TargetFace &t = *enrolled;
+    const synth::EyeLids lids = synth::EyeLids::create(t);
+    const cv::Vec3f lit = lids.litLidColour(0);
+    EXPECT_NEAR(synth::luma(lit), synth::luma(lids.lidColour(0)), 1.0);
+    // The "warp's" picture: light skin, and the orbit's shadow from the upper lid to the brow.
+    cv::Mat frame(t.image.size(), CV_8UC3, cv::Scalar(170, 190, 215));
+    const Point u = t.fps.at(3, 1), brow = t.fps.at(4, 3), o = t.fps.at(3, 7), i = t.fps.at(3, 11);
+    const std::vector<cv::Point> orbit{{cvRound(o.x), cvRound(o.y)},
+                                       {cvRound(o.x), cvRound(brow.y)},
+                                       {cvRound(i.x), cvRound(brow.y)},
+                                       {cvRound(i.x), cvRound(i.y)},
+                                       {cvRound(u.x), cvRound(u.y)}};
+    cv::fillPoly(frame, std::vector<std::vector<cv::Point>>{orbit}, cv::Scalar(30, 35, 45));
+    mpeg4::FapVector f{};
+    f[*mpeg4::productFapIndex(19)] = 1024;  // the face's left upper lid shut
+    const mpeg4::FeaturePoints shut = mpeg4::applyFaps(t.fps, t.fapus, f);
+    ASSERT_GT(lids.closure(shut, 0), 0.95);
+    lids.draw(shut, frame);
+    // The mean colour at a share of the way from the lid's edge (on the lower lid) to the crease.
+    const Point edge = shut.at(3, 3),
+                crease = shut.at(3, 1) + 0.75 * (shut.at(4, 3) - shut.at(3, 1));
+    auto at = [&](double share) {
+        const Point p = edge + share * (crease - edge);
+        return cv::mean(frame(cv::Rect(cvRound(p.x) - 3, cvRound(p.y) - 1, 7, 3)));
+    };
+    // Half way up it is lifted (the fill alone: 0.42 of the lit lid's luminance), and takes the
+    // skin's colour, not a brightened shadow: blue over red as the skin's (the fill's: 0.7-0.8).
+    const cv::Scalar mid = at(0.5), upper = at(0.6), high = at(0.9);
+    EXPECT_GE(synth::luma(mid), 0.7 * synth::luma(lit)) << mid << " against the lit lid " << lit;
+    EXPECT_NEAR(upper[0] / upper[2], lit[0] / lit[2], 0.06)
+        << upper << " against the lit lid " << lit;
+    // Towards the crease it goes into the orbit's shadow (lit to the crease: 0.8 of the lid's).
+    EXPECT_LT(synth::luma(high), 0.6 * synth::luma(mid))
+        << high << " near the crease, " << mid << " half way";
 }
