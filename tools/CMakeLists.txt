@@ -37,7 +37,7 @@ target_link_libraries(ftd-track PRIVATE ftd_core ftd_drivers ftd_cli ftd_track_d
 target_compile_definitions(ftd-track PRIVATE FTD_DLIB_LANDMARKS="${FTD_DLIB_LANDMARKS}")
 install(TARGETS ftd-track RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tools)
 
-add_executable(ftd-synth ftd_synth.cpp)
+add_executable(ftd-synth ftd_synth.cpp synth/command_line.cpp synth/driving_faps.cpp synth/frame_sink.cpp)
 target_link_libraries(ftd-synth PRIVATE ftd_learning_tools ftd_warnings)
 install(TARGETS ftd-synth RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tools)
 
