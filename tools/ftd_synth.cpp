@@ -19,7 +19,6 @@
 #include "core/ftd/model.hpp"
 #include "core/mpeg4/faps.hpp"
 #include "core/mpeg4/fapu.hpp"
-#include "core/synth/skin.hpp"
 #include "core/synth/synthesizer.hpp"
 #include "drivers/files/file_io.hpp"
 #include "drivers/files/image_file.hpp"
@@ -481,7 +480,7 @@ static int run(int argc, char **argv) {
     // How a darkening texture deepens each channel (SynthOptions::portraitShading): BGR.
     json shadingJson = {{"mode", args.get("shading")}, {"bgr", nullptr}};
     if (opts.portraitShading) {
-        const cv::Vec3f w = synth::skinShading(targetFace.image, targetFace.fps);
+        const cv::Vec3f w = synth->shading();
         shadingJson["bgr"] = {w[0], w[1], w[2]};
     }
     json out = {{"model", args.get("model")},

@@ -84,6 +84,9 @@ EyeLids EyeLids::create(const TargetFace &t) {
     const double len = norm(eyeLine);
     l.down_ = {-eyeLine.y / len, eyeLine.x / len};
     l.eyeDistance_ = t.eyeDistance;
+    // The skin's hue the shut lids are lit in; without skin (no pixel in the quad), each lid's own.
+    const cv::Scalar skinMean = meanSkinColour(t.image, t.fps, cv::Scalar::all(-1));
+    const bool haveSkin = skinMean[0] >= 0;
     for (int k = 0; k < 2; ++k) {
         const EyeIds &e = kEyes[k];
         const auto ks = static_cast<std::size_t>(k);
@@ -100,7 +103,7 @@ EyeLids EyeLids::create(const TargetFace &t) {
         band.insert(band.end(), lower.begin(), lower.end());
         l.lid_[ks] = litMeanIn(t.image, band, cv::Vec3f(120, 140, 170));
         const cv::Scalar skin =
-            meanSkinColour(t.image, t.fps, cv::Scalar(l.lid_[ks][0], l.lid_[ks][1], l.lid_[ks][2]));
+            haveSkin ? skinMean : cv::Scalar(l.lid_[ks][0], l.lid_[ks][1], l.lid_[ks][2]);
         const double toLid = luma(l.lid_[ks]) / std::max(1.0, luma(skin));
         for (int c = 0; c < 3; ++c)
             l.litLid_[ks][c] = static_cast<float>(std::min(255.0, skin[c] * toLid));

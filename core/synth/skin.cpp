@@ -8,8 +8,6 @@
 namespace ftd::synth {
 
 namespace {
-constexpr double kLuma[3] = {0.114, 0.587, 0.299};  // BGR, ITU-R BT.601 as OpenCV's BGR2GRAY
-
 cv::Mat quadMask(const cv::Mat &image, const mpeg4::FeaturePoints &fps) {
     cv::Mat mask(image.size(), CV_8UC1, cv::Scalar(0));
     cv::fillConvexPoly(mask, skinQuad(fps), cv::Scalar(255));
@@ -43,7 +41,7 @@ cv::Vec3f skinShading(const cv::Mat &image, const mpeg4::FeaturePoints &fps) {
         for (int x = 0; x < image.cols; ++x) {
             if (!m[x]) continue;
             const cv::Vec3b b = p[x];
-            const double lum = kLuma[0] * b[0] + kLuma[1] * b[1] + kLuma[2] * b[2];
+            const double lum = luma(b);
             if (lum < 20 || std::max({b[0], b[1], b[2]}) > 250) continue;  // noise, clipped
             const double lx = std::log(lum);
             n += 1, sx += lx, sxx += lx * lx;
@@ -56,13 +54,13 @@ cv::Vec3f skinShading(const cv::Mat &image, const mpeg4::FeaturePoints &fps) {
     if (n < 50) return none;
     const double vx = sxx / n - (sx / n) * (sx / n);
     if (!(vx > 1e-4)) return none;  // an even patch says nothing of its shadows
-    double w[3], lum = 0, norm = 0;
+    cv::Vec3d w, m;
     for (int c = 0; c < 3; ++c) {
         w[c] = std::clamp((sxy[c] / n - (sx / n) * (sy[c] / n)) / vx, 0.5, 2.0);
-        lum += kLuma[c] * mean[c] / n;
+        m[c] = mean[c] / n;
     }
     // Each channel's share of the luminance weighs its slope: sum_c share_c w_c = 1.
-    for (int c = 0; c < 3; ++c) norm += kLuma[c] * (mean[c] / n) / lum * w[c];
+    const double norm = luma(m.mul(w)) / luma(m);
     return {static_cast<float>(w[0] / norm), static_cast<float>(w[1] / norm),
             static_cast<float>(w[2] / norm)};
 }

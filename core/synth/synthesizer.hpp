@@ -140,6 +140,9 @@ public:
     // comes near the crop's edge (so a dropped chin has the neck below it to bring down).
     const cv::Mat &btemp() const { return btemp_; }
     double btempScale() const { return scale_; }      // Btemp pixels per model-crop pixel
+    // How a darkening ratio deepens each channel (BGR, skinShading() to 1/256; (1, 1, 1) with
+    // SynthOptions::portraitShading off).
+    cv::Vec3f shading() const { return cv::Vec3f(shade_[0], shade_[1], shade_[2]) / 256.0f; }
     // The ratio applied at the last FTD or Liu frame: CV_32FC1 or C3, at ERI resolution (FTD)
     // or the target region's (Liu).
     const cv::Mat &lastRatio() const { return ratio_; }

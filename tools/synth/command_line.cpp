@@ -14,6 +14,12 @@ Error usage(const std::string &message) {
     return makeError(ErrorCode::InvalidArgument, message);
 }
 
+// "LO,HI" as two numbers, nothing else around them.
+bool parsePair(const std::string &text, double &lo, double &hi) {
+    char comma = 0, extra = 0;
+    return std::sscanf(text.c_str(), "%lf%c%lf%c", &lo, &comma, &hi, &extra) == 3 && comma == ',';
+}
+
 }  // namespace
 
 cli::Parser synthParser() {
@@ -182,10 +188,8 @@ Result<SynthSettings> synthSettings(const cli::Parser &args) {
         opts.transfer.mode = *mode;
         opts.transfer.blurSigma = args.getDouble("ratio-blur", 0, 50);
         double lo = 0, hi = 0;
-        char comma = 0, extra = 0;
         const std::string lim = args.get("ratio-limits");
-        if (std::sscanf(lim.c_str(), "%lf%c%lf%c", &lo, &comma, &hi, &extra) != 3 || comma != ',' ||
-            !(lo > 0 && lo <= 1 && hi >= 1 && hi <= 16)) {
+        if (!parsePair(lim, lo, hi) || !(lo > 0 && lo <= 1 && hi >= 1 && hi <= 16)) {
             throw std::runtime_error(
                 "--ratio-limits: expected LO,HI with 0 < LO <= 1 <= HI <= 16, got '" + lim + "'");
         }
@@ -197,10 +201,8 @@ Result<SynthSettings> synthSettings(const cli::Parser &args) {
         opts.transfer.textureGain = args.getDouble("texture-gain", 0, 4);
         {
             double glo = 0, ghi = 0;
-            char gc = 0, gx = 0;
             const std::string gate = args.get("texture-gate");
-            if (std::sscanf(gate.c_str(), "%lf%c%lf%c", &glo, &gc, &ghi, &gx) != 3 || gc != ',' ||
-                !(glo >= 0 && ghi >= 0 && ghi <= 10)) {
+            if (!parsePair(gate, glo, ghi) || !(glo >= 0 && ghi >= 0 && ghi <= 10)) {
                 throw std::runtime_error(
                     "--texture-gate: expected LO,HI with 0 <= LO, HI <= 10, got '" + gate + "'");
             }
@@ -220,8 +222,7 @@ Result<SynthSettings> synthSettings(const cli::Parser &args) {
         const std::string skin = args.get("skin");
         if (skin == "0") {
             opts.transfer.skinLow = opts.transfer.skinHigh = 0;
-        } else if (std::sscanf(skin.c_str(), "%lf%c%lf%c", &lo, &comma, &hi, &extra) != 3 ||
-                   comma != ',' || !(lo >= 0 && hi >= lo && hi < 1)) {
+        } else if (!parsePair(skin, lo, hi) || !(lo >= 0 && hi >= lo && hi < 1)) {
             throw std::runtime_error("--skin: expected LO,HI with 0 <= LO <= HI < 1, or 0, got '" +
                                      skin + "'");
         } else {
