@@ -92,6 +92,7 @@ HeadTurn::HeadTurn(const mpeg4::FeaturePoints &fps, const std::vector<Point> &co
         // carries the mean face's own bias (5.6-6.9 degrees on the four frontal portraits of
         // ../shared/data, 21-22 on the Mona Lisa and s10), and the roll does not change a depth.
         ownYaw_ = pose->yaw;
+        ownRoll_ = pose->roll;
         const double s = std::sin(pose->yaw), c = std::cos(pose->yaw);
         auto depthOf = [&](const mpeg4::Point3 &m) { return pose->scale * (-s * m.x + c * m.z); };
         std::array<double, mpeg4::kIbugCount> z{};
@@ -109,6 +110,10 @@ HeadTurn::HeadTurn(const mpeg4::FeaturePoints &fps, const std::vector<Point> &co
         auto toMean = mpeg4::fitPose(fps, meanXy);
         if (!toMean || !(toMean->scale > 0)) return false;
         const double pxPerUnit = 1.0 / toMean->scale;
+        // The roll from the outer eye corners' line: the stable FPs' similarity also turns with a
+        // yaw (the nose slides across the face), 7 degrees on a face turned by 25.
+        const Point eyeLine = fps.at(3, 7) - fps.at(3, 8);
+        ownRoll_ = std::atan2(eyeLine.y, eyeLine.x);
         std::array<Point, mpeg4::kIbugCount> meanAt{};
         std::array<double, mpeg4::kIbugCount> meanDepth{};
         for (std::size_t i = 0; i < mpeg4::kIbugCount; ++i) {
@@ -135,24 +140,32 @@ std::vector<Point> HeadTurn::turned(const std::vector<Point> &points, const Head
     const double cr = std::cos(pose.roll), sr = std::sin(pose.roll);
     const double cy = std::cos(pose.yaw), sy = std::sin(pose.yaw);
     const double cp = std::cos(pose.pitch), sp = std::sin(pose.pitch);
-    // R = Rz(roll) Ry(yaw) Rx(pitch), about the head's own axes: for a portrait turned by its own
-    // yaw t, Ry(t) R Ry(-t) in the camera's (a three-quarter head nods about its own ear-to-ear
-    // axis; about the camera's x its far side would rise against its near one, a tilt).
+    // R = Rz(roll) Ry(yaw) Rx(pitch), about the head's own axes: for a portrait posed Rz(q) Ry(t)
+    // (its own roll q and yaw t), O R O^T with O = Rz(q) Ry(t) in the camera's. A three-quarter
+    // head nods about its own ear-to-ear axis (about the camera's x its far side would rise
+    // against its near one, a tilt), and a tilted head shakes about its own neck: about the
+    // camera's vertical, the features of s10 (tilted 11 degrees) slid along its face's down as
+    // it turned, and the chin rose and fell on every shake (its jaw_drop asked of the FPs
+    // followed d3's at r 0.74, 0.95 with the head still).
     cv::Matx33d r(cr * cy, cr * sy * sp - sr * cp, cr * sy * cp + sr * sp,  //
                   sr * cy, sr * sy * sp + cr * cp, sr * sy * cp - cr * sp,  //
                   -sy, cy * sp, cy * cp);
-    if (ownYaw_ != 0) {
+    if (ownYaw_ != 0 || ownRoll_ != 0) {
         const double ct = std::cos(ownYaw_), st = std::sin(ownYaw_);
-        const cv::Matx33d own(ct, 0, st, 0, 1, 0, -st, 0, ct);  // Ry(t)
+        const double cq = std::cos(ownRoll_), sq = std::sin(ownRoll_);
+        const cv::Matx33d own = cv::Matx33d(cq, -sq, 0, sq, cq, 0, 0, 0, 1) * cv::Matx33d(ct, 0, st, 0, 1, 0, -st, 0, ct);
         r = own * r * own.t();
     }
-    const double r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2);
-    const double r10 = r(1, 0), r11 = r(1, 1), r12 = r(1, 2);
+    const double r00 = r(0, 0), r01 = r(0, 1), r10 = r(1, 0), r11 = r(1, 1);
+    // The depth's share along the face's own across and down (the image's when it is upright),
+    // each about its own pivot depth: the rim's across, the chin's down.
+    const double cq = std::cos(ownRoll_), sq = std::sin(ownRoll_);
+    const double across = cq * r(0, 2) + sq * r(1, 2), down = -sq * r(0, 2) + cq * r(1, 2);
     const std::size_t face = std::min({kFaceCount, out.size(), depth_.size()});
     for (std::size_t i = 0; i < face; ++i) {
         const double dx = out[i].x - pivot_.x, dy = out[i].y - pivot_.y;
-        const double dzx = depth_[i] - pivot_.z, dzy = depth_[i] - pitchDepth_;
-        out[i] = {pivot_.x + r00 * dx + r01 * dy + r02 * dzx, pivot_.y + r10 * dx + r11 * dy + r12 * dzy};
+        const double ox = across * (depth_[i] - pivot_.z), oy = down * (depth_[i] - pitchDepth_);
+        out[i] = {pivot_.x + r00 * dx + r01 * dy + cq * ox - sq * oy, pivot_.y + r10 * dx + r11 * dy + sq * ox + cq * oy};
     }
     return out;
 }

@@ -9,7 +9,9 @@
 // mean-face landmarks. With the portrait's landmarks, the mean face is first turned by the
 // portrait's own yaw (mpeg4::fitHeadPose3d), and each depth is the turned face's, away from the
 // camera, interpolated among the portrait's landmarks: a three-quarter portrait's far cheek is
-// deeper than its near one, and a turn moves each side by its own depth. Without them (a
+// deeper than its near one, and a turn moves each side by its own depth. The performer's turns
+// are about the portrait head's own axes (its yaw and roll), so a tilted portrait shakes its head
+// about its own neck and nods about its own ear-to-ear axis. Without them (a
 // portrait given by its FPs) the face is taken as frontal: the mean face's frontal x-y, where the
 // portrait's points are mapped by the similarity that fits its stable FPs onto the mean face's.
 // A frontal depth on a three-quarter portrait (s10, the Girl with a Pearl Earring, 28 degrees of
@@ -112,14 +114,19 @@ public:
     // but the far anchors turned by `pose` about the pivot, at its neutral depth, and projected
     // orthographically: x' = px + R00 dx + R01 dy + R02 (z - pz),
     // y' = py + R10 dx + R11 dy + R12 (z - pitchDepth()), (dx, dy) = point - pivot, where R is
-    // the pose's rotation about the portrait's own axes: Ry(t) R Ry(-t) for a portrait of yaw t.
+    // the pose's rotation about the portrait's own axes: O R O^T for a portrait posed
+    // O = Rz(q) Ry(t), its own roll q and yaw t (for q != 0 the two pivot depths are taken along
+    // the face's own across and down: the same shape, the face shifted as a tilted one would be).
     std::vector<Point> turned(const std::vector<Point> &points, const HeadPose &pose) const;
-    // The portrait's own yaw (radians; 0 when it is taken as frontal).
+    // The portrait's own yaw (radians; 0 when it is taken as frontal) and roll (radians, as
+    // HeadPose::roll: from the 3D fit with landmarks, else from the eye line's similarity).
     double ownYaw() const { return ownYaw_; }
+    double ownRoll() const { return ownRoll_; }
 
 private:
     std::vector<double> depth_;
     double ownYaw_ = 0;  // the portrait's own yaw (radians; 0 when taken as frontal)
+    double ownRoll_ = 0;
     Point3d pivot_;
     double pitchDepth_ = 0;
 };

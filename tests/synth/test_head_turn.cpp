@@ -161,6 +161,53 @@ TEST(HeadTurn, AThreeQuarterPortraitsFarSideIsDeeper) {
     }
 }
 
+// A tilted portrait turns about its own axes: the same head tilted by q on the canvas, turned by
+// the same pose, is the upright one's turn tilted by q, point for point (about the camera's
+// vertical, a shake of the tilted head slid its features along its face's down and moved its chin
+// against its eyes). With landmarks (the 3D fit's roll) and without (the eye line's).
+TEST(HeadTurn, ATiltedPortraitTurnsAboutItsOwnAxes) {
+    const Point centre{320, 300};
+    const double q = 12 * kDeg;
+    auto tilt = [&](Point p) {
+        const Point d = p - centre;
+        return Point{centre.x + std::cos(q) * d.x - std::sin(q) * d.y, centre.y + std::sin(q) * d.x + std::cos(q) * d.y};
+    };
+    for (const double yaw : {0.0, 25 * kDeg}) {
+        mpeg4::HeadPose3d pose;  // Ry(yaw), 3 px per mean-face unit, centred at `centre`
+        pose.rotation[0][0] = std::cos(yaw), pose.rotation[0][2] = std::sin(yaw);
+        pose.rotation[2][0] = -std::sin(yaw), pose.rotation[2][2] = std::cos(yaw);
+        pose.scale = 3;
+        pose.translation = centre;
+        mpeg4::IbugLandmarks upright{}, tilted{};
+        for (std::size_t i = 0; i < mpeg4::kIbugCount; ++i) {
+            upright[i] = pose.project(mpeg4::kMeanFace3d[i]);
+            tilted[i] = tilt(upright[i]);
+        }
+        const mpeg4::FeaturePoints fpsU = mpeg4::fromIbug68(upright), fpsT = mpeg4::fromIbug68(tilted);
+        const std::vector<Point> controlU = texture::neutralControlPoints(fpsU);
+        std::vector<Point> controlT;
+        for (const Point &p : controlU) controlT.push_back(tilt(p));
+        for (const bool withLandmarks : {true, false}) {
+            const synth::HeadTurn u = withLandmarks ? synth::HeadTurn(fpsU, controlU, &upright) : synth::HeadTurn(fpsU, controlU);
+            const synth::HeadTurn t = withLandmarks ? synth::HeadTurn(fpsT, controlT, &tilted) : synth::HeadTurn(fpsT, controlT);
+            EXPECT_NEAR(t.ownRoll() - u.ownRoll(), q, 1e-6) << yaw << " " << withLandmarks;
+            EXPECT_NEAR(u.ownRoll(), 0, 1e-6) << yaw << " " << withLandmarks;
+            for (const synth::HeadPose &p : {synth::HeadPose{0, 10 * kDeg, 0}, synth::HeadPose{0, 0, 8 * kDeg},
+                                             synth::HeadPose{-0.05, -12 * kDeg, 5 * kDeg}}) {
+                const auto a = u.turned(controlU, p), b = t.turned(controlT, p);
+                double moved = 0;
+                for (std::size_t i = 0; i < kFace; ++i) {
+                    moved = std::max(moved, distance(a[i], controlU[i]));
+                    const Point want = tilt(a[i]);
+                    EXPECT_NEAR(b[i].x, want.x, 1e-3) << i << " yaw " << yaw << " " << withLandmarks;
+                    EXPECT_NEAR(b[i].y, want.y, 1e-3) << i << " yaw " << yaw << " " << withLandmarks;
+                }
+                EXPECT_GT(moved, 3.0);  // the pose does move the face
+            }
+        }
+    }
+}
+
 TEST(HeadTurn, YawAndPitchMoveEachPointByItsDepth) {
     const synth::TargetFace t = portraitTarget();
     const synth::HeadTurn turn(t.fps, t.control);
