@@ -16,7 +16,7 @@ namespace ftd::synth {
 namespace {
 
 constexpr std::array<const char *, kResponseGroupCount> kNames = {
-    "brows", "mouth_width", "mouth_corners", "lips_apart", "jaw"};
+    "brows", "mouth_width", "mouth_corners", "lips_apart", "jaw", "lids_raised"};
 
 // The index of a FAP (by its MPEG-4 number) in a FapVector; every FAP named here is a product one.
 std::size_t slot(int fap) {
@@ -26,6 +26,7 @@ std::size_t slot(int fap) {
 struct GroupFaps {
     ResponseGroup group;
     std::initializer_list<int> faps;
+    bool negativeOnly = false;  // scaled only where negative (the lids: raised, not closing)
 };
 const GroupFaps kGroups[] = {
     {ResponseGroup::Brows, {31, 32, 33, 34, 35, 36}},
@@ -33,13 +34,15 @@ const GroupFaps kGroups[] = {
     {ResponseGroup::MouthCorners, {59, 60}},
     {ResponseGroup::LipsApart, {4, 5, 51, 52, 55, 56, 57, 58}},
     {ResponseGroup::Jaw, {3}},
+    {ResponseGroup::LidsRaised, {19, 20}, true},
 };
 
 // A probe: FAP values (fractions of their FAPU, so 0.15 = 0.15 ENS), the groups whose response
 // it measures, and whether it is also rendered the other way (brows lowered, a mouth narrowed,
 // corners down; lips cannot part less than shut). Sizes of a clear, plausible expression at
 // full amplitude (the clips' 80th-95th percentile in FAPU): brows up by 0.15 ENS, a mouth 20%
-// wider, the lips parted by about an MNS with the jaw half an MNS down.
+// wider, the lips parted by about an MNS with the jaw half an MNS down, the upper lids raised by
+// 0.3 IRISD.
 struct Probe {
     std::initializer_list<std::pair<int, double>> faps;
     std::initializer_list<ResponseGroup> groups;
@@ -54,6 +57,7 @@ const Probe kProbes[] = {
     {{{3, 0.5}, {4, 0.05}, {5, -0.5}, {52, -0.5}, {57, -0.45}, {58, -0.45}},
      {ResponseGroup::LipsApart, ResponseGroup::Jaw},
      false},
+    {{{19, -0.3}, {20, -0.3}}, {ResponseGroup::LidsRaised}, false},
 };
 constexpr double kScales[] = {0.4, 0.7, 1.0};
 
@@ -75,6 +79,8 @@ double change(ResponseGroup g, const face::FeatureVector &rest, const face::Feat
             return d(face::Feature::MouthOpen);
         case ResponseGroup::Jaw:
             return d(face::Feature::JawDrop);
+        case ResponseGroup::LidsRaised:
+            return d(face::Feature::EyeBoth);
     }
     return 0;
 }
@@ -92,7 +98,7 @@ mpeg4::FapVector ResponseGains::apply(const mpeg4::FapVector &faps) const {
         if (k == 1) continue;
         for (const int fap : g.faps) {
             const std::size_t i = slot(fap);
-            out[i] *= k;
+            if (!g.negativeOnly || out[i] < 0) out[i] *= k;
         }
     }
     return out;

@@ -5,7 +5,8 @@
 // A piecewise-affine warp moves a portrait's FPs exactly where the FAPs put them, yet dlib's
 // 68-point fit of the picture reads a fraction of it, and a fraction that depends on the
 // portrait: of the brows' rise and fall 0.24-0.73, of the mouth's widening and narrowing
-// 0.19-0.64, of the corners' rise 0.35-0.82, of the lips parting 0.40-1.28 (the six portraits
+// 0.19-0.64, of the corners' rise 0.35-0.82, of the lips parting 0.40-1.28, of a raised upper
+// lid 0.53-0.94 (the six portraits
 // and the Mona Lisa of ../shared/data, the probes below). A fit regresses towards its mean
 // shape, and a warp moves a feature without the shading the real movement brings (the deepened
 // mouth corner, the stretched lid), so the fit sees less of it. The follow report (`ftd-synth
@@ -47,22 +48,26 @@ struct SynthOptions;
 
 // The FAP groups the response is measured and corrected for.
 //
-// The eyes are left out: their FAPs are in IRISD, the portrait's own opening, so a blink shuts
-// any eye exactly and a wink shuts one, and the lids are drawn over a closing eye (eyelids.hpp),
-// which the fit reads. Amplified towards closing (x1.5 on s1, read 0.65) they shut early and
-// stayed shut: the follow report's eye r fell from 0.98 to 0.83 on d3 x s1 and its gain too.
+// The closing lids are left out: their FAPs are in IRISD, the portrait's own opening, so a blink
+// shuts any eye exactly and a wink shuts one, and the lids are drawn over a closing eye
+// (eyelids.hpp), which the fit reads. Amplified towards closing (x1.5 on s1, read 0.65) they
+// shut early and stayed shut: the follow report's eye r fell from 0.98 to 0.83 on d3 x s1 and its
+// gain too. Raised (a wide-eyed surprise) there is no such end, and the fit reads 0.45-0.65 of a
+// raised upper lid on the portraits of ../shared/data: LidsRaised scales FAPs 19 and 20 where
+// they raise the lid (negative) and leaves them where they close it.
 enum class ResponseGroup {
     Brows,         // raise_*_eyebrow, 31-36
     MouthWidth,    // stretch_*_cornerlip_o, 53-54
     MouthCorners,  // raise_*_cornerlip_o, 59-60
     LipsApart,     // the lips' vertical FAPs: 4, 5, 51, 52, 55-58
     Jaw,           // open_jaw, 3
+    LidsRaised,    // close_t_*_eyelid, 19-20, where negative (the upper lids above their rest)
 };
-constexpr std::size_t kResponseGroupCount = 5;
+constexpr std::size_t kResponseGroupCount = 6;
 const char *responseGroupName(ResponseGroup g);  // "brows", "mouth_width", ...
 
 struct ResponseGains {
-    std::array<double, kResponseGroupCount> gain{1, 1, 1, 1, 1};
+    std::array<double, kResponseGroupCount> gain{1, 1, 1, 1, 1, 1};
     // The share of the FAPs' movement the landmarker read without a gain (least squares over the
     // probes); 0 where nothing was read (no fit, or no movement).
     std::array<double, kResponseGroupCount> read{};

@@ -52,6 +52,7 @@ TEST(ResponseGains, EachGroupScalesItsOwnFapsAndNoOther) {
     g.gain[static_cast<std::size_t>(synth::ResponseGroup::MouthCorners)] = 0.8;
     g.gain[static_cast<std::size_t>(synth::ResponseGroup::LipsApart)] = 1.1;
     g.gain[static_cast<std::size_t>(synth::ResponseGroup::Jaw)] = 1.2;
+    g.gain[static_cast<std::size_t>(synth::ResponseGroup::LidsRaised)] = 1.4;
     EXPECT_FALSE(g.identity());
     FapVector f;
     f.fill(100);
@@ -63,10 +64,18 @@ TEST(ResponseGains, EachGroupScalesItsOwnFapsAndNoOther) {
     for (int fap : {59, 60}) EXPECT_DOUBLE_EQ(out[at(fap)], 80) << fap;
     for (int fap : {4, 5, 51, 52, 55, 56, 57, 58}) EXPECT_DOUBLE_EQ(out[at(fap)], 110) << fap;
     EXPECT_DOUBLE_EQ(out[at(3)], 120);
-    // Untouched: the lids (IRISD: a blink shuts any eye), the brows' squeeze, the jaw's shift,
-    // the chin, the nose.
+    // Untouched: the closing lids (IRISD: a blink shuts any eye), the lower lids, the brows'
+    // squeeze, the jaw's shift, the chin, the nose.
     for (int fap : {19, 20, 21, 22, 37, 38, 15, 18, 61, 62, 63, 64})
         EXPECT_DOUBLE_EQ(out[at(fap)], 100) << fap;
+    // The upper lids raised above their rest are scaled; the lower lids lowered are not.
+    FapVector wide{};
+    wide[at(19)] = -200, wide[at(20)] = -150, wide[at(21)] = -100, wide[at(22)] = -50;
+    const FapVector w = g.apply(wide);
+    EXPECT_DOUBLE_EQ(w[at(19)], -280);
+    EXPECT_DOUBLE_EQ(w[at(20)], -210);
+    EXPECT_DOUBLE_EQ(w[at(21)], -100);
+    EXPECT_DOUBLE_EQ(w[at(22)], -50);
 }
 
 TEST(ResponseGains, TheSynthesizerMovesTheMeshByTheGainAndAsksTheModelWithoutIt) {

@@ -127,9 +127,9 @@ cli::Parser synthParser() {
     args.flag("no-lids", "do not draw the lid over a closing eye");
     args.option("response", "auto|off",
                 "auto: measure at enrolment how much of each FAP group's movement\n"
-                "(brows, mouth width, corners, lips, jaw) dlib reads back off this portrait's\n"
-                "renders, and move its mesh by the inverse (1-1.5x), so the avatar's features\n"
-                "move as far as the performer's; off: the FAPs as given",
+                "(brows, mouth width, corners, lips, jaw, raised upper lids) dlib reads back off\n"
+                "this portrait's renders, and move its mesh by the inverse (1-1.5x), so the\n"
+                "avatar's features move as far as the performer's; off: the FAPs as given",
                 "auto");
     args.option(
         "mouth-units", "face|mns",
