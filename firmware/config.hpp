@@ -54,6 +54,9 @@ struct AvatarSettings {
     // by the two faces' sizes, never past shut (synth::SynthOptions::lidsByEyeSeparation);
     // "irisd": in each face's own eye opening, MPEG-4's units.
     std::string lidUnits = "face";
+    // "face": a visitor's brows move the portrait by the two faces' sizes
+    // (synth::SynthOptions::browsByEyeSeparation); "ens": in the portrait's own MPEG-4 units.
+    std::string browUnits = "face";
     // The portraits an operator may switch among (POST /control/target): image files directly
     // in this folder. "" = the folder of avatar.target.
     std::string targetsDir;

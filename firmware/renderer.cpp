@@ -87,6 +87,7 @@ Result<std::unique_ptr<Renderer>> build(const AvatarSettings &settings, face::Fa
     options.maxPitchDegrees = settings.headPitchDegrees;
     options.mouthByEyeSeparation = settings.mouthUnits != "mns";
     options.lidsByEyeSeparation = settings.lidUnits != "irisd";
+    options.browsByEyeSeparation = settings.browUnits != "ens";
     auto shared = std::make_shared<const texture::FtdModel>(std::move(*model));
     if (settings.response) {
         // A portrait whose response cannot be measured is still driven, by the FAPs as given.

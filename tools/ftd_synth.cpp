@@ -421,6 +421,7 @@ static int run(int argc, char **argv) {
                       {"pose", args.get("pose")},
                       {"mouth_units", args.get("mouth-units")},
                       {"lid_units", args.get("lid-units")},
+                      {"brow_units", args.get("brow-units")},
                       {"response", responseJson(opts.response)}};
         auto rep = follow->write(args.get("report"), about);
         if (!rep) return fail("--report: " + rep.error().message);
@@ -461,13 +462,16 @@ static int run(int argc, char **argv) {
     // The two faces' proportions the retargeting works from (mnsByEyeSeparation,
     // lidsByEyeSeparation): each face's eye opening and mouth-nose separation per eye separation.
     auto proportions = [](const mpeg4::Fapus &u) {
-        return json{{"eye_opening", u.irisd / u.es}, {"mouth_nose", u.mns / u.es}};
+        return json{{"eye_opening", u.irisd / u.es},
+                    {"mouth_nose", u.mns / u.es},
+                    {"eye_nose", u.ens / u.es}};
     };
     json units = {{"target", proportions(targetFapus)}, {"performer", nullptr}};
     if (args.has("drive")) {
         units["performer"] = proportions(performerFapus);
         mpeg4::FapVector one{};
         one[*mpeg4::productFapIndex(19)] = one[*mpeg4::productFapIndex(3)] = 1;
+        one[*mpeg4::productFapIndex(31)] = 1;
         const auto lids = opts.lidsByEyeSeparation
                               ? mpeg4::lidsByEyeSeparation(one, performerFapus, targetFapus)
                               : one;
@@ -476,6 +480,10 @@ static int run(int argc, char **argv) {
                                : one;
         units["lid_factor"] = lids[*mpeg4::productFapIndex(19)];
         units["mouth_factor"] = mouth[*mpeg4::productFapIndex(3)];
+        const auto brows = opts.browsByEyeSeparation
+                               ? mpeg4::ensByEyeSeparation(one, performerFapus, targetFapus)
+                               : one;
+        units["brow_factor"] = brows[*mpeg4::productFapIndex(31)];
     }
     // How a darkening texture deepens each channel (SynthOptions::portraitShading): BGR.
     json shadingJson = {{"mode", args.get("shading")}, {"bgr", nullptr}};

@@ -33,15 +33,26 @@ FeaturePoints applyFaps(const FeaturePoints &neutral, const Fapus &fapus, const 
     return out;
 }
 
-FapVector mnsByEyeSeparation(const FapVector &faps, const Fapus &from, const Fapus &to) {
+namespace {
+// The FAPs in `unit` rescaled by the two faces' ratio of that unit to their eye separation.
+FapVector unitByEyeSeparation(const FapVector &faps, Fapu unit, double fromUnit, double fromEs,
+                              double toUnit, double toEs) {
     FapVector out = faps;
-    if (!(from.mns > 0 && from.es > 0 && to.mns > 0 && to.es > 0))
-        return out;  // units not measured
-    const double k = std::clamp((from.mns / from.es) / (to.mns / to.es), 0.5, 2.0);
+    if (!(fromUnit > 0 && fromEs > 0 && toUnit > 0 && toEs > 0)) return out;  // not measured
+    const double k = std::clamp((fromUnit / fromEs) / (toUnit / toEs), 0.5, 2.0);
     for (std::size_t i = 0; i < kProductFapCount; ++i) {
-        if (kProductFapGeometry[i].unit == Fapu::MNS) out[i] *= k;
+        if (kProductFapGeometry[i].unit == unit) out[i] *= k;
     }
     return out;
+}
+}  // namespace
+
+FapVector mnsByEyeSeparation(const FapVector &faps, const Fapus &from, const Fapus &to) {
+    return unitByEyeSeparation(faps, Fapu::MNS, from.mns, from.es, to.mns, to.es);
+}
+
+FapVector ensByEyeSeparation(const FapVector &faps, const Fapus &from, const Fapus &to) {
+    return unitByEyeSeparation(faps, Fapu::ENS, from.ens, from.es, to.ens, to.es);
 }
 
 FapVector lidsByEyeSeparation(const FapVector &faps, const Fapus &from, const Fapus &to) {

@@ -44,6 +44,14 @@ FeaturePoints applyFaps(const FeaturePoints &neutral, const Fapus &fapus, const 
 // ENS, the mouth's width MW. Units not all positive (not measured) leave the FAPs unchanged.
 FapVector mnsByEyeSeparation(const FapVector &faps, const Fapus &from, const Fapus &to);
 
+// The same for the FAPs in ENS (the brows' rise, the cheeks' lift, the nose's stretch): applied in
+// `to`'s units they move the face `to` by the performer's movement times to.es / from.es, the ENS
+// FAPs times (from.ens / from.es) / (to.ens / to.es) held to 0.5-2. A portrait whose eyes sit
+// far above its nose for its size (the Mona Lisa: ENS's ratio to the performers' 1.3) raised its
+// brows that much more than the visitor, for its size, in ENS. The other FAPs, and units not all
+// positive, are returned unchanged. Pure.
+FapVector ensByEyeSeparation(const FapVector &faps, const Fapus &from, const Fapus &to);
+
 // Retargeting the lids by the face's size, where the portrait's eyes are the narrower. The lid
 // FAPs (19-22) are in each face's own IRISD, its eye's opening, so a blink (1024) shuts any eye;
 // but a visitor whose eyes are open wider, for their eye separation, than the portrait's moves

@@ -358,6 +358,9 @@ Result<void> Synthesizer::render(const mpeg4::FapVector &faps, cv::Mat &frame, c
     if (options_.lidsByEyeSeparation && current && current->fapus) {
         geometry = mpeg4::lidsByEyeSeparation(geometry, *current->fapus, target_.fapus);
     }
+    if (options_.browsByEyeSeparation && current && current->fapus) {
+        geometry = mpeg4::ensByEyeSeparation(geometry, *current->fapus, target_.fapus);
+    }
     const bool again = options_.method != Method::Liu && last_ && last_->faps == faps &&
                        last_->geometry == geometry && last_->head.roll == shown.roll &&
                        last_->head.yaw == shown.yaw && last_->head.pitch == shown.pitch;

@@ -97,6 +97,10 @@ struct SynthOptions {
     // their size, each eye's lids never past shut (mpeg4::lidsByEyeSeparation); a portrait with the
     // wider eyes keeps IRISD, so a blink shuts any eye. Geometry only, as above.
     bool lidsByEyeSeparation = true;
+    // With the performer's units too, the FAPs in ENS (the brows) move the mesh by the
+    // performer's movement in proportion to the two faces' eye separation
+    // (mpeg4::ensByEyeSeparation), as the mouth's. Geometry only, as above.
+    bool browsByEyeSeparation = true;
 };
 
 // A performer's video frame with its FPs (Liu's method; the mouth's interior), and the units

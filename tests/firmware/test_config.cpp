@@ -49,16 +49,19 @@ TEST_F(ConfigTest, DefaultsAndRelativePaths) {
     EXPECT_TRUE(c->avatar.response);
     EXPECT_EQ(c->avatar.mouthUnits, "face");  // the visitor's mouth by the faces' sizes
     EXPECT_EQ(c->avatar.lidUnits, "face");    // ... and the lids of narrower-eyed portraits
+    EXPECT_EQ(c->avatar.browUnits, "face");   // ... and the brows
     EXPECT_DOUBLE_EQ(c->tracker.fovDegrees, 60);
-    auto off = parse(base(), {"avatar.head_yaw_degrees=0", "avatar.head_pitch_degrees=4.5", "avatar.response=false",
-                              "tracker.fov_degrees=0", "avatar.mouth_units=mns",
-                              "avatar.lid_units=irisd"});
+    auto off =
+        parse(base(), {"avatar.head_yaw_degrees=0", "avatar.head_pitch_degrees=4.5",
+                       "avatar.response=false", "tracker.fov_degrees=0", "avatar.mouth_units=mns",
+                       "avatar.lid_units=irisd", "avatar.brow_units=ens"});
     ASSERT_TRUE(off) << off.error().message;
     EXPECT_DOUBLE_EQ(off->avatar.headYawDegrees, 0);
     EXPECT_DOUBLE_EQ(off->avatar.headPitchDegrees, 4.5);
     EXPECT_FALSE(off->avatar.response);
     EXPECT_EQ(off->avatar.mouthUnits, "mns");
     EXPECT_EQ(off->avatar.lidUnits, "irisd");
+    EXPECT_EQ(off->avatar.browUnits, "ens");
     EXPECT_DOUBLE_EQ(off->tracker.fovDegrees, 0);
 }
 
@@ -101,11 +104,12 @@ struct BadCase {
 TEST_F(ConfigTest, EachBadConfigGivesItsLine) {
     const std::string files = R"("avatar": {"model": "m.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat")";
     const BadCase cases[] = {
-        {"unknown section", "{" + files + "}, \"camera\": {}}",
-         "config: camera: unknown key"},
-        {"unknown key", R"({"avatar": {"model": "m.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat", "redetect": 3}})",
+        {"unknown section", "{" + files + "}, \"camera\": {}}", "config: camera: unknown key"},
+        {"unknown key",
+         R"({"avatar": {"model": "m.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat", "redetect": 3}})",
          "config: tracker.redetect: unknown key"},
-        {"negative", R"({"avatar": {"model": "m.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat", "redetect_every": -3}})",
+        {"negative",
+         R"({"avatar": {"model": "m.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat", "redetect_every": -3}})",
          "config: tracker.redetect_every: expected an integer >= 1, got -3"},
         {"wrong type", "{" + files + R"(}, "http": {"port": "8080"}})",
          "config: http.port: expected an integer in [0, 65535], got \"8080\""},
@@ -117,27 +121,40 @@ TEST_F(ConfigTest, EachBadConfigGivesItsLine) {
          "config: http.enabled: expected true or false, got \"yes\""},
         {"choice", "{" + files + R"(, "pick": "left"}})",
          "config: tracker.pick: expected one of largest, central, got \"left\""},
-        {"number range", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "ease_seconds": -1}, "tracker": {"landmarks": "lm.dat"}})",
+        {"number range",
+         R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "ease_seconds": -1}, "tracker": {"landmarks": "lm.dat"}})",
          "config: avatar.ease_seconds: expected a number in [0, 10], got -1"},
-        {"head yaw range", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "head_yaw_degrees": 31}, "tracker": {"landmarks": "lm.dat"}})",
+        {"head yaw range",
+         R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "head_yaw_degrees": 31}, "tracker": {"landmarks": "lm.dat"}})",
          "config: avatar.head_yaw_degrees: expected a number in [0, 30], got 31"},
-        {"response not a boolean", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "response": "auto"}, "tracker": {"landmarks": "lm.dat"}})",
+        {"response not a boolean",
+         R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "response": "auto"}, "tracker": {"landmarks": "lm.dat"}})",
          "config: avatar.response: expected true or false, got \"auto\""},
-        {"mouth units unknown", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "mouth_units": "ies"}, "tracker": {"landmarks": "lm.dat"}})",
+        {"mouth units unknown",
+         R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "mouth_units": "ies"}, "tracker": {"landmarks": "lm.dat"}})",
          "config: avatar.mouth_units: expected one of face, mns, got \"ies\""},
-        {"lid units unknown", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "lid_units": "iod"}, "tracker": {"landmarks": "lm.dat"}})",
+        {"lid units unknown",
+         R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "lid_units": "iod"}, "tracker": {"landmarks": "lm.dat"}})",
          "config: avatar.lid_units: expected one of face, irisd, got \"iod\""},
-        {"field of view range", R"({"avatar": {"model": "m.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat", "fov_degrees": 180}})",
+        {"brow units unknown",
+         R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "brow_units": "es"}, "tracker": {"landmarks": "lm.dat"}})",
+         "config: avatar.brow_units: expected one of face, ens, got \"es\""},
+        {"field of view range",
+         R"({"avatar": {"model": "m.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat", "fov_degrees": 180}})",
          "config: tracker.fov_degrees: expected a number in [0, 179], got 180"},
-        {"head pitch range", R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "head_pitch_degrees": -1}, "tracker": {"landmarks": "lm.dat"}})",
+        {"head pitch range",
+         R"({"avatar": {"model": "m.ftd", "target": "t.jpg", "head_pitch_degrees": -1}, "tracker": {"landmarks": "lm.dat"}})",
          "config: avatar.head_pitch_degrees: expected a number in [0, 30], got -1"},
-        {"missing model file", R"({"avatar": {"model": "nope.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat"}})",
+        {"missing model file",
+         R"({"avatar": {"model": "nope.ftd", "target": "t.jpg"}, "tracker": {"landmarks": "lm.dat"}})",
          "config: avatar.model: no such file: " + dir_ + "/nope.ftd"},
-        {"model not given", R"({"avatar": {"target": "t.jpg"}, "tracker": {"landmarks": "lm.dat"}})",
+        {"model not given",
+         R"({"avatar": {"target": "t.jpg"}, "tracker": {"landmarks": "lm.dat"}})",
          "config: avatar.model: required (a file path)"},
         {"section not an object", "{" + files + R"(}, "http": 3})",
          "config: http: expected an object, got 3"},
-        {"retry order", "{" + files + R"(}, "source": {"retry_initial_ms": 500, "retry_max_ms": 100}})",
+        {"retry order",
+         "{" + files + R"(}, "source": {"retry_initial_ms": 500, "retry_max_ms": 100}})",
          "config: source.retry_max_ms: expected at least source.retry_initial_ms (500), got 100"},
         {"udp", "{" + files + R"(}, "output": {"udp": "localhost"}})",
          "config: output.udp: expected HOST:PORT, got \"localhost\""},

@@ -162,6 +162,37 @@ TEST(Faps, MnsByEyeSeparationRescalesTheMouthsVerticalsAlone) {
     EXPECT_EQ(mnsByEyeSeparation(f, from, Fapus{}), f);
 }
 
+TEST(Faps, EnsByEyeSeparationRescalesTheBrowsAndTheOtherEnsFapsAlone) {
+    // The performer's eyes sit 0.7 of their eye separation above the nose, the portrait's 0.8:
+    // their ENS FAPs are worth 0.875 of the portrait's.
+    Fapus from, to;
+    from.irisd = 3, from.es = 10, from.ens = 7, from.mns = 4, from.mw = 8;
+    to.irisd = 1, to.es = 20, to.ens = 16, to.mns = 5, to.mw = 12;
+    FapVector f;
+    for (std::size_t i = 0; i < f.size(); ++i) f[i] = 10.0 * static_cast<double>(i) - 100;
+    const FapVector out = ensByEyeSeparation(f, from, to);
+    for (std::size_t i = 0; i < f.size(); ++i) {
+        const bool ens = kProductFapGeometry[i].unit == Fapu::ENS;
+        EXPECT_DOUBLE_EQ(out[i], ens ? 0.875 * f[i] : f[i]) << "FAP " << kProductFaps[i];
+    }
+    for (int id : {31, 32, 33, 34, 35, 36})
+        EXPECT_EQ(kProductFapGeometry[*productFapIndex(id)].unit, Fapu::ENS) << id;
+    // Applied in the portrait's units, a brow FAP of 100 in the performer's (7 px a unit: 700 px)
+    // raises its brow 700 px times the eye separations' ratio 20 / 10.
+    FapVector brow{};
+    brow[*productFapIndex(31)] = 100;
+    const FeaturePoints neutral = test::syntheticNeutralFace();
+    const FeaturePoints moved = applyFaps(neutral, to, ensByEyeSeparation(brow, from, to));
+    EXPECT_NEAR(neutral.at(4, 1).y - moved.at(4, 1).y, 100 * 7 * 20.0 / 10, 1e-9);
+    // Held to 0.5-2; units not measured leave the FAPs as they are.
+    from.ens = 70;
+    EXPECT_DOUBLE_EQ(ensByEyeSeparation(brow, from, to)[*productFapIndex(31)], 200);
+    from.ens = 0.1;
+    EXPECT_DOUBLE_EQ(ensByEyeSeparation(brow, from, to)[*productFapIndex(31)], 50);
+    EXPECT_EQ(ensByEyeSeparation(f, Fapus{}, to), f);
+    EXPECT_EQ(ensByEyeSeparation(f, from, Fapus{}), f);
+}
+
 TEST(Faps, LidsByEyeSeparationWhereThePortraitsEyesAreNarrower) {
     // The performer's eyes open 0.3 of their eye separation, the portrait's 0.2: their lid FAPs
     // are worth 1.5 of the portrait's.

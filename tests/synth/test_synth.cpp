@@ -387,6 +387,40 @@ TEST(LidsByEyeSeparation, APerformersUnitsMoveANarrowerEyedPortraitsLidsByTheFac
     EXPECT_NEAR(a->lastControl()[lid].y, a->lastControl()[lower].y, 1e-9);
 }
 
+TEST(BrowsByEyeSeparation, APerformersUnitsRaiseTheBrowsByTheFacesSizesAndTheModelSeesTheFaps) {
+    // A performer whose eyes sit 1.5 times as far above the nose, for their eye separation, as
+    // the portrait's: their brow FAP of 100 raises the portrait's brow 150 of its ENS units; the
+    // texture model is asked with the 100; without their units, or with the option off, ENS.
+    const synth::TargetFace t = test::syntheticPortraitTarget();
+    const auto model = test::syntheticLinearModel();
+    synth::SynthOptions on;
+    on.transfer = synth::TransferOptions::raw(*model);
+    synth::SynthOptions off = on;
+    off.browsByEyeSeparation = false;
+    auto a = synth::Synthesizer::create(model, t, on);
+    auto b = synth::Synthesizer::create(model, t, off);
+    ASSERT_TRUE(a.ok() && b.ok());
+    mpeg4::Fapus performer = t.fapus;
+    performer.ens *= 1.5;
+    const synth::PerformerFrame units{cv::Mat(), {}, performer};
+    FapVector f{};
+    f[*mpeg4::productFapIndex(31)] = 100;
+    f[*mpeg4::productFapIndex(3)] = 60;  // the jaw (MNS) is not rescaled by the brows' units
+    const std::size_t brow = *mpeg4::productIndex({4, 1}), chin = *mpeg4::productIndex({2, 1});
+    const double ens = t.fapus.ens, mns = t.fapus.mns;
+    ASSERT_TRUE(a->render(f, &units).ok());
+    EXPECT_NEAR(t.fps.at(4, 1).y - a->lastControl()[brow].y, 150 * ens, 1e-9);
+    EXPECT_NEAR(a->lastControl()[chin].y - t.fps.at(2, 1).y, 60 * mns, 1e-9);
+    const cv::Mat scaled = a->lastRatio().clone();
+    ASSERT_TRUE(a->render(f).ok());
+    EXPECT_NEAR(t.fps.at(4, 1).y - a->lastControl()[brow].y, 100 * ens, 1e-9);
+    ASSERT_TRUE(b->render(f, &units).ok());
+    EXPECT_NEAR(t.fps.at(4, 1).y - b->lastControl()[brow].y, 100 * ens, 1e-9);
+    cv::Mat diff;
+    cv::absdiff(scaled, b->lastRatio(), diff);
+    EXPECT_EQ(cv::countNonZero(diff.reshape(1) > 0), 0);
+}
+
 TEST(Synthesizer, PixelsBeyondTheFeatherAreUntouched) {
     const synth::TargetFace t = portraitTarget();
     auto s = synth::Synthesizer::create(test::syntheticLinearModel(), t);

@@ -144,6 +144,12 @@ cli::Parser synthParser() {
         "faces' eye separations, never past shut; irisd: in each face's own eye opening,\n"
         "as MPEG-4 (--faps always does)",
         "face");
+    args.option(
+        "brow-units", "face|ens",
+        "with --drive: face: the brows move the portrait by the performer's movement times\n"
+        "the ratio of the two faces' eye separations (its size); ens: in the portrait's own\n"
+        "eye-nose separation, as MPEG-4 (--faps always does)",
+        "face");
     args.option("feather", "F", "composite feather, in eye distances", "0.05");
     args.option("head-roll", "DEG",
                 "the avatar's head tilts with the performer's, up to DEG degrees (0: never)", "12");
@@ -246,6 +252,10 @@ Result<SynthSettings> synthSettings(const cli::Parser &args) {
             return usage("--lid-units: '" + args.get("lid-units") + "' is not face or irisd");
         }
         opts.lidsByEyeSeparation = args.get("lid-units") == "face";
+        if (args.get("brow-units") != "face" && args.get("brow-units") != "ens") {
+            return usage("--brow-units: '" + args.get("brow-units") + "' is not face or ens");
+        }
+        opts.browsByEyeSeparation = args.get("brow-units") == "face";
         opts.featherSigma = args.getDouble("feather", 0, 0.5);
         opts.maxRollDegrees = args.getDouble("head-roll", 0, 30);
         opts.maxYawDegrees = args.getDouble("head-yaw", 0, 30);
