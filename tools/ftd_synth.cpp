@@ -459,8 +459,8 @@ static int run(int argc, char **argv) {
                       {"share_at_min", double(ratioLow) / ratioCount},
                       {"share_at_max", double(ratioHigh) / ratioCount}};
     }
-    // The two faces' proportions the retargeting works from (mnsByEyeSeparation,
-    // lidsByEyeSeparation): each face's eye opening and mouth-nose separation per eye separation.
+    // The two faces' proportions the retargeting works from (synth::retargetedBySize): each face's
+    // eye opening, mouth-nose and eye-nose separations per eye separation.
     auto proportions = [](const mpeg4::Fapus &u) {
         return json{{"eye_opening", u.irisd / u.es},
                     {"mouth_nose", u.mns / u.es},
@@ -469,21 +469,15 @@ static int run(int argc, char **argv) {
     json units = {{"target", proportions(targetFapus)}, {"performer", nullptr}};
     if (args.has("drive")) {
         units["performer"] = proportions(performerFapus);
+        // A unit FAP of each retargeted kind through the synthesiser's own retargeting.
+        const std::size_t lid = *mpeg4::productFapIndex(19), jaw = *mpeg4::productFapIndex(3),
+                          brow = *mpeg4::productFapIndex(31);
         mpeg4::FapVector one{};
-        one[*mpeg4::productFapIndex(19)] = one[*mpeg4::productFapIndex(3)] = 1;
-        one[*mpeg4::productFapIndex(31)] = 1;
-        const auto lids = opts.lidsByEyeSeparation
-                              ? mpeg4::lidsByEyeSeparation(one, performerFapus, targetFapus)
-                              : one;
-        const auto mouth = opts.mouthByEyeSeparation
-                               ? mpeg4::mnsByEyeSeparation(one, performerFapus, targetFapus)
-                               : one;
-        units["lid_factor"] = lids[*mpeg4::productFapIndex(19)];
-        units["mouth_factor"] = mouth[*mpeg4::productFapIndex(3)];
-        const auto brows = opts.browsByEyeSeparation
-                               ? mpeg4::ensByEyeSeparation(one, performerFapus, targetFapus)
-                               : one;
-        units["brow_factor"] = brows[*mpeg4::productFapIndex(31)];
+        one[lid] = one[jaw] = one[brow] = 1;
+        const auto f = synth::retargetedBySize(one, opts, performerFapus, targetFapus);
+        units["lid_factor"] = f[lid];
+        units["mouth_factor"] = f[jaw];
+        units["brow_factor"] = f[brow];
     }
     // How a darkening texture deepens each channel (SynthOptions::portraitShading): BGR.
     json shadingJson = {{"mode", args.get("shading")}, {"bgr", nullptr}};

@@ -150,16 +150,15 @@ std::vector<Point> HeadTurn::turned(const std::vector<Point> &points, const Head
     cv::Matx33d r(cr * cy, cr * sy * sp - sr * cp, cr * sy * cp + sr * sp,  //
                   sr * cy, sr * sy * sp + cr * cp, sr * sy * cp - cr * sp,  //
                   -sy, cy * sp, cy * cp);
+    const double cq = std::cos(ownRoll_), sq = std::sin(ownRoll_);
     if (ownYaw_ != 0 || ownRoll_ != 0) {
         const double ct = std::cos(ownYaw_), st = std::sin(ownYaw_);
-        const double cq = std::cos(ownRoll_), sq = std::sin(ownRoll_);
         const cv::Matx33d own = cv::Matx33d(cq, -sq, 0, sq, cq, 0, 0, 0, 1) * cv::Matx33d(ct, 0, st, 0, 1, 0, -st, 0, ct);
         r = own * r * own.t();
     }
     const double r00 = r(0, 0), r01 = r(0, 1), r10 = r(1, 0), r11 = r(1, 1);
     // The depth's share along the face's own across and down (the image's when it is upright),
     // each about its own pivot depth: the rim's across, the chin's down.
-    const double cq = std::cos(ownRoll_), sq = std::sin(ownRoll_);
     const double across = cq * r(0, 2) + sq * r(1, 2), down = -sq * r(0, 2) + cq * r(1, 2);
     const std::size_t face = std::min({kFaceCount, out.size(), depth_.size()});
     for (std::size_t i = 0; i < face; ++i) {

@@ -324,6 +324,15 @@ Result<void> Synthesizer::renderLiu(const PerformerFrame &current) {
     return {};
 }
 
+mpeg4::FapVector retargetedBySize(const mpeg4::FapVector &faps, const SynthOptions &options,
+                                  const mpeg4::Fapus &performer, const mpeg4::Fapus &target) {
+    mpeg4::FapVector out = faps;
+    if (options.mouthByEyeSeparation) out = mpeg4::mnsByEyeSeparation(out, performer, target);
+    if (options.lidsByEyeSeparation) out = mpeg4::lidsByEyeSeparation(out, performer, target);
+    if (options.browsByEyeSeparation) out = mpeg4::ensByEyeSeparation(out, performer, target);
+    return out;
+}
+
 Result<void> Synthesizer::render(const mpeg4::FapVector &faps, cv::Mat &frame, const PerformerFrame *current) {
     return render(faps, frame, current, HeadPose{});
 }
@@ -352,14 +361,8 @@ Result<void> Synthesizer::render(const mpeg4::FapVector &faps, cv::Mat &frame, c
     // last render (the avatar at rest with nobody there, once the easing has reached exactly 0)
     // is that picture again, so only the composite and the lids and mouth are redone.
     mpeg4::FapVector geometry = options_.response.apply(faps);
-    if (options_.mouthByEyeSeparation && current && current->fapus) {
-        geometry = mpeg4::mnsByEyeSeparation(geometry, *current->fapus, target_.fapus);
-    }
-    if (options_.lidsByEyeSeparation && current && current->fapus) {
-        geometry = mpeg4::lidsByEyeSeparation(geometry, *current->fapus, target_.fapus);
-    }
-    if (options_.browsByEyeSeparation && current && current->fapus) {
-        geometry = mpeg4::ensByEyeSeparation(geometry, *current->fapus, target_.fapus);
+    if (current && current->fapus) {
+        geometry = retargetedBySize(geometry, options_, *current->fapus, target_.fapus);
     }
     const bool again = options_.method != Method::Liu && last_ && last_->faps == faps &&
                        last_->geometry == geometry && last_->head.roll == shown.roll &&

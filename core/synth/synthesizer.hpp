@@ -114,6 +114,12 @@ struct PerformerFrame {
     std::optional<mpeg4::Fapus> fapus = std::nullopt;
 };
 
+// The FAPs as the mesh takes them from a performer measured in `performer`'s units, on a portrait
+// in `target`'s: SynthOptions' retargeting by the faces' sizes, each step as on (the mouth's MNS,
+// the lids, the brows' ENS). The response gains are not applied here. Pure.
+mpeg4::FapVector retargetedBySize(const mpeg4::FapVector &faps, const SynthOptions &options,
+                                  const mpeg4::Fapus &performer, const mpeg4::Fapus &target);
+
 class Synthesizer {
 public:
     // Step 1. Requires a finalised model (from readModel or the trainer). Fails (InvalidArgument)
