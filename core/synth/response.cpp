@@ -91,10 +91,19 @@ const char *responseGroupName(ResponseGroup g) {
     return kNames[static_cast<std::size_t>(g)];
 }
 
+double mouthOpenShare(const mpeg4::FapVector &faps) {
+    // lower_t_midlip (4) is positive down, raise_b_midlip (5) positive up: both close the mouth.
+    const double open = -(faps[slot(4)] + faps[slot(5)]) / 1024.0;
+    return std::clamp((open - kGainFadeFrom) / (kGainFadeTo - kGainFadeFrom), 0.0, 1.0);
+}
+
 mpeg4::FapVector ResponseGains::apply(const mpeg4::FapVector &faps) const {
     mpeg4::FapVector out = faps;
+    const double faded = mouthOpenShare(faps);
     for (const GroupFaps &g : kGroups) {
-        const double k = of(g.group);
+        double k = of(g.group);
+        if (g.group == ResponseGroup::MouthWidth || g.group == ResponseGroup::MouthCorners)
+            k = 1 + (1 - faded) * (k - 1);
         if (k == 1) continue;
         for (const int fap : g.faps) {
             const std::size_t i = slot(fap);

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <tuple>
 
 #include "core/mpeg4/faps.hpp"
 #include "core/synth/response.hpp"
@@ -76,6 +77,44 @@ TEST(ResponseGains, EachGroupScalesItsOwnFapsAndNoOther) {
     EXPECT_DOUBLE_EQ(w[at(20)], -210);
     EXPECT_DOUBLE_EQ(w[at(21)], -100);
     EXPECT_DOUBLE_EQ(w[at(22)], -50);
+}
+
+TEST(ResponseGains, TheMouthsWidthAndCornersGainsFadeOutAsTheMouthOpens) {
+    synth::ResponseGains g;
+    g.gain[static_cast<std::size_t>(synth::ResponseGroup::MouthWidth)] = 1.5;
+    g.gain[static_cast<std::size_t>(synth::ResponseGroup::MouthCorners)] = 1.4;
+    g.gain[static_cast<std::size_t>(synth::ResponseGroup::LipsApart)] = 1.2;
+    g.gain[static_cast<std::size_t>(synth::ResponseGroup::Brows)] = 1.3;
+    // The inner lips part by `mns` MNS beyond the rest: the upper one up by a quarter of it,
+    // the lower one down by three quarters (FAP 4 positive down, FAP 5 positive up).
+    auto parted = [](double mns) {
+        FapVector f{};
+        f[at(4)] = -0.25 * mns * 1024, f[at(5)] = -0.75 * mns * 1024;
+        f[at(53)] = f[at(54)] = -100;  // narrowed
+        f[at(59)] = f[at(60)] = -200;  // corners down
+        f[at(31)] = 100;
+        return f;
+    };
+    EXPECT_DOUBLE_EQ(synth::mouthOpenShare(parted(0)), 0);
+    EXPECT_DOUBLE_EQ(synth::mouthOpenShare(parted(synth::kGainFadeFrom)), 0);
+    EXPECT_NEAR(synth::mouthOpenShare(parted(0.5 * (synth::kGainFadeFrom + synth::kGainFadeTo))), 0.5, 1e-12);
+    EXPECT_DOUBLE_EQ(synth::mouthOpenShare(parted(synth::kGainFadeTo)), 1);
+    EXPECT_DOUBLE_EQ(synth::mouthOpenShare(parted(2)), 1);
+    // A closing mouth (both lips pressed beyond the rest) is a closed one.
+    FapVector pressed{};
+    pressed[at(4)] = 300, pressed[at(5)] = 300;
+    EXPECT_DOUBLE_EQ(synth::mouthOpenShare(pressed), 0);
+
+    const double mid = 0.5 * (synth::kGainFadeFrom + synth::kGainFadeTo);
+    for (const auto &[mns, width, corners] :
+         {std::tuple{0.0, 1.5, 1.4}, std::tuple{mid, 1.25, 1.2}, std::tuple{1.0, 1.0, 1.0}}) {
+        const FapVector f = parted(mns), out = g.apply(f);
+        for (int fap : {53, 54}) EXPECT_NEAR(out[at(fap)], width * f[at(fap)], 1e-9) << mns << " " << fap;
+        for (int fap : {59, 60}) EXPECT_NEAR(out[at(fap)], corners * f[at(fap)], 1e-9) << mns << " " << fap;
+        // The lips' own gain and every other group's stay whatever the opening.
+        for (int fap : {4, 5}) EXPECT_NEAR(out[at(fap)], 1.2 * f[at(fap)], 1e-9) << mns << " " << fap;
+        EXPECT_NEAR(out[at(31)], 130, 1e-9) << mns;
+    }
 }
 
 TEST(ResponseGains, TheSynthesizerMovesTheMeshByTheGainAndAsksTheModelWithoutIt) {
