@@ -80,7 +80,11 @@ double mouthOpenShare(const mpeg4::FapVector &faps);
 const char *responseGroupName(ResponseGroup g);  // "brows", "mouth_width", ...
 
 struct ResponseGains {
-    std::array<double, kResponseGroupCount> gain{1, 1, 1, 1, 1, 1};
+    std::array<double, kResponseGroupCount> gain = [] {  // 1 for every group, however many
+        std::array<double, kResponseGroupCount> ones{};
+        ones.fill(1);
+        return ones;
+    }();
     // The share of the FAPs' movement the landmarker read without a gain (least squares over the
     // probes); 0 where nothing was read (no fit, or no movement).
     std::array<double, kResponseGroupCount> read{};
