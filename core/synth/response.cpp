@@ -101,13 +101,15 @@ mpeg4::FapVector ResponseGains::apply(const mpeg4::FapVector &faps) const {
     mpeg4::FapVector out = faps;
     const double faded = mouthOpenShare(faps);
     for (const GroupFaps &g : kGroups) {
-        double k = of(g.group);
-        if (g.group == ResponseGroup::MouthWidth || g.group == ResponseGroup::MouthCorners)
-            k = 1 + (1 - faded) * (k - 1);
+        const double k = of(g.group);
         if (k == 1) continue;
+        const bool mouth = g.group == ResponseGroup::MouthWidth || g.group == ResponseGroup::MouthCorners;
         for (const int fap : g.faps) {
             const std::size_t i = slot(fap);
-            if (!g.negativeOnly || out[i] < 0) out[i] *= k;
+            if (g.negativeOnly && !(out[i] < 0)) continue;
+            // The mouth narrowed or its corners down (negative) on an open mouth: faded.
+            const bool fades = mouth && out[i] < 0;
+            out[i] *= fades ? 1 + (1 - faded) * (k - 1) : k;
         }
     }
     return out;

@@ -65,16 +65,17 @@ enum class ResponseGroup {
 };
 constexpr std::size_t kResponseGroupCount = 6;
 
-// How far the mouth width's and the corners' gains have faded, 0..1, for FAPs whose inner lips
-// part by `faps`' FAPs 4 and 5: 0 up to kGainFadeFrom MNS of opening beyond the rest, 1 from
-// kGainFadeTo, linear between. Their probes are a closed mouth's widening and its corners' rise
-// and fall, and the gains they give are for those subtle movements. On an open mouth the same
-// FAPs shape the cavity's outline: a yawn narrows the mouth and drops its corners by 0.3 MNS,
-// and with the gains (up to 1.5) its round O became a tall teardrop with a pointed top and no
-// upper lip at its sides (d18 on s42, s1, the cartoon), which dlib reads as less open (the
-// follow report's mouth_open gain 0.64 -> 0.76 on d18 x s42 with the fade). Not because the fit
-// reads an open mouth's corners better: probed with the lips apart, it reads 0.22-0.84 of their
-// movement against 0.37-0.81 closed.
+// How far the gains of a narrowing mouth and of its corners going down have faded, 0..1, for
+// FAPs whose inner lips part by `faps`' FAPs 4 and 5: 0 up to kGainFadeFrom MNS of opening
+// beyond the rest, 1 from kGainFadeTo, linear between. The width's and the corners' probes are a
+// closed mouth's subtle movements. On an open mouth a yawn narrows the mouth and drops its
+// corners by 0.3 MNS, and with the gains (up to 1.5) its round O became a tall teardrop with a
+// pointed top and no upper lip at its sides (d18 on s42, s1, the cartoon), which dlib reads as
+// less open (the follow report's mouth_open gain 0.64 -> 0.76 on d18 x s42 with the fade). A
+// smile's widening and rising corners keep their gains however open: faded too, d0's open smile
+// lost a quarter of its width's gain (1.11 -> 0.81 on s1) for nothing the eye or the fit gained.
+// Not because the fit reads an open mouth's corners better: probed with the lips apart, it reads
+// 0.22-0.84 of their movement against 0.37-0.81 closed.
 constexpr double kGainFadeFrom = 0.2, kGainFadeTo = 0.6;
 double mouthOpenShare(const mpeg4::FapVector &faps);
 const char *responseGroupName(ResponseGroup g);  // "brows", "mouth_width", ...
@@ -91,8 +92,8 @@ struct ResponseGains {
     std::array<double, kResponseGroupCount> error{};  // the standard error of `read`
 
     double of(ResponseGroup g) const { return gain[static_cast<std::size_t>(g)]; }
-    // The FAPs with each group's values times its gain; on an open mouth the mouth width's and
-    // the corners' gains fade out (mouthOpenShare).
+    // The FAPs with each group's values times its gain; on an open mouth the gains of a narrowing
+    // and of corners going down fade out (mouthOpenShare).
     mpeg4::FapVector apply(const mpeg4::FapVector &faps) const;
     bool identity() const;
     // "brows x1.32 (read 0.76 +- 0.04), mouth_width ..." for a log line.

@@ -79,7 +79,7 @@ TEST(ResponseGains, EachGroupScalesItsOwnFapsAndNoOther) {
     EXPECT_DOUBLE_EQ(w[at(22)], -50);
 }
 
-TEST(ResponseGains, TheMouthsWidthAndCornersGainsFadeOutAsTheMouthOpens) {
+TEST(ResponseGains, AnOpenMouthsNarrowingAndDroppingCornersAreNotAmplified) {
     synth::ResponseGains g;
     g.gain[static_cast<std::size_t>(synth::ResponseGroup::MouthWidth)] = 1.5;
     g.gain[static_cast<std::size_t>(synth::ResponseGroup::MouthCorners)] = 1.4;
@@ -114,6 +114,13 @@ TEST(ResponseGains, TheMouthsWidthAndCornersGainsFadeOutAsTheMouthOpens) {
         // The lips' own gain and every other group's stay whatever the opening.
         for (int fap : {4, 5}) EXPECT_NEAR(out[at(fap)], 1.2 * f[at(fap)], 1e-9) << mns << " " << fap;
         EXPECT_NEAR(out[at(31)], 130, 1e-9) << mns;
+        // A smile, open or not: the mouth widened and its corners up keep their whole gains.
+        FapVector smile = f;
+        smile[at(53)] = smile[at(54)] = 100;
+        smile[at(59)] = smile[at(60)] = 200;
+        const FapVector s = g.apply(smile);
+        for (int fap : {53, 54}) EXPECT_NEAR(s[at(fap)], 150, 1e-9) << mns << " " << fap;
+        for (int fap : {59, 60}) EXPECT_NEAR(s[at(fap)], 280, 1e-9) << mns << " " << fap;
     }
 }
 

@@ -129,8 +129,9 @@ cli::Parser synthParser() {
                 "auto: measure at enrolment how much of each FAP group's movement\n"
                 "(brows, mouth width, corners, lips, jaw, raised upper lids) dlib reads back off\n"
                 "this portrait's renders, and move its mesh by the inverse (1-1.5x), so the\n"
-                "avatar's features move as far as the performer's (the mouth width's and\n"
-                "corners' gains fade out as the lips part 0.2-0.6 MNS); off: the FAPs as given",
+                "avatar's features move as far as the performer's (a narrowing mouth's and\n"
+                "its falling corners' gains fade out as the lips part 0.2-0.6 MNS); off: the FAPs\n"
+                "as given",
                 "auto");
     args.option(
         "mouth-units", "face|mns",
