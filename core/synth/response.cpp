@@ -97,6 +97,12 @@ double mouthOpenShare(const mpeg4::FapVector &faps) {
     return std::clamp((open - kGainFadeFrom) / (kGainFadeTo - kGainFadeFrom), 0.0, 1.0);
 }
 
+double mouthCarried(const mpeg4::FapVector &faps) {
+    // lower_t_midlip_o (51) is positive down, raise_b_midlip_o (52) positive up; the corners'
+    // raise_*_cornerlip_o (59, 60) positive up, all in MNS.
+    return (1 - mouthOpenShare(faps)) * 0.5 * (faps[slot(52)] - faps[slot(51)]);
+}
+
 mpeg4::FapVector ResponseGains::apply(const mpeg4::FapVector &faps) const {
     mpeg4::FapVector out = faps;
     const double faded = mouthOpenShare(faps);
@@ -107,9 +113,12 @@ mpeg4::FapVector ResponseGains::apply(const mpeg4::FapVector &faps) const {
         for (const int fap : g.faps) {
             const std::size_t i = slot(fap);
             if (g.negativeOnly && !(out[i] < 0)) continue;
-            // The mouth narrowed or its corners down (negative) on an open mouth: faded.
-            const bool fades = mouth && out[i] < 0;
-            out[i] *= fades ? 1 + (1 - faded) * (k - 1) : k;
+            // The corners' gain is for their movement against the lips' middles (mouthCarried);
+            // the mouth narrowed or its corners down (negative) on an open mouth: faded.
+            const double c = g.group == ResponseGroup::MouthCorners ? mouthCarried(faps) : 0.0;
+            const double own = out[i] - c;
+            const bool fades = mouth && own < 0;
+            out[i] = c + own * (fades ? 1 + (1 - faded) * (k - 1) : k);
         }
     }
     return out;

@@ -78,6 +78,16 @@ constexpr std::size_t kResponseGroupCount = 6;
 // 0.22-0.84 of their movement against 0.37-0.81 closed.
 constexpr double kGainFadeFrom = 0.2, kGainFadeTo = 0.6;
 double mouthOpenShare(const mpeg4::FapVector &faps);
+
+// How far the whole mouth is carried up (positive) or down, in the corners' FAP units (MNS / 1024):
+// the mean rise of the outer lips' middles (FAPs 51, 52), times 1 - mouthOpenShare. The corners'
+// probe moves the corners with the lips' middles still, so the gain it gives is for the corners'
+// movement against the lips'; the mouth carried down as a whole (a pout with the jaw a little
+// down: d18's lips' middles 0.14 and 0.37 MNS down, its corners 0.35) is read as the lips'
+// movement is (their probe reads 0.66-1.26 of it), and with the whole of it amplified by 1.5 a
+// pout became a beak (s42). On an open mouth the lips' middles part, and their mean is no longer
+// where the mouth is carried, so the reference fades out with the same share as the gains.
+double mouthCarried(const mpeg4::FapVector &faps);
 const char *responseGroupName(ResponseGroup g);  // "brows", "mouth_width", ...
 
 struct ResponseGains {
@@ -92,8 +102,9 @@ struct ResponseGains {
     std::array<double, kResponseGroupCount> error{};  // the standard error of `read`
 
     double of(ResponseGroup g) const { return gain[static_cast<std::size_t>(g)]; }
-    // The FAPs with each group's values times its gain; on an open mouth the gains of a narrowing
-    // and of corners going down fade out (mouthOpenShare).
+    // The FAPs with each group's values times its gain; the corners' gain applies to their
+    // movement beyond mouthCarried, and on an open mouth the gains of a narrowing and of corners
+    // going down fade out (mouthOpenShare).
     mpeg4::FapVector apply(const mpeg4::FapVector &faps) const;
     bool identity() const;
     // "brows x1.32 (read 0.76 +- 0.04), mouth_width ..." for a log line.

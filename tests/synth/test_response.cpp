@@ -124,6 +124,35 @@ TEST(ResponseGains, AnOpenMouthsNarrowingAndDroppingCornersAreNotAmplified) {
     }
 }
 
+TEST(ResponseGains, TheCornersGainIsForTheirMovementAgainstTheLipsMiddles) {
+    synth::ResponseGains g;
+    g.gain[static_cast<std::size_t>(synth::ResponseGroup::MouthCorners)] = 1.5;
+    // A pout with the jaw a little down, closed (d18's frame 27, rounded): the outer lips'
+    // middles 0.15 and 0.35 MNS down, the corners 0.35 down.
+    FapVector pout{};
+    pout[at(51)] = 150, pout[at(52)] = -350;
+    pout[at(59)] = pout[at(60)] = -350;
+    EXPECT_DOUBLE_EQ(synth::mouthCarried(pout), -250);
+    const FapVector out = g.apply(pout);
+    // The mouth carried down by 250, the corners' own 100 down beyond it times 1.5.
+    for (int fap : {59, 60}) EXPECT_DOUBLE_EQ(out[at(fap)], -250 - 150) << fap;
+    for (int fap : {51, 52}) EXPECT_DOUBLE_EQ(out[at(fap)], pout[at(fap)]) << fap;
+    // A smile with the lips' middles still: the whole rise is the corners' own.
+    FapVector smile{};
+    smile[at(59)] = smile[at(60)] = 200;
+    EXPECT_DOUBLE_EQ(g.apply(smile)[at(59)], 300);
+    // Lips' middles moving apart (an opening) carry nothing: the mean of up and down is 0.
+    FapVector apart{};
+    apart[at(51)] = -100, apart[at(52)] = -100;
+    EXPECT_DOUBLE_EQ(synth::mouthCarried(apart), 0);
+    // On a wide-open mouth the reference fades with the gains: the corners as asked.
+    FapVector yawn = pout;
+    yawn[at(4)] = -100, yawn[at(5)] = -900;
+    EXPECT_DOUBLE_EQ(synth::mouthOpenShare(yawn), 1);
+    EXPECT_DOUBLE_EQ(synth::mouthCarried(yawn), 0);
+    for (int fap : {59, 60}) EXPECT_DOUBLE_EQ(g.apply(yawn)[at(fap)], -350) << fap;
+}
+
 TEST(ResponseGains, TheSynthesizerMovesTheMeshByTheGainAndAsksTheModelWithoutIt) {
     // stretch_l_cornerlip_o (53) of 100 with a mouth-width gain of 1.25 moves the corner 8.3 by
     // 125 MW units; the texture model gets the 100 (the ratio equals the one without the gain).
