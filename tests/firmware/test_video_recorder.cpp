@@ -8,6 +8,7 @@
 #include <condition_variable>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include <opencv2/videoio.hpp>
 
@@ -103,11 +104,16 @@ TEST(VideoRecorder, WritesARealVideoFromPicturesOrJpegs) {
         drivers::SinkFormat f{64, 48, 25};
         f.jpegQuality = 90;
         ASSERT_TRUE((*sink)->open(f));
+        // The pictures outlive the recorder's thread (close() joins it): freed here while the
+        // thread had just let one go, the free raced its read in TSan's eyes, since OpenCV's
+        // reference count is inside the uninstrumented libopencv_core (pixel_handoff.hpp); the
+        // daemon says the order with takePixelsBack, a test of the recorder need not.
+        std::vector<cv::Mat> pictures;
         VideoRecorder r(std::move(*sink));
         drivers::JpegEncoder enc(90);
         for (int k = 0; k < 10; ++k) {
-            const cv::Mat m = ftd::test::flatFrame(k);
-            r.add(m, withJpeg ? *enc.encode(m) : nullptr);
+            pictures.push_back(ftd::test::flatFrame(k));
+            r.add(pictures.back(), withJpeg ? *enc.encode(pictures.back()) : nullptr);
         }
         ASSERT_TRUE(r.close());
         EXPECT_EQ(r.written(), 10);
