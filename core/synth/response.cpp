@@ -106,6 +106,7 @@ double mouthCarried(const mpeg4::FapVector &faps) {
 mpeg4::FapVector ResponseGains::apply(const mpeg4::FapVector &faps) const {
     mpeg4::FapVector out = faps;
     const double faded = mouthOpenShare(faps);
+    const double carried = mouthCarried(faps);
     for (const GroupFaps &g : kGroups) {
         const double k = of(g.group);
         if (k == 1) continue;
@@ -115,7 +116,7 @@ mpeg4::FapVector ResponseGains::apply(const mpeg4::FapVector &faps) const {
             if (g.negativeOnly && !(out[i] < 0)) continue;
             // The corners' gain is for their movement against the lips' middles (mouthCarried);
             // the mouth narrowed or its corners down (negative) on an open mouth: faded.
-            const double c = g.group == ResponseGroup::MouthCorners ? mouthCarried(faps) : 0.0;
+            const double c = g.group == ResponseGroup::MouthCorners ? carried : 0.0;
             const double own = out[i] - c;
             const bool fades = mouth && own < 0;
             out[i] = c + own * (fades ? 1 + (1 - faded) * (k - 1) : k);
