@@ -46,6 +46,14 @@ constexpr float kLidFloor = 0.8f;
 // linearly to nothing at the crease: a lid lit to the crease was a flat patch with a hard top
 // edge against the orbit's shadow on s4 and Einstein.
 constexpr float kLidRamp = 0.4f;
+// The covered area's top, from corner to corner: its height over the corners' chord goes as
+// (4 t (1 - t))^kCoverFullness of the crease's, a half-ellipse (an eyeball's lid is round) rather
+// than the parabola (1) it was. The parabola thinned to a sliver towards the corners, where the
+// cover's feather left it half transparent, and the portrait's own upper-lid fold, which rises
+// steeply from the inner corner, showed through a shut lid as a dark tick (d3's frowns and d14's
+// blinks on s42, s1, the Mona Lisa). At 0.15 of the way from a corner the half-ellipse keeps 0.71
+// of the crease's height, the parabola 0.51.
+constexpr double kCoverFullness = 0.5;
 
 double project(Point d, Point down) { return d.x * down.x + d.y * down.y; }
 
@@ -325,9 +333,9 @@ double EyeLids::draw(const mpeg4::FeaturePoints &f, cv::Mat &frame, cv::Rect *to
         // The lid's edge: the moved upper lid, never below the lower one.
         const Point lidEdge = project(lo - u, down_) > 0 ? u : lo;
         // The covered area: the crease down to the lid's edge, corner to corner (the squeezed
-        // eye below it stays visible until the lid reaches the lower lid).
+        // eye below it stays visible until the lid reaches the lower lid); its top a half-ellipse.
         std::vector<cv::Point> poly;
-        quadraticThrough(o, crease, i, 16, kShift, poly);
+        bulgeThrough(o, crease, i, kCoverFullness, 24, kShift, poly);
         std::vector<cv::Point> lower;
         quadraticThrough(i, lidEdge, o, 16, kShift, lower);
         poly.insert(poly.end(), lower.begin(), lower.end());

@@ -5,7 +5,8 @@
 // into a band and the lid's fold and crease slide down over them, which a viewer (and dlib's
 // landmarker: a blink measured as a wider eye, r -0.5 on d14 x Mona Lisa) reads as an open eye
 // under a heavy brow. So as an eye closes beyond its rest opening, the lid is drawn over it: the
-// area from the crease (halfway from the lid to the brow) down to the moved upper lid becomes the
+// area from the crease (three quarters of the way from the lid to the brow; from corner to corner
+// under a half-ellipse, which keeps its height towards the corners) down to the moved upper lid becomes the
 // portrait's own lid skin (filled from around it; near the lashes no darker than 0.8 of the lid's
 // lit skin at rest, in the skin's hue, as a deep-set brow's shadow would make it, and as dark as
 // the orbit at the crease), a little darker towards the lashes, with a band of lashes along the

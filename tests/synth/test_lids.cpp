@@ -8,6 +8,7 @@
 
 #include "core/ftd/face_geometry.hpp"
 #include "core/mpeg4/faps.hpp"
+#include "core/synth/curve.hpp"
 #include "core/synth/eyelids.hpp"
 #include "core/synth/skin.hpp"
 #include "core/synth/target.hpp"
@@ -391,4 +392,69 @@ TEST(EyeLids, AShutLidUnderADeepBrowIsLitNearItsLashesAndShadedToTheCrease) {
     // Towards the crease it goes into the orbit's shadow (lit to the crease: 0.8 of the lid's).
     EXPECT_LT(synth::luma(high), 0.6 * synth::luma(mid))
         << high << " near the crease, " << mid << " half way";
+}
+
+// A shut lid covers the lid's skin near its corners too: the covered area's top is a
+// half-ellipse through the corners and the crease (eyelids.cpp, kCoverFullness). As a parabola
+// it thinned to a sliver there, its feather left it half transparent, and the portrait's own
+// upper-lid fold, rising steeply from the inner corner, showed through a shut eye as a dark tick.
+TEST(EyeLids, AShutLidCoversTheFoldNearItsInnerCorner) {
+    const auto enrolled = enrolBigSyntheticPortrait();
+    ASSERT_TRUE(enrolled.ok()) << enrolled.error().message;
+    const synth::TargetFace &t = *enrolled;
+    const synth::EyeLids lids = synth::EyeLids::create(t);
+    const double skin = 220;
+    cv::Mat frame(t.image.size(), CV_8UC3, cv::Scalar::all(skin));
+    mpeg4::FapVector f{};
+    f[*mpeg4::productFapIndex(19)] = 1024;  // the face's left upper lid shut
+    const mpeg4::FeaturePoints shut = mpeg4::applyFaps(t.fps, t.fapus, f);
+    ASSERT_GT(lids.closure(shut, 0), 0.95);
+    // The fold: a dark stroke rising from near the inner corner, 0.40 of the crease's height over
+    // the corners' chord at 0.1 of the way from the corner and 0.55 at 0.15: over the parabola's
+    // top there (0.36, 0.51), well under the half-ellipse's (0.60, 0.71).
+    const Point o = shut.at(3, 7), i = shut.at(3, 11), m = 0.5 * (o + i);
+    const Point crease = shut.at(3, 1) + 0.75 * (shut.at(4, 3) - shut.at(3, 1));
+    const Point up = crease - m;
+    const Point a = i + 0.1 * (o - i) + 0.40 * up, b = i + 0.15 * (o - i) + 0.55 * up;
+    cv::Mat folded = frame.clone();
+    cv::line(folded, cv::Point(cvRound(a.x), cvRound(a.y)), cv::Point(cvRound(b.x), cvRound(b.y)), cv::Scalar::all(60), 2, cv::LINE_AA);
+    const cv::Rect near(cv::Point(cvRound(std::min(a.x, b.x)) - 2, cvRound(std::min(a.y, b.y)) - 2),
+                        cv::Point(cvRound(std::max(a.x, b.x)) + 3, cvRound(std::max(a.y, b.y)) + 3));
+    auto mostApart = [&](const cv::Mat &x, const cv::Mat &y) {
+        cv::Mat d, g;
+        cv::absdiff(x(near), y(near), d);
+        cv::cvtColor(d, g, cv::COLOR_BGR2GRAY);
+        double most = 0;
+        cv::minMaxLoc(g, nullptr, &most);
+        return most;
+    };
+    ASSERT_GT(mostApart(folded, frame), 100) << "the fold must be drawn";
+    // The same lid drawn over the skin with and without the fold: the fill under the cover comes
+    // from the even skin around, and of the stroke's 160 grey levels only what the cover's
+    // feather lets through is left (here 38; 97 under the parabola).
+    lids.draw(shut, frame);
+    lids.draw(shut, folded);
+    EXPECT_LT(mostApart(folded, frame), 50) << "grey levels of the fold left on the shut lid";
+}
+
+// bulgeAt by hand: the ends and the middle are the three points whatever the fullness; at
+// fullness 1 it is the quadratic through them; at 0.5 its offset from the chord is a
+// half-ellipse's, sqrt(4 t (1 - t)) of the middle's.
+TEST(Curve, ABulgeThroughThreePointsIsTheQuadraticAtFullnessOneAndAnEllipseAtAHalf) {
+    const Point a{10, 20}, m{32, 4}, b{50, 24};
+    for (double p : {0.5, 1.0}) {
+        EXPECT_NEAR(distance(synth::bulgeAt(a, m, b, 0, p), a), 0, 1e-12);
+        EXPECT_NEAR(distance(synth::bulgeAt(a, m, b, 1, p), b), 0, 1e-12);
+        EXPECT_NEAR(distance(synth::bulgeAt(a, m, b, 0.5, p), m), 0, 1e-12);
+    }
+    for (double t : {0.05, 0.15, 0.3, 0.7, 0.9}) {
+        EXPECT_NEAR(distance(synth::bulgeAt(a, m, b, t, 1), synth::quadraticAt(a, m, b, t)), 0, 1e-12) << t;
+        const Point chord = a + t * (b - a), off = m - 0.5 * (a + b);
+        const Point want = chord + std::sqrt(4 * t * (1 - t)) * off;
+        EXPECT_NEAR(distance(synth::bulgeAt(a, m, b, t, 0.5), want), 0, 1e-12) << t;
+    }
+    // 0.15 of the way from an end: 0.71 of the middle's height, against the parabola's 0.51.
+    const Point flat0{0, 0}, top{50, -10}, flat1{100, 0};
+    EXPECT_NEAR(-synth::bulgeAt(flat0, top, flat1, 0.15, 0.5).y, 7.14, 0.01);
+    EXPECT_NEAR(-synth::bulgeAt(flat0, top, flat1, 0.15, 1.0).y, 5.10, 0.01);
 }
