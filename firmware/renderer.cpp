@@ -78,6 +78,7 @@ Result<std::unique_ptr<Renderer>> build(const AvatarSettings &settings, face::Fa
                          "avatar.target: " + settings.target + ": " + target.error().message);
     }
     if (!target->otherFaces.empty()) log::warn("avatar.target: " + settings.target + ": " + target->otherFaces);
+    if (target->enlarged > 1) log::warn("avatar.target: " + settings.target + ": " + synth::describeEnlarged(*target));
     auto method = synth::parseMethod(settings.method);
     if (!method) return makeError(ErrorCode::InvalidArgument, "avatar.method: " + method.error().message);
     synth::SynthOptions options;

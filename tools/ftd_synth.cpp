@@ -183,6 +183,7 @@ static int run(int argc, char **argv) {
     // ---- the FAPs (and, with --drive, the performer's frames)
     if (!target->otherFaces.empty() && !args.has("face"))
         warnings.push_back(targetPath + ": " + target->otherFaces);
+    if (target->enlarged > 1) warnings.push_back(targetPath + ": " + synth::describeEnlarged(*target));
     auto driving = args.has("faps")
                        ? tools::fapsFromFile(args.get("faps"), settings->firstFrames, targetFapus)
                        : tools::fapsFromVideo(args.get("drive"), *settings, *landmarker);
@@ -493,6 +494,7 @@ static int run(int argc, char **argv) {
                 {"fps", outFps},
                 {"out", args.get("out")},
                 {"target_eye_distance_px", targetFace.eyeDistance},
+                {"target_enlarged", targetFace.enlarged},
                 {"target_region", {region.x, region.y, region.width, region.height}},
                 {"btemp_scale", synth->btempScale()},
                 {"ms_per_frame", 1000 * synthSeconds / std::max<std::size_t>(1, faps.size())},

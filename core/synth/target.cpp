@@ -132,10 +132,28 @@ Result<TargetFace> enrolTarget(const cv::Mat &image, face::FaceLandmarker &landm
         for (std::size_t i = 0; i < faces.size(); ++i) os << " " << i << ": " << describeBox(faces[i].rect) << (i + 1 < faces.size() ? ";" : "");
         others = os.str();
     }
-    const mpeg4::IbugLandmarks lm = landmarker.fit(*bgr, faces[pick].rect);
+    mpeg4::IbugLandmarks lm = landmarker.fit(*bgr, faces[pick].rect);
+    cv::Rect2d box = faces[pick].rect;
+    double enlarged = 1.0;
+    if (options.enlargeSmallFaces && options.minEyeDistance > 0) {
+        const mpeg4::FeaturePoints found = mpeg4::fromIbug68(lm);
+        const double iod = distance(found.at(3, 5), found.at(3, 6));
+        const double k = options.enlargeTo * options.minEyeDistance / iod;
+        if (iod > 0 && iod < options.minEyeDistance && k <= options.maxEnlarge) {
+            // dlib fitted afresh on the enlarged picture: its points on a thumbnail are a few
+            // pixels apart, and scaled up they would keep that error times k.
+            cv::Mat big;
+            cv::resize(*bgr, big, cv::Size(), k, k, cv::INTER_CUBIC);
+            *bgr = big;
+            box = cv::Rect2d(box.x * k, box.y * k, box.width * k, box.height * k);
+            lm = landmarker.fit(*bgr, box);
+            enlarged = k;
+        }
+    }
     auto t = enrolTarget(*bgr, mpeg4::fromIbug68(lm), options);
     if (!t) return t.error();
-    t->faceBox = cv::Rect(faces[pick].rect) & cv::Rect(cv::Point(0, 0), bgr->size());
+    t->enlarged = enlarged;
+    t->faceBox = cv::Rect(box) & cv::Rect(cv::Point(0, 0), bgr->size());
     t->detectScale = usedScale;
     t->facesFound = static_cast<int>(faces.size());
     t->otherFaces = others;
@@ -143,6 +161,15 @@ Result<TargetFace> enrolTarget(const cv::Mat &image, face::FaceLandmarker &landm
     for (const int i : {43, 44, 46, 47, 37, 38, 40, 41}) t->lids.push_back(lm[static_cast<std::size_t>(i)]);
     t->landmarks = lm;
     return t;
+}
+
+std::string describeEnlarged(const TargetFace &t) {
+    std::ostringstream os;
+    os.precision(3);
+    os << "its face has only " << t.eyeDistance / t.enlarged << " px between the pupils: the portrait was enlarged "
+       << t.enlarged << "x to " << t.image.cols << "x" << t.image.rows << " (the avatar's size), so the face has "
+       << t.eyeDistance << "; a larger portrait would be sharper";
+    return os.str();
 }
 
 }  // namespace ftd::synth

@@ -33,6 +33,9 @@ struct TargetFace {
     double eyeDistance = 0;       // px between the pupils (3.5, 3.6)
     double detectScale = 0;       // the detector scale that found it (0 when FPs were given)
     int facesFound = 1;           // faces the detector found (the enrolled one among them)
+    // > 1: the portrait was enlarged by this much before enrolment (EnrolOptions::enlargeSmallFaces);
+    // image, FPs and every length here are the enlarged image's, and so is the avatar's size.
+    double enlarged = 1.0;
     std::string otherFaces;       // when several: "N faces found: 0: WxH at (x,y); 1: ..." (else empty)
     // dlib's jaw line (iBUG points 0-16, ear to ear through the chin), image coordinates: the
     // composite follows the portrait's own chin with it. Empty when the FPs were given.
@@ -55,6 +58,14 @@ struct EnrolOptions {
     // Below this many pixels between the pupils the face is refused: IRISD would be under about
     // 4 px, so eyelid FAPs move the lids by whole pixels, and dlib's fit itself is unreliable.
     double minEyeDistance = 40.0;
+    // With the landmarker: a face the detector finds but under minEyeDistance is not refused; the
+    // portrait is enlarged (bicubic) so that it has enlargeTo times minEyeDistance between the
+    // pupils, and dlib fitted again on the enlarged image. A thumbnail (a 180 px portrait has
+    // about 36 px) is then driven at the enlarged size rather than turned away. Faces that would
+    // need more than maxEnlarge are refused as too small. Given FPs are never enlarged.
+    bool enlargeSmallFaces = true;
+    double enlargeTo = 1.25;
+    double maxEnlarge = 4.0;
 };
 
 // Enrols a face whose FPs are known. Fails with InvalidArgument when the image is empty or not
@@ -64,9 +75,14 @@ Result<TargetFace> enrolTarget(const cv::Mat &image, const mpeg4::FeaturePoints 
                                const EnrolOptions &options = {});
 
 // Finds the face with dlib, then enrols it: options.face, or the largest when several are found
-// (facesFound and otherFaces say so, for a tool to warn). Fails with NotFound when no scale
+// (facesFound and otherFaces say so, for a tool to warn); a small face enlarged first (see
+// EnrolOptions::enlargeSmallFaces; `enlarged` says so). Fails with NotFound when no scale
 // finds a face, and with InvalidArgument when options.face picks one that is not there.
 Result<TargetFace> enrolTarget(const cv::Mat &image, face::FaceLandmarker &landmarker,
                                const EnrolOptions &options = {});
+
+// "its face has only N px between the pupils: the portrait was enlarged K x to WxH (the
+// avatar's size)" for a tool's warning; requires t.enlarged > 1.
+std::string describeEnlarged(const TargetFace &t);
 
 }  // namespace ftd::synth

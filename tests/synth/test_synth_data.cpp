@@ -138,13 +138,46 @@ TEST(SynthData, EnrolmentErrorsNameTheProblem) {
     EXPECT_NE(r.error().message.find("2 faces were found"), std::string::npos) << r.error().message;
 
     // Too small: the painting at a third of its size (about 27 px between the pupils), found by
-    // the detector at double scale, refused by the size check.
+    // the detector at double scale, refused by the size check when it may not be enlarged.
     cv::Mat small;
     cv::resize(monaLisa(), small, cv::Size(), 1.0 / 3, 1.0 / 3, cv::INTER_AREA);
-    r = synth::enrolTarget(small, landmarker());
+    synth::EnrolOptions asIs;
+    asIs.enlargeSmallFaces = false;
+    r = synth::enrolTarget(small, landmarker(), asIs);
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
     EXPECT_NE(r.error().message.find("too small"), std::string::npos) << r.error().message;
+    // ... and when it would take more than the largest enlargement allowed.
+    asIs.enlargeSmallFaces = true;
+    asIs.maxEnlarge = 1.5;
+    r = synth::enrolTarget(small, landmarker(), asIs);
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.error().message.find("too small"), std::string::npos) << r.error().message;
+}
+
+// A thumbnail is driven, not refused: the Mona Lisa at a third of her size (about 27 px between
+// the pupils) is enlarged to 1.25 x 40 px between them, dlib fitted again there, and her FPs land
+// where the full-size painting's do, scaled (within a few pixels of the enlarged image).
+TEST(SynthData, ASmallFaceIsEnlargedToTheSizeItNeeds) {
+    cv::Mat small;
+    cv::resize(monaLisa(), small, cv::Size(), 1.0 / 3, 1.0 / 3, cv::INTER_AREA);
+    auto t = synth::enrolTarget(small, landmarker());
+    ASSERT_TRUE(t.ok()) << t.error().message;
+    EXPECT_GT(t->enlarged, 1.6);
+    EXPECT_LT(t->enlarged, 2.2);
+    EXPECT_NEAR(t->eyeDistance, 50, 4);
+    EXPECT_NEAR(t->image.cols, small.cols * t->enlarged, 1);
+    EXPECT_NEAR(t->image.rows, small.rows * t->enlarged, 1);
+    EXPECT_EQ(t->region & cv::Rect(0, 0, t->image.cols, t->image.rows), t->region);
+    const std::string said = synth::describeEnlarged(*t);
+    EXPECT_NE(said.find("enlarged"), std::string::npos) << said;
+    auto full = synth::enrolTarget(monaLisa(), landmarker());
+    ASSERT_TRUE(full.ok()) << full.error().message;
+    EXPECT_DOUBLE_EQ(full->enlarged, 1.0);
+    const double toFull = static_cast<double>(monaLisa().cols) / t->image.cols;
+    for (const mpeg4::FeaturePointId id : {mpeg4::FeaturePointId{3, 5}, {3, 6}, {9, 15}, {2, 1}, {8, 3}, {8, 4}}) {
+        EXPECT_LT(distance(toFull * t->fps.at(id), full->fps.at(id)), 0.06 * full->eyeDistance) << id.toString();
+    }
 }
 
 TEST(SynthData, ZeroFapsGiveBackTheMonaLisa) {
