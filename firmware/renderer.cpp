@@ -79,6 +79,7 @@ Result<std::unique_ptr<Renderer>> build(const AvatarSettings &settings, face::Fa
     }
     if (!target->otherFaces.empty()) log::warn("avatar.target: " + settings.target + ": " + target->otherFaces);
     if (target->enlarged > 1) log::warn("avatar.target: " + settings.target + ": " + synth::describeEnlarged(*target));
+    if (!target->runsOff.empty()) log::warn("avatar.target: " + settings.target + ": " + target->runsOff);
     auto method = synth::parseMethod(settings.method);
     if (!method) return makeError(ErrorCode::InvalidArgument, "avatar.method: " + method.error().message);
     synth::SynthOptions options;

@@ -184,6 +184,7 @@ static int run(int argc, char **argv) {
     if (!target->otherFaces.empty() && !args.has("face"))
         warnings.push_back(targetPath + ": " + target->otherFaces);
     if (target->enlarged > 1) warnings.push_back(targetPath + ": " + synth::describeEnlarged(*target));
+    if (!target->runsOff.empty()) warnings.push_back(targetPath + ": " + target->runsOff);
     auto driving = args.has("faps")
                        ? tools::fapsFromFile(args.get("faps"), settings->firstFrames, targetFapus)
                        : tools::fapsFromVideo(args.get("drive"), *settings, *landmarker);

@@ -66,14 +66,33 @@ Result<TargetFace> enrolTarget(const cv::Mat &image, const mpeg4::FeaturePoints 
     t.image = std::move(*bgr);
     t.fps = fps;
     const cv::Size size = t.image.size();
+    // How far the FPs run off the image, in eye distances: a portrait cropped tight at the chin
+    // or at one cheek is driven (the warp samples beyond its edge as the edge, and nothing beyond
+    // the edge is ever shown), up to options.maxOutside.
+    const double es = distance(fps.at(3, 5), fps.at(3, 6));
+    double worst = 0;
+    std::size_t worstFp = 0;
     for (std::size_t i = 0; i < mpeg4::kFpCount; ++i) {
         const Point p = fps[i];
-        if (p.x < 0 || p.y < 0 || p.x > size.width - 1 || p.y > size.height - 1) {
-            return makeError(ErrorCode::InvalidArgument,
-                             "the target face leaves the image: FP " + mpeg4::kProductFps[i].toString() +
-                                 " is at (" + std::to_string(p.x) + ", " + std::to_string(p.y) + ") in a " +
-                                 std::to_string(size.width) + "x" + std::to_string(size.height) + " image");
-        }
+        const double off = std::max({-p.x, -p.y, p.x - (size.width - 1), p.y - (size.height - 1), 0.0});
+        if (off > worst) worst = off, worstFp = i;
+    }
+    if (worst > 0 && !(es > 0 && worst <= options.maxOutside * es)) {
+        const Point p = fps[worstFp];
+        std::ostringstream os;
+        os.precision(3);
+        os << "the target face leaves the image: FP " << mpeg4::kProductFps[worstFp].toString() << " is at (" << p.x
+           << ", " << p.y << ") in a " << size.width << "x" << size.height << " image, "
+           << (es > 0 ? worst / es : 0.0) << " eye distances beyond its edge (at most " << options.maxOutside
+           << " can be driven: use a picture with more room around the face)";
+        return makeError(ErrorCode::InvalidArgument, os.str());
+    }
+    if (worst > 0) {
+        std::ostringstream os;
+        os.precision(2);
+        os << "the face runs off the image by " << worst / es << " eye distances (FP "
+           << mpeg4::kProductFps[worstFp].toString() << "): it is driven, and what lies beyond the edge is never shown";
+        t.runsOff = os.str();
     }
     t.eyeDistance = distance(fps.at(3, 5), fps.at(3, 6));
     if (!(t.eyeDistance >= options.minEyeDistance)) {

@@ -36,6 +36,9 @@ struct TargetFace {
     // > 1: the portrait was enlarged by this much before enrolment (EnrolOptions::enlargeSmallFaces);
     // image, FPs and every length here are the enlarged image's, and so is the avatar's size.
     double enlarged = 1.0;
+    // Non-empty when FPs lie beyond the image's edge (EnrolOptions::maxOutside): how far and
+    // which, for a tool's warning.
+    std::string runsOff;
     std::string otherFaces;       // when several: "N faces found: 0: WxH at (x,y); 1: ..." (else empty)
     // dlib's jaw line (iBUG points 0-16, ear to ear through the chin), image coordinates: the
     // composite follows the portrait's own chin with it. Empty when the FPs were given.
@@ -66,10 +69,15 @@ struct EnrolOptions {
     bool enlargeSmallFaces = true;
     double enlargeTo = 1.25;
     double maxEnlarge = 4.0;
+    // FPs may lie this many eye distances beyond the image's edge (a portrait cropped tight at
+    // the chin or a cheek); further out the face is refused. Half an eye distance leaves the
+    // lips inside when the chin is cut off.
+    double maxOutside = 0.5;
 };
 
 // Enrols a face whose FPs are known. Fails with InvalidArgument when the image is empty or not
-// 8-bit grey/BGR, when the face is too small, or when its FPs leave the image; Degenerate when
+// 8-bit grey/BGR, when the face is too small, or when its FPs lie further beyond the image's edge
+// than options.maxOutside (nearer, `runsOff` says so); Degenerate when
 // its FAPUs cannot be measured (a closed eye, a mirrored face).
 Result<TargetFace> enrolTarget(const cv::Mat &image, const mpeg4::FeaturePoints &fps,
                                const EnrolOptions &options = {});

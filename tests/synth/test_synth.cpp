@@ -73,7 +73,8 @@ TEST(Enrolment, RejectsATooSmallFaceAFaceOffTheImageAndDegenerateFps) {
     lenient.minEyeDistance = 20;
     EXPECT_TRUE(synth::enrolTarget(img, small, lenient).ok());
 
-    mpeg4::FeaturePoints off = test::syntheticPortraitFps({-140, 20});
+    // More than half an eye distance off the edge (nearer is driven: test_synth_frames.cpp).
+    mpeg4::FeaturePoints off = test::syntheticPortraitFps({-220, 20});
     r = synth::enrolTarget(img, off);
     ASSERT_FALSE(r.ok());
     EXPECT_NE(r.error().message.find("leaves the image"), std::string::npos) << r.error().message;

@@ -76,3 +76,54 @@ TEST(Synthesizer, TheSameFapsAgainGiveExactlyTheFreshPicture) {
         }
     }
 }
+
+// A portrait cropped tight (target.hpp, EnrolOptions::maxOutside): with its chin or one cheek
+// beyond the image's edge by less than half an eye distance it is enrolled, says so, and is
+// driven (every frame the image's size, written only inside it, the smile and the opened jaw
+// changing the face); further out it is refused, naming the FP. Under ASan (CI) this is also
+// the check that nothing reads past the edge.
+TEST(Synthesizer, DrivesAFaceCroppedTightAtItsChinOrACheek) {
+    const cv::Mat whole = test::syntheticPortrait();
+    const mpeg4::FeaturePoints fps = test::syntheticPortraitFps();
+    const double es = distance(fps.at(3, 5), fps.at(3, 6));
+    const int chinRow = static_cast<int>(fps.at(2, 1).y);
+    const int cheekCol = static_cast<int>(std::floor(std::min(fps.at(3, 8).x, fps.at(3, 7).x)));
+    struct Crop {
+        cv::Rect rect;
+        const char *fp;
+    };
+    const Crop crops[] = {
+        {cv::Rect(0, 0, whole.cols, chinRow - static_cast<int>(0.3 * es)), "2.1"},  // the chin 0.3 es off
+        {cv::Rect(cheekCol + static_cast<int>(0.2 * es), 0, whole.cols - cheekCol - static_cast<int>(0.2 * es), whole.rows),
+         nullptr},  // the outer eye corner 0.2 es off the left edge
+    };
+    for (const Crop &c : crops) {
+        const cv::Mat img = whole(c.rect).clone();
+        mpeg4::FeaturePoints moved = fps;
+        for (auto &p : moved.points()) p = p - Point{static_cast<double>(c.rect.x), static_cast<double>(c.rect.y)};
+        auto t = synth::enrolTarget(img, moved);
+        ASSERT_TRUE(t.ok()) << t.error().message;
+        EXPECT_NE(t->runsOff.find("runs off the image"), std::string::npos) << t->runsOff;
+        if (c.fp) {
+            EXPECT_NE(t->runsOff.find(c.fp), std::string::npos) << t->runsOff;
+        }
+        EXPECT_EQ(t->region & cv::Rect(0, 0, img.cols, img.rows), t->region);
+        auto s = synth::Synthesizer::create(test::syntheticLinearModel(), *t);
+        ASSERT_TRUE(s.ok()) << s.error().message;
+        mpeg4::FapVector f = smile();
+        f[*mpeg4::productFapIndex(3)] = 800;  // the jaw open towards (or past) the edge
+        f[*mpeg4::productFapIndex(5)] = -800;
+        cv::Mat frame;
+        ASSERT_TRUE(s->render(f, frame).ok());
+        EXPECT_EQ(frame.size(), img.size());
+        EXPECT_GT(cv::norm(frame, img, cv::NORM_L1), 0.0);
+        ASSERT_TRUE(s->render(mpeg4::FapVector{}, frame).ok());
+    }
+    // Further off than half an eye distance: refused, naming the FP and the distance.
+    const cv::Mat cut = whole(cv::Rect(0, 0, whole.cols, chinRow - static_cast<int>(0.8 * es))).clone();
+    auto r = synth::enrolTarget(cut, fps);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
+    EXPECT_NE(r.error().message.find("leaves the image"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("2.1"), std::string::npos) << r.error().message;
+}
