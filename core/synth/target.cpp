@@ -161,12 +161,17 @@ Result<TargetFace> enrolTarget(const cv::Mat &image, face::FaceLandmarker &landm
         if (iod > 0 && iod < options.minEyeDistance && k <= options.maxEnlarge) {
             // dlib fitted afresh on the enlarged picture: its points on a thumbnail are a few
             // pixels apart, and scaled up they would keep that error times k.
+            // Even sides, as the daemon makes its portrait's (video sinks and MJPEG viewers
+            // prefer them); the two factors then differ by under a pixel's worth.
+            const cv::Size to(2 * static_cast<int>(std::lround(0.5 * k * bgr->cols)),
+                              2 * static_cast<int>(std::lround(0.5 * k * bgr->rows)));
+            const double kx = static_cast<double>(to.width) / bgr->cols, ky = static_cast<double>(to.height) / bgr->rows;
             cv::Mat big;
-            cv::resize(*bgr, big, cv::Size(), k, k, cv::INTER_CUBIC);
+            cv::resize(*bgr, big, to, 0, 0, cv::INTER_CUBIC);
             *bgr = big;
-            box = cv::Rect2d(box.x * k, box.y * k, box.width * k, box.height * k);
+            box = cv::Rect2d(box.x * kx, box.y * ky, box.width * kx, box.height * ky);
             lm = landmarker.fit(*bgr, box);
-            enlarged = k;
+            enlarged = kx;
         }
     }
     auto t = enrolTarget(*bgr, mpeg4::fromIbug68(lm), options);

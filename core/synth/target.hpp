@@ -62,8 +62,8 @@ struct EnrolOptions {
     // 4 px, so eyelid FAPs move the lids by whole pixels, and dlib's fit itself is unreliable.
     double minEyeDistance = 40.0;
     // With the landmarker: a face the detector finds but under minEyeDistance is not refused; the
-    // portrait is enlarged (bicubic) so that it has enlargeTo times minEyeDistance between the
-    // pupils, and dlib fitted again on the enlarged image. A thumbnail (a 180 px portrait has
+    // portrait is enlarged (bicubic, to even sides) so that it has enlargeTo times minEyeDistance
+    // between the pupils, and dlib fitted again on the enlarged image. A thumbnail (a 180 px portrait has
     // about 36 px) is then driven at the enlarged size rather than turned away. Faces that would
     // need more than maxEnlarge are refused as too small. Given FPs are never enlarged.
     bool enlargeSmallFaces = true;

@@ -167,7 +167,9 @@ TEST(SynthData, ASmallFaceIsEnlargedToTheSizeItNeeds) {
     EXPECT_LT(t->enlarged, 2.2);
     EXPECT_NEAR(t->eyeDistance, 50, 4);
     EXPECT_NEAR(t->image.cols, small.cols * t->enlarged, 1);
-    EXPECT_NEAR(t->image.rows, small.rows * t->enlarged, 1);
+    EXPECT_NEAR(t->image.rows, small.rows * t->enlarged, 2);
+    EXPECT_EQ(t->image.cols % 2, 0);  // even sides, as the daemon's portrait
+    EXPECT_EQ(t->image.rows % 2, 0);
     EXPECT_EQ(t->region & cv::Rect(0, 0, t->image.cols, t->image.rows), t->region);
     const std::string said = synth::describeEnlarged(*t);
     EXPECT_NE(said.find("enlarged"), std::string::npos) << said;
