@@ -463,6 +463,14 @@ add_test(NAME ftd_synth.follow_report COMMAND sh -c
          "rm -rf ${SYNTH_OUT}/follow && mkdir -p ${SYNTH_OUT}/follow && ${FTD_RUN} $<TARGET_FILE:ftd-synth> --model ${FTD_TEST_MODEL} --target ${FTD_DATA_DIR}/joconde.jpg --drive ${FTD_DATA_DIR}/franck.mp4 --first-frames 40 --stride 2 --out ${SYNTH_OUT}/follow/avatar.avi --report ${SYNTH_OUT}/follow && test -s ${SYNTH_OUT}/follow/follow.png && test -s ${SYNTH_OUT}/follow/follow_sheet.png && python3 -c \"import json,sys; j=json.load(open(sys.argv[1])); f=j['features']; assert j['rest_frame']==0, j['rest_frame']; assert len(f)==12 and all(abs(v['r'])<=1 for v in f.values() if v['r'] is not None), f; assert j['pairs']>=15, j['pairs']; assert all('gain' in v['asked'] and 'gain' in v['read'] for v in f.values()), f; assert len(j['series']['eye_both']['asked'])==j['frames']; print('follow report ok')\" ${SYNTH_OUT}/follow/follow.json")
 set_tests_properties(ftd_synth.follow_report PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
                      PASS_REGULAR_EXPRESSION "follow report ok")
+# Where the performer's face is lost (ten black frames in franck's first 48), the avatar eases to
+# rest and the follow report leaves those pairs out of its r and gain (the performer's series is
+# null there, the avatar's is not): a held performer frame measured in their place would be a
+# frozen performer against a moving avatar.
+add_test(NAME ftd_synth.follow_report_skips_a_lost_face COMMAND sh -c
+         "rm -rf ${SYNTH_OUT}/lost && mkdir -p ${SYNTH_OUT}/lost && ffmpeg -v error -y -i ${FTD_DATA_DIR}/franck.mp4 -frames:v 48 -vf \"drawbox=x=0:y=0:w=iw:h=ih:color=black:t=fill:enable='between(n,20,29)'\" -c:v mjpeg -q:v 3 ${SYNTH_OUT}/lost/clip.avi && ${FTD_RUN} $<TARGET_FILE:ftd-synth> --model ${FTD_TEST_MODEL} --target ${FTD_DATA_DIR}/joconde.jpg --drive ${SYNTH_OUT}/lost/clip.avi --out ${SYNTH_OUT}/lost/avatar.avi --report ${SYNTH_OUT}/lost && python3 -c \"import json,sys; j=json.load(open(sys.argv[1])); p=j['series']['eye_both']['performer']; a=j['series']['eye_both']['avatar']; assert j['frames']==48, j['frames']; lost=[i for i,v in enumerate(p) if v is None]; assert lost==list(range(20,30)), lost; assert all(a[i] is not None for i in lost), a; assert j['pairs']<=38, j['pairs']; print('lost face left out')\" ${SYNTH_OUT}/lost/follow.json")
+set_tests_properties(ftd_synth.follow_report_skips_a_lost_face PROPERTIES LABELS "data;programs" FIXTURES_REQUIRED franck_model
+                     PASS_REGULAR_EXPRESSION "lost face left out")
 # A wink narrows that eye on the avatar, not both (issue 12): d3's performer narrows one eye,
 # then the other, in her first 60 frames; the Mona Lisa follows (tests/cli/wink_follows.py).
 if(EXISTS "${FTD_SHARED_DATA_DIR}/clips/d3_woman_frown_wink_surprise.mp4")

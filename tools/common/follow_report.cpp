@@ -87,6 +87,16 @@ void FollowRecorder::add(const cv::Mat &performerFrame, const cv::Mat &avatarFra
     thumbsA_.push_back(thumbnail(avatarFrame, a_.back() ? std::optional<cv::Rect>(ba) : std::nullopt));
 }
 
+void FollowRecorder::addWithoutPerformer(const cv::Mat &avatarFrame, const cv::Rect &avatarWithin,
+                                         std::optional<face::FeatureVector> asked) {
+    asked_.push_back(asked);
+    cv::Rect ba;
+    p_.push_back(std::nullopt);
+    a_.push_back(avatar_->measure(avatarFrame, &ba, avatarWithin));
+    thumbsA_.push_back(thumbnail(avatarFrame, a_.back() ? std::optional<cv::Rect>(ba) : std::nullopt));
+    thumbsP_.push_back(cv::Mat(thumbsA_.back().size(), CV_8UC3, cv::Scalar::all(0)));
+}
+
 std::optional<FollowRecorder::Split> FollowRecorder::split() const {
     if (std::none_of(asked_.begin(), asked_.end(), [](const auto &v) { return v.has_value(); })) return std::nullopt;
     return Split{face::followStats(p_, asked_), face::followStats(asked_, a_)};

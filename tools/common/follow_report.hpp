@@ -52,6 +52,11 @@ public:
     // to what the meter reads off the avatar (the render, and dlib's reading of it).
     void add(const cv::Mat &performerFrame, const cv::Mat &avatarFrame, const cv::Rect &avatarWithin = {},
              std::optional<face::FeatureVector> asked = std::nullopt);
+    // A frame where the performer's face was lost (the avatar easing to rest): the avatar is
+    // measured and kept in the series, the pair left out of every r and gain (a held performer
+    // frame measured in its place would be a frozen performer against a moving avatar).
+    void addWithoutPerformer(const cv::Mat &avatarFrame, const cv::Rect &avatarWithin = {},
+                             std::optional<face::FeatureVector> asked = std::nullopt);
 
     // The performer's rest (neutral) frame, an index into the frames added so far or later. The
     // sheet then opens with it and picks the frames furthest from it; without it, from the

@@ -29,6 +29,7 @@ Result<DrivingFaps> fapsFromFile(const std::string &path, int firstFrames,
                                                     f.mask[48] ? f.values[48] : 0.0,
                                                     f.mask[49] ? f.values[49] : 0.0));
         d.frameOf.push_back(-1);
+        d.faceFound.push_back(false);
     }
     double best = 1e300;
     for (std::size_t i = 0; i < d.faps.size(); ++i) {
@@ -108,6 +109,7 @@ Result<DrivingFaps> fapsFromVideo(const std::string &path, const SynthSettings &
         const double share = easing ? std::max(0.0, 1.0 - (t - easeStart) / 0.5) : 1.0;
         d.heads.push_back({share * heldHead.roll, share * heldHead.yaw, share * heldHead.pitch});
         d.frameOf.push_back(heldFrame);
+        d.faceFound.push_back(found);
     }
     if (d.faps.empty())
         return makeError(ErrorCode::NotFound, path + ": no frame with a usable face");

@@ -20,6 +20,9 @@ struct DrivingFaps {
     std::vector<mpeg4::FapVector> faps;  // per output frame
     std::vector<synth::HeadPose> heads;  // per output frame: the head's roll, yaw and pitch
     std::vector<int> frameOf;            // per output frame: its index into `performer`, or -1
+    // per output frame: the performer's face was found on this very frame (false where it was
+    // lost and frameOf holds the last frame with one, the FAPs easing to rest)
+    std::vector<bool> faceFound;
     std::vector<synth::PerformerFrame> performer;           // the video's frames with a face
     std::optional<synth::PerformerFrame> performerNeutral;  // a video's neutral frame
     mpeg4::Fapus performerFapus{};                          // measured on it
