@@ -64,15 +64,28 @@ Result<std::unique_ptr<Renderer>> build(const AvatarSettings &settings, face::Fa
                              std::to_string(image.rows) + " pixels is too small for a portrait (at least " +
                              std::to_string(kMinSide) + "x" + std::to_string(kMinSide) + ")");
     }
-    if (image.cols > settings.maxWidth) {
-        const double s = static_cast<double>(settings.maxWidth) / image.cols;
-        const cv::Size to(settings.maxWidth, std::max(2, static_cast<int>(std::lround(image.rows * s))));
-        cv::resize(image, image, to, 0, 0, cv::INTER_AREA);
+    // At most max_width wide, even sides (the video sink and most MJPEG viewers prefer them).
+    auto fitted = [&](int width) {
+        cv::Mat out = image;
+        if (image.cols > width) {
+            const double s = static_cast<double>(width) / image.cols;
+            const cv::Size to(width, std::max(2, static_cast<int>(std::lround(image.rows * s))));
+            cv::resize(image, out, to, 0, 0, cv::INTER_AREA);
+        }
+        return out(cv::Rect(0, 0, out.cols & ~1, out.rows & ~1)).clone();
+    };
+    auto target = synth::enrolTarget(fitted(settings.maxWidth), landmarker);
+    if (target && target->enlarged > 1 && image.cols > settings.maxWidth) {
+        // A face too small at max_width (a wide picture, a face far off): scaled down less, from
+        // the picture's own pixels, rather than down and up again; enlarged only beyond them.
+        const int width = std::min(image.cols, static_cast<int>(std::ceil(settings.maxWidth * target->enlarged)));
+        if (auto wider = synth::enrolTarget(fitted(width), landmarker); wider) {
+            log::warn("avatar.target: " + settings.target + ": its face is small at avatar.max_width " +
+                      std::to_string(settings.maxWidth) + ": the avatar is " + std::to_string(wider->image.cols) +
+                      " px wide instead (each frame costs more)");
+            target = std::move(wider);
+        }
     }
-    // Even sizes: the video sink and most MJPEG viewers prefer them.
-    image = image(cv::Rect(0, 0, image.cols & ~1, image.rows & ~1)).clone();
-
-    auto target = synth::enrolTarget(image, landmarker);
     if (!target) {
         return makeError(target.error().code,
                          "avatar.target: " + settings.target + ": " + target.error().message);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -103,6 +104,50 @@ TEST(DaemonClip, TheRenderersPicturesDoNotDependOnTheFrameDrawnInto) {
         EXPECT_LT(touched.area(), into.size().area() / 2);  // it does leave most of the portrait out
     }
     EXPECT_GT(cv::norm(driven, single, cv::NORM_INF), 0.0) << "the FAPs changed nothing";
+}
+
+// A wide picture whose face would be too small at avatar.max_width (the Mona Lisa in the middle
+// of a 3000-px canvas: 18 px between the pupils at 640) is scaled down less, from its own pixels,
+// so that the face keeps about 50 px: the avatar is wider than max_width, not refused and not
+// scaled down and up again.
+TEST(DaemonClip, AWidePictureWithASmallFaceIsScaledDownLess) {
+    ftd::test::TempDir dir;
+    const cv::Mat mona = cv::imread(FTD_DATA_DIR "/joconde.jpg");
+    ASSERT_FALSE(mona.empty());
+    cv::Mat wide(mona.rows, 3000, CV_8UC3, cv::Scalar(128, 128, 128));
+    mona.copyTo(wide(cv::Rect((wide.cols - mona.cols) / 2, 0, mona.cols, mona.rows)));
+    const std::string path = dir / "wide.png";
+    ASSERT_TRUE(cv::imwrite(path, wide));
+    Config c;
+    c.tracker.landmarks = FTD_DLIB_LANDMARKS;
+    c.avatar.model = FTD_TEST_MODEL;
+    c.avatar.target = path;
+    c.avatar.response = false;
+    auto setup = loadSetup(c, makeRenderer);
+    ASSERT_TRUE(setup) << setup.error().message;
+    const cv::Size size = setup->renderer->size();
+    EXPECT_GT(size.width, 1500) << size;  // about 640 x 50 / 18
+    EXPECT_LT(size.width, 2300) << size;
+    EXPECT_EQ(size.width % 2, 0);
+    // At rest the avatar is the picture at that width, from its own pixels (scaled down to 640
+    // and enlarged again it would be a blur of it).
+    cv::Mat frame, expected;
+    ASSERT_TRUE(setup->renderer->render(mpeg4::FapVector{}, synth::HeadPose{}, nullptr, frame));
+    ASSERT_EQ(frame.size(), size);
+    const double s = static_cast<double>(size.width) / wide.cols;
+    cv::resize(wide, expected, cv::Size(size.width, static_cast<int>(std::lround(wide.rows * s))), 0, 0, cv::INTER_AREA);
+    expected = expected(cv::Rect(cv::Point(0, 0), size));
+    // Over the painting (the grey canvas around it is the same either way): 0.04 grey levels;
+    // scaled down to 640 and enlarged again, 4.5.
+    const cv::Rect painting(static_cast<int>((wide.cols - mona.cols) / 2 * s), 0, static_cast<int>(mona.cols * s),
+                            size.height);
+    cv::Mat diff;
+    cv::absdiff(frame(painting), expected(painting), diff);
+    EXPECT_LT(cv::mean(diff)[1], 1.0) << "mean difference from the picture scaled to " << size;
+    mpeg4::FapVector f{};
+    f[0] = 600;  // open_jaw
+    ASSERT_TRUE(setup->renderer->render(f, synth::HeadPose{}, nullptr, frame));
+    EXPECT_EQ(frame.size(), size);
 }
 
 TEST(DaemonClip, WaitingCalibratingDrivingLostDrivingOnCap13) {
