@@ -39,7 +39,10 @@ cli::Parser synthParser() {
         "exit status: 0 frames written, 1 synthesis failed (message says why), 2 bad command "
         "line.");
     args.option("model", "MODEL", "the FTD model (ftd-train)");
-    args.option("target", "IMAGE", "the portrait to drive (a neutral, frontal face)");
+    args.option("target", "IMAGE",
+                "the portrait to drive (a neutral, frontal face; under 40 px between the pupils it is\n"
+                "enlarged, and its chin or a cheek may run off the edge by half an eye distance: both\n"
+                "with a warning)");
     args.option(
         "target-points", "FILE",
         "the target's 32 FPs (CSV or JSON as ftd-train --annotations; first row) instead of dlib");
