@@ -69,7 +69,8 @@ Result<TargetFace> enrolTarget(const cv::Mat &image, const mpeg4::FeaturePoints 
     // How far the FPs run off the image, in eye distances: a portrait cropped tight at the chin
     // or at one cheek is driven (the warp samples beyond its edge as the edge, and nothing beyond
     // the edge is ever shown), up to options.maxOutside.
-    const double es = distance(fps.at(3, 5), fps.at(3, 6));
+    t.eyeDistance = distance(fps.at(3, 5), fps.at(3, 6));
+    const double es = t.eyeDistance;
     double worst = 0;
     std::size_t worstFp = 0;
     for (std::size_t i = 0; i < mpeg4::kFpCount; ++i) {
@@ -94,7 +95,6 @@ Result<TargetFace> enrolTarget(const cv::Mat &image, const mpeg4::FeaturePoints 
            << mpeg4::kProductFps[worstFp].toString() << "): it is driven, and what lies beyond the edge is never shown";
         t.runsOff = os.str();
     }
-    t.eyeDistance = distance(fps.at(3, 5), fps.at(3, 6));
     if (!(t.eyeDistance >= options.minEyeDistance)) {
         std::ostringstream os;
         os.precision(3);
