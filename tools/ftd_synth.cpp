@@ -318,11 +318,9 @@ static int run(int argc, char **argv) {
             // What the synthesis asked of the avatar's geometry: its FPs where this frame put them.
             mpeg4::FeaturePoints asked;
             for (std::size_t k = 0; k < mpeg4::kFpCount; ++k) asked[k] = synth->lastControl()[k];
-            if (driving->faceFound[i]) {
-                follow->add(cur->image, frame, grown(region, 0.5, frame.size()), face::featuresOfFps(asked));
-            } else {
-                follow->addWithoutPerformer(frame, grown(region, 0.5, frame.size()), face::featuresOfFps(asked));
-            }
+            // Where the face is lost, no performer frame: the pair stays out of r and gain.
+            follow->add(driving->faceFound[i] ? cur->image : cv::Mat(), frame, grown(region, 0.5, frame.size()),
+                        face::featuresOfFps(asked));
         }
         if (texture) {
             if (auto r = textureGeometry->render(faps[i], geometryFrame, cur, heads[i]); !r)

@@ -18,13 +18,19 @@ inline Point quadraticAt(Point a, Point m, Point b, double t) {
     return (1 - t) * (1 - t) * a + 2 * t * (1 - t) * c + t * t * b;
 }
 
-// Appends n + 1 points from a to b whose middle (t = 1/2) is m, in units of 2^-shift px.
-inline void quadraticThrough(Point a, Point m, Point b, int n, int shift, std::vector<cv::Point> &out) {
+// Appends curve(t) at t = 0, 1/n, ..., 1, in units of 2^-shift px.
+template <typename Curve>
+inline void sampleCurve(const Curve &curve, int n, int shift, std::vector<cv::Point> &out) {
     const double k = 1 << shift;
     for (int i = 0; i <= n; ++i) {
-        const Point p = quadraticAt(a, m, b, static_cast<double>(i) / n);
+        const Point p = curve(static_cast<double>(i) / n);
         out.emplace_back(cvRound(p.x * k), cvRound(p.y * k));
     }
+}
+
+// Appends n + 1 points from a to b whose middle (t = 1/2) is m, in units of 2^-shift px.
+inline void quadraticThrough(Point a, Point m, Point b, int n, int shift, std::vector<cv::Point> &out) {
+    sampleCurve([&](double t) { return quadraticAt(a, m, b, t); }, n, shift, out);
 }
 
 // The curve from a to b whose offset from the chord ab is (4 t (1 - t))^fullness times m's
@@ -38,11 +44,7 @@ inline Point bulgeAt(Point a, Point m, Point b, double t, double fullness) {
 
 // Appends n + 1 points of bulgeAt from a to b, in units of 2^-shift px.
 inline void bulgeThrough(Point a, Point m, Point b, double fullness, int n, int shift, std::vector<cv::Point> &out) {
-    const double k = 1 << shift;
-    for (int i = 0; i <= n; ++i) {
-        const Point p = bulgeAt(a, m, b, static_cast<double>(i) / n, fullness);
-        out.emplace_back(cvRound(p.x * k), cvRound(p.y * k));
-    }
+    sampleCurve([&](double t) { return bulgeAt(a, m, b, t, fullness); }, n, shift, out);
 }
 
 }  // namespace ftd::synth

@@ -97,16 +97,21 @@ double mouthOpenShare(const mpeg4::FapVector &faps) {
     return std::clamp((open - kGainFadeFrom) / (kGainFadeTo - kGainFadeFrom), 0.0, 1.0);
 }
 
-double mouthCarried(const mpeg4::FapVector &faps) {
+namespace {
+// mouthCarried with the open share already known.
+double carriedAt(const mpeg4::FapVector &faps, double openShare) {
     // lower_t_midlip_o (51) is positive down, raise_b_midlip_o (52) positive up; the corners'
     // raise_*_cornerlip_o (59, 60) positive up, all in MNS.
-    return (1 - mouthOpenShare(faps)) * 0.5 * (faps[slot(52)] - faps[slot(51)]);
+    return (1 - openShare) * 0.5 * (faps[slot(52)] - faps[slot(51)]);
 }
+}  // namespace
+
+double mouthCarried(const mpeg4::FapVector &faps) { return carriedAt(faps, mouthOpenShare(faps)); }
 
 mpeg4::FapVector ResponseGains::apply(const mpeg4::FapVector &faps) const {
     mpeg4::FapVector out = faps;
     const double faded = mouthOpenShare(faps);
-    const double carried = mouthCarried(faps);
+    const double carried = carriedAt(faps, faded);
     for (const GroupFaps &g : kGroups) {
         const double k = of(g.group);
         if (k == 1) continue;

@@ -81,20 +81,12 @@ void FollowRecorder::add(const cv::Mat &performerFrame, const cv::Mat &avatarFra
                          std::optional<face::FeatureVector> asked) {
     asked_.push_back(asked);
     cv::Rect bp, ba;
-    p_.push_back(performer_->measure(performerFrame, &bp));
-    a_.push_back(avatar_->measure(avatarFrame, &ba, avatarWithin));
-    thumbsP_.push_back(thumbnail(performerFrame, p_.back() ? std::optional<cv::Rect>(bp) : std::nullopt));
-    thumbsA_.push_back(thumbnail(avatarFrame, a_.back() ? std::optional<cv::Rect>(ba) : std::nullopt));
-}
-
-void FollowRecorder::addWithoutPerformer(const cv::Mat &avatarFrame, const cv::Rect &avatarWithin,
-                                         std::optional<face::FeatureVector> asked) {
-    asked_.push_back(asked);
-    cv::Rect ba;
-    p_.push_back(std::nullopt);
+    const bool lost = performerFrame.empty();
+    p_.push_back(lost ? std::nullopt : performer_->measure(performerFrame, &bp));
     a_.push_back(avatar_->measure(avatarFrame, &ba, avatarWithin));
     thumbsA_.push_back(thumbnail(avatarFrame, a_.back() ? std::optional<cv::Rect>(ba) : std::nullopt));
-    thumbsP_.push_back(cv::Mat(thumbsA_.back().size(), CV_8UC3, cv::Scalar::all(0)));
+    thumbsP_.push_back(lost ? cv::Mat(thumbsA_.back().size(), CV_8UC3, cv::Scalar::all(0))
+                            : thumbnail(performerFrame, p_.back() ? std::optional<cv::Rect>(bp) : std::nullopt));
 }
 
 std::optional<FollowRecorder::Split> FollowRecorder::split() const {

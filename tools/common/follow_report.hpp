@@ -50,13 +50,12 @@ public:
     // as its synthesiser moved its FPs (face::featuresOfFps), which splits each gain in two: from
     // the performer to what was asked (the FAPs, their units, the response gains) and from that
     // to what the meter reads off the avatar (the render, and dlib's reading of it).
+    // An empty `performerFrame` is a frame where the performer's face was lost (the avatar
+    // easing to rest): the avatar is measured and kept in the series, the pair left out of every
+    // r and gain (a held performer frame measured in its place would be a frozen performer
+    // against a moving avatar).
     void add(const cv::Mat &performerFrame, const cv::Mat &avatarFrame, const cv::Rect &avatarWithin = {},
              std::optional<face::FeatureVector> asked = std::nullopt);
-    // A frame where the performer's face was lost (the avatar easing to rest): the avatar is
-    // measured and kept in the series, the pair left out of every r and gain (a held performer
-    // frame measured in its place would be a frozen performer against a moving avatar).
-    void addWithoutPerformer(const cv::Mat &avatarFrame, const cv::Rect &avatarWithin = {},
-                             std::optional<face::FeatureVector> asked = std::nullopt);
 
     // The performer's rest (neutral) frame, an index into the frames added so far or later. The
     // sheet then opens with it and picks the frames furthest from it; without it, from the
